@@ -391,7 +391,10 @@ paths:
         time limit. The answer is the serialized PlanResult, the same object as the CLI's
         `--json` output: 200 when the plan ran, `status` `succeeded` or `failed` (with
         `failure`, code `timeout` when over the limit). If the client disconnects, the job is
-        cancelled.
+        cancelled. Its progress is counted (`progress.bvp_solves` of the job, and
+        `progress_dropped` in its final event) but the steps are not kept as events: nobody can
+        follow the job live, since its id comes with the result. Use `POST /v1/plans` and its
+        event stream to follow a continuation.
       requestBody:
         $ref: '#/components/requestBodies/Scenario'
       responses:
@@ -917,4 +920,4 @@ components:
         finished_at: {type: string, format: date-time}
         result: {$ref: '#/components/schemas/PlanResult', description: 'With succeeded; with failed when the solver returned a (partial) result.'}
         failure: {$ref: '#/components/schemas/Failure', description: With failed / cancelled.}
-        progress_dropped: {type: integer, description: Progress reports not kept (over the per-job event limit).}
+        progress_dropped: {type: integer, description: "Progress reports not kept: over the per-job event limit, or every step of a `/v1/solve` job."}

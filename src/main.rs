@@ -64,6 +64,16 @@ enum Command {
         /// One JSON line per case.
         #[arg(long)]
         json: bool,
+        /// Instead of the table: solve `--scenario` back to back for this many seconds and
+        /// print the sustained solves per second (solves / elapsed).
+        #[arg(long, value_name = "SECS")]
+        sustained: Option<f64>,
+        /// Scenario for `--sustained`.
+        #[arg(long, default_value = "scenarios/ex1.json")]
+        scenario: std::path::PathBuf,
+        /// Threads for `--sustained` (each solves its own copy).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
     },
 }
 
@@ -120,7 +130,13 @@ fn main() -> ExitCode {
             repeats,
             only,
             json,
-        } => match cli::bench::run(&scenarios, repeats, only.as_deref(), json) {
+            sustained,
+            scenario,
+            threads,
+        } => match match sustained {
+            Some(secs) => cli::bench::run_sustained(&scenario, secs, threads, json),
+            None => cli::bench::run(&scenarios, repeats, only.as_deref(), json),
+        } {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");

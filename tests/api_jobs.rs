@@ -293,12 +293,20 @@ async fn job_over_its_time_limit_fails_with_timeout() {
         assert_eq!(job["failure"]["code"], "timeout");
         assert_eq!(job["time_limit_s"], 0.5);
         assert!(t0.elapsed() < Duration::from_secs(3));
-        // /v1/solve: 200 with the failed result, code timeout.
+        // /v1/solve: 200 with the failed result, code timeout. The watchdog, asleep for up to
+        // 1 s, is woken for a deadline earlier than its next look: the limit holds to within
+        // scheduling slack, not to within the watchdog's period.
+        let t0 = Instant::now();
         let r = app.post_json("/v1/solve", &fake_limited("slow", 0.1)).await;
         assert_eq!(r.status(), 200);
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["status"], "failed");
         assert_eq!(v["failure"]["code"], "timeout");
+        assert!(
+            t0.elapsed() < Duration::from_millis(800),
+            "{:?}",
+            t0.elapsed()
+        );
     })
     .await
 }

@@ -78,11 +78,14 @@ async fn ex1_over_sse_then_get_matches_the_library() {
 #[tokio::test]
 async fn solve_matches_the_library() {
     bounded(async {
-        let (lib, _) = library_ex1();
+        let (lib, lib_progress) = library_ex1();
         let app = spawn_real().await;
         let r = app.post_json("/v1/solve", &ex1_text()).await;
         assert_eq!(r.status(), 200);
-        let v: Value = r.json().await.unwrap();
+        assert_eq!(r.headers()["content-type"], "application/json");
+        let id = r.headers()["x-job-id"].to_str().unwrap().to_string();
+        let body = r.text().await.unwrap();
+        let v: Value = serde_json::from_str(&body).unwrap();
         let got: PlanResult = serde_json::from_value(v.clone()).unwrap();
         same_plan(&got, &lib);
         // The same object as the CLI's --json output: the serialized PlanResult, same keys.
@@ -93,6 +96,23 @@ async fn solve_matches_the_library() {
             k
         };
         assert_eq!(keys(&v), keys(&lib_v));
+        // A /v1/solve job counts its progress but keeps no per-step events.
+        let evs = app.events(&id, None).await.until_final().await;
+        let kinds: Vec<_> = evs.iter().map(|e| e.event.as_str()).collect();
+        assert_eq!(kinds, ["queued", "started", "succeeded"]);
+        let fin = evs.last().unwrap().json();
+        assert_eq!(fin["result"], v);
+        // The body is the result exactly as serialized once for the final event.
+        let raw = &evs.last().unwrap().data;
+        assert!(
+            raw.ends_with(&format!(",\"result\":{body}}}")),
+            "{raw:.200}"
+        );
+        assert_eq!(fin["progress_dropped"], lib_progress);
+        let job = app.get_job(&id).await;
+        assert_eq!(job["progress"]["bvp_solves"], lib_progress);
+        assert_eq!(job["progress"]["last"], Value::Null);
+        assert_eq!(job["result"], v);
     })
     .await
 }

@@ -95,3 +95,69 @@ pub fn run(
     }
     Ok(())
 }
+
+/// `uavplan bench --sustained SECS`: the scenario solved back to back on `threads` threads
+/// (each with its own copy) for `secs` seconds. Solves per second = solves / elapsed: the
+/// sustained throughput, the figure to set beside `uavplan loadgen`'s (the per-case table's
+/// `solves/s` is 1 / median, a latency figure, which ignores the slow tail).
+pub fn run_sustained(
+    scenario: &std::path::Path,
+    secs: f64,
+    threads: usize,
+    json: bool,
+) -> Result<(), String> {
+    if !(secs.is_finite() && secs > 0.0) {
+        return Err("--sustained must be a positive number of seconds".into());
+    }
+    if threads == 0 {
+        return Err("--threads must be ≥ 1".into());
+    }
+    let text =
+        std::fs::read_to_string(scenario).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let sc = Scenario::from_json(&text).map_err(|e| e.to_string())?;
+    let duration = std::time::Duration::from_secs_f64(secs);
+    let t0 = Instant::now();
+    let counts = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                let sc = sc.clone();
+                s.spawn(move || {
+                    let cancel = AtomicBool::new(false);
+                    let (mut ok, mut other) = (0u64, 0u64);
+                    while t0.elapsed() < duration {
+                        match planner::plan(&sc, &mut |_| {}, &cancel) {
+                            Ok(r) if r.status == planner::PlanStatus::Succeeded => ok += 1,
+                            _ => other += 1,
+                        }
+                    }
+                    (ok, other)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a bench thread panicked"))
+            .collect::<Vec<_>>()
+    });
+    let elapsed = t0.elapsed().as_secs_f64();
+    let ok: u64 = counts.iter().map(|c| c.0).sum();
+    let other: u64 = counts.iter().map(|c| c.1).sum();
+    let rate = ok as f64 / elapsed;
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "scenario": scenario.display().to_string(), "threads": threads,
+                "duration_s": elapsed, "succeeded": ok, "other": other,
+                "solves_per_second": rate,
+                "mean_ms": if ok > 0 { 1e3 * elapsed * threads as f64 / ok as f64 } else { f64::NAN },
+            })
+        );
+    } else {
+        println!(
+            "{}: {threads} thread(s), {elapsed:.1} s: {ok} solves ({other} not succeeded), {rate:.1} solves/s",
+            scenario.display()
+        );
+    }
+    Ok(())
+}

@@ -92,8 +92,7 @@ pub fn run(args: LoadgenArgs) -> Result<(), String> {
     }
     // One thread: the generator is light, and on a small machine every extra thread steals
     // time from the server it measures.
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
+    let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(|e| e.to_string())?;
@@ -232,13 +231,28 @@ fn retry_after(resp: &reqwest::Response) -> Duration {
     Duration::from_secs_f64(secs.clamp(0.01, 1.0))
 }
 
+/// The fields of a reply the generator reads (`/v1/solve`: `status`; `/v1/plans`: `id`,
+/// `links.events`). Everything else, the trajectory above all, is skipped without building a
+/// tree: the generator shares the machine with the server it measures.
+#[derive(serde::Deserialize, Default)]
+struct Reply {
+    status: Option<String>,
+    id: Option<String>,
+    links: Option<Links>,
+}
+
+#[derive(serde::Deserialize, Default)]
+struct Links {
+    events: Option<String>,
+}
+
 /// POST the scenario to `path`; `Err` with the outcome (and back-off) for a transport error,
 /// 429 or 503, else the status and the JSON body.
 async fn submit(
     client: &reqwest::Client,
     url: String,
     body: &str,
-) -> Result<(u16, serde_json::Value), (Outcome, Option<Duration>)> {
+) -> Result<(u16, Reply), (Outcome, Option<Duration>)> {
     let resp = client
         .post(url)
         .header("content-type", "application/json")
@@ -250,10 +264,8 @@ async fn submit(
     if status == 429 || status == 503 {
         return Err((Outcome::TooMany, Some(retry_after(&resp))));
     }
-    let v = resp
-        .json::<serde_json::Value>()
-        .await
-        .map_err(|_| (Outcome::Error, None))?;
+    let bytes = resp.bytes().await.map_err(|_| (Outcome::Error, None))?;
+    let v = serde_json::from_slice::<Reply>(&bytes).map_err(|_| (Outcome::Error, None))?;
     Ok((status, v))
 }
 
@@ -262,7 +274,7 @@ async fn one_sync(client: &reqwest::Client, base: &str, body: &str) -> (Outcome,
         Ok(r) => r,
         Err(e) => return e,
     };
-    match (status, v.get("status").and_then(|s| s.as_str())) {
+    match (status, v.status.as_deref()) {
         (200, Some("succeeded")) => (Outcome::Succeeded, None),
         (200, Some("failed")) => (Outcome::Failed, None),
         (200, Some("cancelled")) => (Outcome::Cancelled, None),
@@ -282,12 +294,12 @@ async fn one_async(
     if status != 202 {
         return (Outcome::Error, None);
     }
-    let Some(id) = v.get("id").and_then(|s| s.as_str()) else {
+    let Some(id) = v.id.as_deref() else {
         return (Outcome::Error, None);
     };
     let events = v
-        .pointer("/links/events")
-        .and_then(|s| s.as_str())
+        .links
+        .and_then(|l| l.events)
         .map(|s| {
             if s.starts_with("http") {
                 s.to_string()

@@ -106,8 +106,13 @@ pub struct JobState {
     next_event_id: u64,
     pub progress_count: usize,
     pub progress_dropped: usize,
-    pub last_progress: Option<Progress>,
+    /// JSON text of the last progress report (kept even when the history is full; `None`
+    /// for a `/v1/solve` job, whose progress is only counted).
+    pub last_progress: Option<String>,
     pub result: Option<PlanResult>,
+    /// Where the serialized `result` sits inside the final event's data (the result is
+    /// serialized once, by the worker; `/v1/solve` answers with that slice).
+    result_span: Option<std::ops::Range<usize>>,
     pub failure: Option<Failure>,
     /// The planner's `Err` (an invalid scenario that `validate` let through).
     pub rejected: Option<ScenarioError>,
@@ -117,6 +122,15 @@ pub struct JobState {
     pub worker: Option<usize>,
     pub queue_wait: Option<Duration>,
     pub solve_time: Option<Duration>,
+}
+
+impl JobState {
+    /// The serialized `result` (the bytes `serde_json::to_string(&result)` gives), once the
+    /// job has ended with one. It is a slice of the final event, which is always the last.
+    pub fn result_json(&self) -> Option<&str> {
+        let span = self.result_span.clone()?;
+        self.events.last().and_then(|e| e.data.get(span))
+    }
 }
 
 /// A planning job.
@@ -176,6 +190,7 @@ impl Job {
                 progress_dropped: 0,
                 last_progress: None,
                 result: None,
+                result_span: None,
                 failure: None,
                 rejected: None,
                 cancel_cause: None,
@@ -262,19 +277,31 @@ impl Job {
 
     /// Record a progress report of the planner.
     pub(crate) fn push_progress(&self, p: &Progress) {
+        if self.sync {
+            // A `/v1/solve` job cannot be followed live (its id comes with its result), so its
+            // steps are counted, not serialized and kept: that would be ~5 % of a solve's CPU
+            // spent on events nobody can read in time. `POST /v1/plans` to follow progress.
+            let mut st = self.lock();
+            if !st.status.is_final() {
+                st.progress_count += 1;
+                st.progress_dropped += 1;
+            }
+            return;
+        }
         let data = serde_json::to_string(p).unwrap_or_else(|_| "{}".into());
         let mut st = self.lock();
         if st.status.is_final() {
             return;
         }
         st.progress_count += 1;
-        st.last_progress = Some(p.clone());
         // Keep room for the final event.
         if st.events.len() + 1 < MAX_EVENTS_PER_JOB
             && st.history_bytes + data.len() < MAX_HISTORY_BYTES_PER_JOB
         {
+            st.last_progress = Some(data.clone());
             self.push(&mut st, "progress", data);
         } else {
+            st.last_progress = Some(data);
             st.progress_dropped += 1;
         }
     }
@@ -415,24 +442,46 @@ impl Job {
         if let Some(s) = st.started_at {
             st.solve_time = now.duration_since(s).ok();
         }
-        let mut data =
-            json!({"id": self.id, "status": o.status.as_str(), "finished_at": rfc3339(now)});
-        match o.status {
-            JobStatus::Succeeded => data["result"] = json!(o.result),
-            _ => {
-                data["failure"] = json!(o.failure);
-                if let Some(r) = &o.result {
-                    data["result"] = json!(r);
-                }
-            }
+        // The final event is `{"id","status","finished_at"[,"failure"][,"result"]
+        // [,"progress_dropped"]}`, written directly (no `Value` tree: the result holds the
+        // whole trajectory) and with the result serialized exactly once.
+        let result_json = o
+            .result
+            .as_ref()
+            .map(|r| serde_json::to_string(r).expect("a PlanResult always serializes"));
+        #[derive(Serialize)]
+        struct FinalEvent<'a> {
+            id: &'a str,
+            status: &'static str,
+            finished_at: String,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            failure: Option<&'a Failure>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            progress_dropped: Option<usize>,
         }
-        if st.progress_dropped > 0 {
-            data["progress_dropped"] = json!(st.progress_dropped);
+        let head = FinalEvent {
+            id: &self.id,
+            status: o.status.as_str(),
+            finished_at: rfc3339(now),
+            failure: o
+                .failure
+                .as_ref()
+                .filter(|_| o.status != JobStatus::Succeeded),
+            progress_dropped: (st.progress_dropped > 0).then_some(st.progress_dropped),
+        };
+        let mut data = serde_json::to_string(&head).expect("the final event serializes");
+        if let Some(r) = result_json {
+            data.pop(); // the closing brace
+            data.push_str(",\"result\":");
+            let start = data.len();
+            data.push_str(&r);
+            st.result_span = Some(start..data.len());
+            data.push('}');
         }
         st.result = o.result;
         st.failure = o.failure;
         st.rejected = o.rejected;
-        self.push(&mut st, o.status.as_str(), data.to_string());
+        self.push(&mut st, o.status.as_str(), data);
         true
     }
 
@@ -448,7 +497,7 @@ impl Job {
             "time_limit_s": self.time_limit.as_secs_f64(),
             "progress": {
                 "bvp_solves": st.progress_count,
-                "last": st.last_progress,
+                "last": st.last_progress.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
             },
             "links": links(&self.id),
         });

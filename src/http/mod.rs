@@ -360,12 +360,25 @@ pub fn init_tracing(format: LogFormat) {
 pub fn serve_main(args: ServeArgs) -> Result<(), ServeError> {
     let config = args.validate()?;
     init_tracing(config.log_format);
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(config.http_threads)
-        .enable_all()
-        .thread_name("uavplan-http")
-        .build()?;
-    let r = rt.block_on(async move {
+    // One async thread (the default): a current-thread runtime on a thread of that name, the
+    // cheapest scheduler (no work-stealing queues, no cross-thread unparking between runtime
+    // threads); more: the multi-threaded runtime.
+    let threads = config.http_threads;
+    let build = move || {
+        if threads == 1 {
+            tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .thread_name("uavplan-http")
+                .build()
+        } else {
+            tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(threads)
+                .enable_all()
+                .thread_name("uavplan-http")
+                .build()
+        }
+    };
+    let main = async move {
         tracing::info!(
             workers = config.workers,
             queue = config.queue,
@@ -381,10 +394,22 @@ pub fn serve_main(args: ServeArgs) -> Result<(), ServeError> {
         });
         server.wait().await;
         Ok::<(), ServeError>(())
-    });
-    // Don't wait for idle blocking-pool threads.
-    rt.shutdown_timeout(Duration::from_millis(200));
-    r
+    };
+    std::thread::Builder::new()
+        .name("uavplan-http".into())
+        .spawn(move || {
+            let rt = build()?;
+            let r = rt.block_on(main);
+            // Don't wait for idle blocking-pool threads.
+            rt.shutdown_timeout(Duration::from_millis(200));
+            r
+        })?
+        .join()
+        .unwrap_or_else(|_| {
+            Err(ServeError::Io(std::io::Error::other(
+                "the HTTP thread panicked",
+            )))
+        })
 }
 
 async fn shutdown_signal() {

@@ -58,11 +58,20 @@ struct Queue {
 /// A worker's running job and its deadline.
 type Slot = Option<(Instant, Arc<Job>)>;
 
+/// What the watchdog watches.
+struct Slots {
+    running: Vec<Slot>,
+    /// When the sleeping watchdog looks next (`None` while it is awake). A job starting with a
+    /// later deadline does not wake it: under load that would be one needless context switch,
+    /// preempting a solver, per job.
+    watchdog_wakes_at: Option<Instant>,
+}
+
 struct Shared {
     queue: Mutex<Queue>,
     queue_cv: Condvar,
     /// Running job and its deadline, per worker.
-    slots: Mutex<Vec<Slot>>,
+    slots: Mutex<Slots>,
     slots_cv: Condvar,
     planner: PlanFn,
     store: Arc<JobStore>,
@@ -98,7 +107,10 @@ impl Pool {
                 stopped: false,
             }),
             queue_cv: Condvar::new(),
-            slots: Mutex::new(vec![None; workers]),
+            slots: Mutex::new(Slots {
+                running: vec![None; workers],
+                watchdog_wakes_at: None,
+            }),
             slots_cv: Condvar::new(),
             planner,
             store,
@@ -256,6 +268,7 @@ impl Pool {
     pub fn cancel_running(&self, cause: CancelCause) -> usize {
         let slots = lock(&self.shared.slots);
         slots
+            .running
             .iter()
             .flatten()
             .filter(|(_, j)| j.raise_cancel(cause))
@@ -310,11 +323,16 @@ fn worker(s: Arc<Shared>, index: usize) {
         };
         let span = tracing::info_span!("job", job_id = %job.id, worker = index);
         let _enter = span.enter();
-        tracing::info!(time_limit_s = job.time_limit.as_secs_f64(), "job started");
+        // One INFO line per job ("job finished"); the start is DEBUG (a log line is a write
+        // system call on the solver thread).
+        tracing::debug!(time_limit_s = job.time_limit.as_secs_f64(), "job started");
         {
+            let deadline = Instant::now() + job.time_limit;
             let mut slots = lock(&s.slots);
-            slots[index] = Some((Instant::now() + job.time_limit, job.clone()));
-            s.slots_cv.notify_all();
+            slots.running[index] = Some((deadline, job.clone()));
+            if slots.watchdog_wakes_at.is_some_and(|w| deadline < w) {
+                s.slots_cv.notify_all();
+            }
         }
         let t0 = Instant::now();
         let res = catch_unwind(AssertUnwindSafe(|| {
@@ -322,7 +340,7 @@ fn worker(s: Arc<Shared>, index: usize) {
             (s.planner)(&job.scenario, &mut progress, job.cancel_flag())
         }));
         let elapsed = t0.elapsed();
-        lock(&s.slots)[index] = None;
+        lock(&s.slots).running[index] = None;
         if res.is_err() {
             tracing::error!("the solver panicked; the job fails, the worker goes on");
         }
@@ -344,7 +362,8 @@ fn watchdog(s: Arc<Shared>) {
         }
         let now = Instant::now();
         let mut next = now + Duration::from_secs(1);
-        for (deadline, job) in slots.iter().flatten() {
+        slots.watchdog_wakes_at = None;
+        for (deadline, job) in slots.running.iter().flatten() {
             if *deadline <= now {
                 if job.cancel_cause().is_none() && job.raise_cancel(CancelCause::Timeout) {
                     tracing::warn!(job_id = %job.id, "job over its time limit: cancelling");
@@ -353,10 +372,13 @@ fn watchdog(s: Arc<Shared>) {
                 next = next.min(*deadline);
             }
         }
-        let wait = next.saturating_duration_since(Instant::now());
+        let wait = next
+            .saturating_duration_since(Instant::now())
+            .max(Duration::from_millis(1));
+        slots.watchdog_wakes_at = Some(Instant::now() + wait);
         slots = s
             .slots_cv
-            .wait_timeout(slots, wait.max(Duration::from_millis(1)))
+            .wait_timeout(slots, wait)
             .unwrap_or_else(|e| e.into_inner())
             .0;
     }

@@ -1,6 +1,8 @@
 //! `POST /v1/solve`: synchronous planning for curl users. The job runs on the worker pool like
 //! any other (and is visible at `/v1/plans/{id}`, header `X-Job-Id`); the response is the
-//! serialized [`crate::planner::PlanResult`], the same object as the CLI's `--json` output.
+//! serialized [`crate::planner::PlanResult`], the same object as the CLI's `--json` output,
+//! sent as the worker serialized it (once, for the job's final event). The job's progress is
+//! counted, not kept as events (see [`super::jobs::Job::push_progress`]).
 //!
 //! Status: 200 with the result when the plan ran (`status` `succeeded` or `failed`, including
 //! `timeout`); 422 / 413 / 415 / 400 / 429 as `POST /v1/plans`; 503 when the server shuts
@@ -11,9 +13,9 @@ use std::time::Duration;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::State;
+use axum::http::header::CONTENT_TYPE;
 use axum::http::{HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
-use axum::Json;
 
 use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
@@ -76,9 +78,18 @@ pub async fn solve(
     let s = job.lock();
     let result = match (s.status, &s.result, &s.rejected) {
         (_, _, Some(e)) => Err(ApiError::InvalidScenario(e.clone())),
-        (JobStatus::Succeeded | JobStatus::Failed, Some(r), _) => {
-            Ok((StatusCode::OK, Json(r.clone())).into_response())
-        }
+        (JobStatus::Succeeded | JobStatus::Failed, Some(_), _) => match s.result_json() {
+            Some(text) => Ok((
+                StatusCode::OK,
+                [(CONTENT_TYPE, HeaderValue::from_static("application/json"))],
+                Bytes::copy_from_slice(text.as_bytes()),
+            )
+                .into_response()),
+            None => Err(ApiError::Internal(format!(
+                "job {} has a result but no serialized result",
+                job.id
+            ))),
+        },
         (JobStatus::Cancelled, _, _) if s.cancel_cause == Some(CancelCause::Timeout) => {
             Err(ApiError::QueueTimeout(Duration::from_secs(5)))
         }

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Library vs service throughput, interleaved so that both see the same machine (figures on a
+# shared VM drift by ±8 % over minutes; comparing runs made at different times says little).
+# Each round: the library on one thread and on two (`uavplan bench --sustained`), then the service (a
+# release `uavplan serve` on loopback, 2 workers by default) under `uavplan loadgen` at
+# concurrency 2, 4 and 16 (sync, /v1/solve) and 16 (async, POST + SSE). Prints one line per
+# measurement and, per round, service / (2 × library) — the issue's 90 % criterion.
+#   scripts/throughput.sh [ROUNDS] [SECONDS] [SCENARIO]
+# Bounded: ROUNDS × 6 × SECONDS plus start-up (3 × 6 × 8 s ≈ 2.5 min by default).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROUNDS=${1:-3}
+SECS=${2:-8}
+SCENARIO=${3:-scenarios/ex1.json}
+PORT=${PORT:-18091}
+B=./target/release/uavplan
+cargo build --release --quiet
+$B serve --addr "127.0.0.1:$PORT" >/tmp/uavplan-throughput-server.log 2>&1 &
+PID=$!
+trap 'kill $PID 2>/dev/null || true' EXIT
+for _ in $(seq 50); do curl -sf "127.0.0.1:$PORT/healthz" >/dev/null && break; sleep 0.1; done
+field() { grep -o "\"$1\":[0-9.e+-]*" | head -1 | cut -d: -f2; }
+# Warm-up (page cache, allocator, connection pools).
+$B loadgen --url "http://127.0.0.1:$PORT" --scenario "$SCENARIO" --concurrency 4 --duration 2 \
+  --json >/dev/null 2>&1
+printf '%-6s %-28s %10s %8s %8s %9s\n' round measurement solves/s p50_ms p99_ms 'vs 2×lib'
+for r in $(seq "$ROUNDS"); do
+  lib=$($B bench --sustained "$SECS" --scenario "$SCENARIO" --json | field solves_per_second)
+  printf '%-6s %-28s %10.1f\n' "$r" "library, 1 thread" "$lib"
+  lib2=$($B bench --sustained "$SECS" --scenario "$SCENARIO" --threads 2 --json | field solves_per_second)
+  printf '%-6s %-28s %10.1f %8s %8s %9s\n' "$r" "library, 2 threads" "$lib2" "" "" \
+    "$(awk -v s="$lib2" -v l="$lib" 'BEGIN { printf "%.1f %%", 100 * s / (2 * l) }')"
+  for spec in "sync 2" "sync 4" "sync 16" "async 16"; do
+    set -- $spec
+    out=$($B loadgen --url "http://127.0.0.1:$PORT" --scenario "$SCENARIO" --mode "$1" \
+      --concurrency "$2" --duration "$SECS" --json 2>/dev/null)
+    sps=$(echo "$out" | field solves_per_second)
+    p50=$(echo "$out" | field p50)
+    p99=$(echo "$out" | field p99)
+    ratio=$(awk -v s="$sps" -v l="$lib" 'BEGIN { printf "%.1f %%", 100 * s / (2 * l) }')
+    printf '%-6s %-28s %10.1f %8.1f %8.1f %9s\n' "$r" "service, $1, concurrency $2" "$sps" \
+      "$p50" "$p99" "$ratio"
+  done
+done
