@@ -4,6 +4,8 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
+pub use super::sched::HttpSched;
+
 /// Output format of the logs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum LogFormat {
@@ -68,6 +70,11 @@ pub struct ServeArgs {
     /// 2 cores: +6 % solves/s with 1). Valid 1–256.
     #[arg(long, env = "UAVPLAN_HTTP_THREADS", default_value_t = 1)]
     pub http_threads: usize,
+    /// Scheduling class of the async threads (Linux): `batch` (default) lets their wake-ups
+    /// wait for a solver to block or for the next scheduler tick instead of preempting it;
+    /// `normal` preempts at once (lowest HTTP latency when every core is solving).
+    #[arg(long, env = "UAVPLAN_HTTP_SCHED", value_enum, default_value_t = HttpSched::Batch)]
+    pub http_sched: HttpSched,
 }
 
 impl Default for ServeArgs {
@@ -89,6 +96,7 @@ impl Default for ServeArgs {
             web_dir: PathBuf::from("web"),
             log_format: LogFormat::Text,
             http_threads: 1,
+            http_sched: HttpSched::Batch,
         }
     }
 }
@@ -112,6 +120,7 @@ pub struct Config {
     pub web_dir: Option<PathBuf>,
     pub log_format: LogFormat,
     pub http_threads: usize,
+    pub http_sched: HttpSched,
 }
 
 /// An invalid setting: which flag and why.
@@ -197,6 +206,7 @@ impl ServeArgs {
             web_dir,
             log_format: self.log_format,
             http_threads: count("http-threads", self.http_threads, 1, 256)?,
+            http_sched: self.http_sched,
         })
     }
 }

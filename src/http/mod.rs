@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod plans;
 pub mod pool;
 pub mod scenarios;
+pub mod sched;
 pub mod solve;
 pub mod telemetry;
 
@@ -363,18 +364,29 @@ pub fn serve_main(args: ServeArgs) -> Result<(), ServeError> {
     // One async thread (the default): a current-thread runtime on a thread of that name, the
     // cheapest scheduler (no work-stealing queues, no cross-thread unparking between runtime
     // threads); more: the multi-threaded runtime.
+    // Every runtime thread (and the thread driving a current-thread runtime) gets the
+    // `--http-sched` class; see [`sched`].
     let threads = config.http_threads;
+    let class = config.http_sched;
+    let on_start = move || {
+        if let Err(e) = sched::apply_to_current_thread(class) {
+            tracing::warn!(error = %e, ?class, "cannot set the async threads' scheduling class");
+        }
+    };
     let build = move || {
+        on_start();
         if threads == 1 {
             tokio::runtime::Builder::new_current_thread()
                 .enable_all()
                 .thread_name("uavplan-http")
+                .on_thread_start(on_start)
                 .build()
         } else {
             tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(threads)
                 .enable_all()
                 .thread_name("uavplan-http")
+                .on_thread_start(on_start)
                 .build()
         }
     };

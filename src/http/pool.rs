@@ -11,6 +11,7 @@ use crate::planner::{PlanResult, Progress};
 use crate::scenario::{Scenario, ScenarioError};
 
 use super::jobs::{CancelCause, IdempotencyOr, Idempotent, Job, JobStatus, JobStore};
+use super::sched::HttpSched;
 use super::telemetry::Metrics;
 
 /// The planning function: [`crate::planner::plan`] in production, anything with its signature
@@ -130,6 +131,11 @@ impl Pool {
                 .spawn(move || {
                     if let Some(c) = core {
                         core_affinity::set_for_current(c);
+                    }
+                    // Solvers are normal threads whatever class the thread that started the
+                    // pool has (the async thread may be SCHED_BATCH; see `super::sched`).
+                    if let Err(e) = super::sched::apply_to_current_thread(HttpSched::Normal) {
+                        tracing::warn!(error = %e, "cannot set a solver thread's scheduling class");
                     }
                     worker(s, i)
                 })
