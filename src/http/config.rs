@@ -70,10 +70,10 @@ pub struct ServeArgs {
     /// 2 cores: +6 % solves/s with 1). Valid 1–256.
     #[arg(long, env = "UAVPLAN_HTTP_THREADS", default_value_t = 1)]
     pub http_threads: usize,
-    /// Scheduling class of the async threads (Linux): `batch` (default) lets their wake-ups
-    /// wait for a solver to block or for the next scheduler tick instead of preempting it;
-    /// `normal` preempts at once (lowest HTTP latency when every core is solving).
-    #[arg(long, env = "UAVPLAN_HTTP_SCHED", value_enum, default_value_t = HttpSched::Batch)]
+    /// Scheduling class of the async threads (Linux): `adaptive` (default) is SCHED_BATCH
+    /// while jobs wait in the queue (their wake-ups then wait for a solver to block or for the
+    /// scheduler tick instead of preempting it) and normal otherwise; `batch`; `normal`.
+    #[arg(long, env = "UAVPLAN_HTTP_SCHED", value_enum, default_value_t = HttpSched::Adaptive)]
     pub http_sched: HttpSched,
 }
 
@@ -96,7 +96,7 @@ impl Default for ServeArgs {
             web_dir: PathBuf::from("web"),
             log_format: LogFormat::Text,
             http_threads: 1,
-            http_sched: HttpSched::Batch,
+            http_sched: HttpSched::Adaptive,
         }
     }
 }

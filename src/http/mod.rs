@@ -369,7 +369,7 @@ pub fn serve_main(args: ServeArgs) -> Result<(), ServeError> {
     let threads = config.http_threads;
     let class = config.http_sched;
     let on_start = move || {
-        if let Err(e) = sched::apply_to_current_thread(class) {
+        if let Err(e) = sched::apply_to_current_thread(sched::initial(class)) {
             tracing::warn!(error = %e, ?class, "cannot set the async threads' scheduling class");
         }
     };

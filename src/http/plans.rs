@@ -62,6 +62,15 @@ pub(crate) fn parse_scenario(
     Ok((scenario, h.finish()))
 }
 
+/// After a submission, on the async thread: `--http-sched adaptive` makes it SCHED_BATCH
+/// while jobs wait in the queue (see [`super::sched`]).
+pub(crate) fn adapt_sched(st: &AppState) {
+    let setting = st.config.http_sched;
+    if setting == super::sched::HttpSched::Adaptive {
+        super::sched::adapt(setting, st.pool.saturated());
+    }
+}
+
 /// `application/json`, `application/…+json`, with or without parameters.
 fn is_json_type(ct: &str) -> bool {
     let essence = ct
@@ -153,8 +162,9 @@ pub async fn create(
         .pool
         .submit(scenario, limit, fp, key, false)
         .map_err(submit_error)?;
+    adapt_sched(&st);
     if new {
-        tracing::info!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
+        tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }
     let mut resp = (
         StatusCode::ACCEPTED,

@@ -3,7 +3,7 @@
 //! runtime needed.
 use std::collections::VecDeque;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -11,7 +11,7 @@ use crate::planner::{PlanResult, Progress};
 use crate::scenario::{Scenario, ScenarioError};
 
 use super::jobs::{CancelCause, IdempotencyOr, Idempotent, Job, JobStatus, JobStore};
-use super::sched::HttpSched;
+use super::sched::Policy;
 use super::telemetry::Metrics;
 
 /// The planning function: [`crate::planner::plan`] in production, anything with its signature
@@ -79,6 +79,8 @@ struct Shared {
     metrics: Arc<Metrics>,
     workers: usize,
     queue_capacity: usize,
+    /// Workers inside the planner (a scheduling hint; see [`Pool::saturated`]).
+    solving: AtomicUsize,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -118,6 +120,7 @@ impl Pool {
             metrics,
             workers,
             queue_capacity,
+            solving: AtomicUsize::new(0),
         });
         // One solver per core: when there are no more workers than cores, pin worker i to
         // core i, so a worker waking for its next job finds its caches where it left them.
@@ -134,7 +137,7 @@ impl Pool {
                     }
                     // Solvers are normal threads whatever class the thread that started the
                     // pool has (the async thread may be SCHED_BATCH; see `super::sched`).
-                    if let Err(e) = super::sched::apply_to_current_thread(HttpSched::Normal) {
+                    if let Err(e) = super::sched::apply_to_current_thread(Policy::Normal) {
                         tracing::warn!(error = %e, "cannot set a solver thread's scheduling class");
                     }
                     worker(s, i)
@@ -158,6 +161,13 @@ impl Pool {
     /// Jobs waiting for a worker.
     pub fn queued(&self) -> usize {
         lock(&self.shared.queue).deque.len()
+    }
+    /// More accepted jobs than workers free to solve them: a queued job will wait for a
+    /// solve to end. (Counts workers inside `plan`, not `running`, which also covers the
+    /// finishing of a job: a worker that has just answered is free for the next job.)
+    pub fn saturated(&self) -> bool {
+        let q = lock(&self.shared.queue);
+        q.deque.len() + self.shared.solving.load(Ordering::Relaxed) > self.shared.workers
     }
     /// Workers running a job.
     pub fn busy(&self) -> usize {
@@ -320,6 +330,7 @@ fn worker(s: Arc<Shared>, index: usize) {
                 if let Some(job) = q.deque.pop_front() {
                     if job.mark_running(index) {
                         q.running += 1;
+                        s.solving.fetch_add(1, Ordering::Relaxed);
                         break job;
                     }
                     continue;
@@ -346,6 +357,7 @@ fn worker(s: Arc<Shared>, index: usize) {
             (s.planner)(&job.scenario, &mut progress, job.cancel_flag())
         }));
         let elapsed = t0.elapsed();
+        s.solving.fetch_sub(1, Ordering::Relaxed);
         lock(&s.slots).running[index] = None;
         if res.is_err() {
             tracing::error!("the solver panicked; the job fails, the worker goes on");

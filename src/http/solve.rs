@@ -19,7 +19,7 @@ use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
-use super::plans::{parse_scenario, submit_error, time_limit};
+use super::plans::{adapt_sched, parse_scenario, submit_error, time_limit};
 use super::pool::Pool;
 use super::AppState;
 
@@ -63,6 +63,7 @@ pub async fn solve(
         .pool
         .submit(scenario, limit, fp, None, true)
         .map_err(submit_error)?;
+    adapt_sched(&st);
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),
