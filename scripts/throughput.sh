@@ -20,10 +20,21 @@ PID=$!
 trap 'kill $PID 2>/dev/null || true' EXIT
 for _ in $(seq 50); do curl -sf "127.0.0.1:$PORT/healthz" >/dev/null && break; sleep 0.1; done
 field() { grep -o "\"$1\":[0-9.e+-]*" | head -1 | cut -d: -f2; }
+# Involuntary context switches of the solver threads so far (a solver preempted by another
+# thread: what the service costs the solve beyond its own work).
+preempted() {
+  local n=0 t
+  for t in /proc/$PID/task/*; do
+    case "$(cat "$t/comm" 2>/dev/null)" in
+      uavplan-worker*) n=$((n + $(awk '/^nonvoluntary_ctxt_switches/ {print $2}' "$t/status"))) ;;
+    esac
+  done
+  echo $n
+}
 # Warm-up (page cache, allocator, connection pools).
 $B loadgen --url "http://127.0.0.1:$PORT" --scenario "$SCENARIO" --concurrency 4 --duration 2 \
   --json >/dev/null 2>&1
-printf '%-6s %-28s %10s %8s %8s %9s\n' round measurement solves/s p50_ms p99_ms 'vs 2×lib'
+printf '%-6s %-28s %10s %8s %8s %9s %10s\n' round measurement solves/s p50_ms p99_ms 'vs 2×lib' preempt/solve
 for r in $(seq "$ROUNDS"); do
   lib=$($B bench --sustained "$SECS" --scenario "$SCENARIO" --json | field solves_per_second)
   printf '%-6s %-28s %10.1f\n' "$r" "library, 1 thread" "$lib"
@@ -32,13 +43,16 @@ for r in $(seq "$ROUNDS"); do
     "$(awk -v s="$lib2" -v l="$lib" 'BEGIN { printf "%.1f %%", 100 * s / (2 * l) }')"
   for spec in "sync 2" "sync 4" "sync 16" "async 16"; do
     set -- $spec
+    c0=$(preempted)
     out=$($B loadgen --url "http://127.0.0.1:$PORT" --scenario "$SCENARIO" --mode "$1" \
       --concurrency "$2" --duration "$SECS" --json 2>/dev/null)
+    c1=$(preempted)
     sps=$(echo "$out" | field solves_per_second)
+    n=$(echo "$out" | field succeeded)
     p50=$(echo "$out" | field p50)
     p99=$(echo "$out" | field p99)
     ratio=$(awk -v s="$sps" -v l="$lib" 'BEGIN { printf "%.1f %%", 100 * s / (2 * l) }')
-    printf '%-6s %-28s %10.1f %8.1f %8.1f %9s\n' "$r" "service, $1, concurrency $2" "$sps" \
-      "$p50" "$p99" "$ratio"
+    printf '%-6s %-28s %10.1f %8.1f %8.1f %9s %10.2f\n' "$r" "service, $1, concurrency $2" "$sps" \
+      "$p50" "$p99" "$ratio" "$(awk -v a="$c0" -v b="$c1" -v n="$n" 'BEGIN { print (b - a) / (n > 0 ? n : 1) }')"
   done
 done

@@ -245,8 +245,13 @@ mod tests {
         assert_eq!(c.keep_jobs, 1000);
         assert_eq!(c.keep_for, Duration::from_secs(3600));
         assert_eq!(c.body_limit, 1 << 20);
+        assert_eq!((c.http_threads, c.http_sched), (1, HttpSched::Adaptive));
         let d = Config::default();
         assert_eq!((d.queue, d.keep_jobs), (c.queue, c.keep_jobs));
+        assert_eq!(d.http_sched, c.http_sched);
+        let n = Cli::try_parse_from(["uavplan", "--http-sched", "normal"]).unwrap();
+        assert_eq!(n.serve.http_sched, HttpSched::Normal);
+        assert!(Cli::try_parse_from(["uavplan", "--http-sched", "fifo"]).is_err());
     }
 
     #[test]
