@@ -34,6 +34,8 @@ preempted() {
 # Warm-up (page cache, allocator, connection pools).
 $B loadgen --url "http://127.0.0.1:$PORT" --scenario "$SCENARIO" --concurrency 4 --duration 2 \
   --json >/dev/null 2>&1
+RATIOS=$(mktemp)
+trap 'kill $PID 2>/dev/null || true; rm -f "$RATIOS"' EXIT
 printf '%-6s %-28s %10s %8s %8s %9s %10s\n' round measurement solves/s p50_ms p99_ms 'vs 2×lib' preempt/solve
 for r in $(seq "$ROUNDS"); do
   lib=$($B bench --sustained "$SECS" --scenario "$SCENARIO" --json | field solves_per_second)
@@ -52,7 +54,17 @@ for r in $(seq "$ROUNDS"); do
     p50=$(echo "$out" | field p50)
     p99=$(echo "$out" | field p99)
     ratio=$(awk -v s="$sps" -v l="$lib" 'BEGIN { printf "%.1f %%", 100 * s / (2 * l) }')
+    echo "$1 $2 ${ratio% %}" >>"$RATIOS"
     printf '%-6s %-28s %10.1f %8.1f %8.1f %9s %10.2f\n' "$r" "service, $1, concurrency $2" "$sps" \
       "$p50" "$p99" "$ratio" "$(awk -v a="$c0" -v b="$c1" -v n="$n" 'BEGIN { print (b - a) / (n > 0 ? n : 1) }')"
   done
+done
+echo
+echo "median over the rounds of service / (2 × library, same round):"
+for spec in "sync 2" "sync 4" "sync 16" "async 16"; do
+  set -- $spec
+  awk -v m="$1" -v c="$2" '$1 == m && $2 == c { print $3 }' "$RATIOS" | sort -g |
+    awk -v m="$1" -v c="$2" '{ v[NR] = $1 } END {
+      med = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
+      printf "  %-5s concurrency %-3s %5.1f %%  (range %.1f–%.1f %%, %d rounds)\n", m, c, med, v[1], v[NR], NR }'
 done

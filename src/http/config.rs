@@ -75,6 +75,12 @@ pub struct ServeArgs {
     /// scheduler tick instead of preempting it) and normal otherwise; `batch`; `normal`.
     #[arg(long, env = "UAVPLAN_HTTP_SCHED", value_enum, default_value_t = HttpSched::Adaptive)]
     pub http_sched: HttpSched,
+    /// Microseconds a solver thread that finds the queue empty after a job keeps polling
+    /// (yielding the core) before it sleeps: when the next job follows closely it saves a
+    /// thread wake-up (in a VM, a halted vCPU's). Measured on 2 cores, closed loop at
+    /// concurrency 2: +8–13 % solves/s with 300. 0 sleeps at once. Valid 0–100000.
+    #[arg(long, env = "UAVPLAN_WORKER_SPIN_US", default_value_t = 300)]
+    pub worker_spin_us: u64,
 }
 
 impl Default for ServeArgs {
@@ -97,6 +103,7 @@ impl Default for ServeArgs {
             log_format: LogFormat::Text,
             http_threads: 1,
             http_sched: HttpSched::Adaptive,
+            worker_spin_us: 300,
         }
     }
 }
@@ -121,6 +128,7 @@ pub struct Config {
     pub log_format: LogFormat,
     pub http_threads: usize,
     pub http_sched: HttpSched,
+    pub worker_spin: Duration,
 }
 
 /// An invalid setting: which flag and why.
@@ -207,6 +215,12 @@ impl ServeArgs {
             log_format: self.log_format,
             http_threads: count("http-threads", self.http_threads, 1, 256)?,
             http_sched: self.http_sched,
+            worker_spin: Duration::from_micros(count(
+                "worker-spin-us",
+                self.worker_spin_us as usize,
+                0,
+                100_000,
+            )? as u64),
         })
     }
 }
@@ -252,6 +266,13 @@ mod tests {
         let n = Cli::try_parse_from(["uavplan", "--http-sched", "normal"]).unwrap();
         assert_eq!(n.serve.http_sched, HttpSched::Normal);
         assert!(Cli::try_parse_from(["uavplan", "--http-sched", "fifo"]).is_err());
+        assert_eq!(c.worker_spin, Duration::from_micros(300));
+        let e = Cli::try_parse_from(["uavplan", "--worker-spin-us", "200000"])
+            .unwrap()
+            .serve
+            .validate()
+            .unwrap_err();
+        assert_eq!(e.flag, "worker-spin-us");
     }
 
     #[test]

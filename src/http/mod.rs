@@ -114,6 +114,7 @@ impl AppState {
         let pool = Pool::start(
             config.workers,
             config.queue,
+            config.worker_spin,
             planner,
             store.clone(),
             metrics.clone(),

@@ -81,6 +81,10 @@ struct Shared {
     queue_capacity: usize,
     /// Workers inside the planner (a scheduling hint; see [`Pool::saturated`]).
     solving: AtomicUsize,
+    /// `deque.len()`, readable without the lock (polled by idle workers).
+    pending: AtomicUsize,
+    /// How long a worker that finds the queue empty after a job polls before sleeping.
+    idle_spin: Duration,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -94,10 +98,12 @@ pub struct Pool {
 }
 
 impl Pool {
-    /// Start `workers` solver threads and the watchdog.
+    /// Start `workers` solver threads and the watchdog. `idle_spin`: how long a worker that
+    /// finds the queue empty after a job polls for the next one before it sleeps.
     pub fn start(
         workers: usize,
         queue_capacity: usize,
+        idle_spin: Duration,
         planner: PlanFn,
         store: Arc<JobStore>,
         metrics: Arc<Metrics>,
@@ -121,6 +127,8 @@ impl Pool {
             workers,
             queue_capacity,
             solving: AtomicUsize::new(0),
+            pending: AtomicUsize::new(0),
+            idle_spin,
         });
         // One solver per core: when there are no more workers than cores, pin worker i to
         // core i, so a worker waking for its next job finds its caches where it left them.
@@ -199,6 +207,7 @@ impl Pool {
             }
             let job = Job::new(scenario, time_limit, fingerprint, idempotency_key, sync);
             q.deque.push_back(job.clone());
+            s.pending.store(q.deque.len(), Ordering::Relaxed);
             s.queue_cv.notify_one();
             Ok(job)
         });
@@ -249,10 +258,12 @@ impl Pool {
         let s = &self.shared;
         let removed = {
             let mut q = lock(&s.queue);
-            match q.deque.iter().position(|j| Arc::ptr_eq(j, job)) {
+            let removed = match q.deque.iter().position(|j| Arc::ptr_eq(j, job)) {
                 Some(pos) => q.deque.remove(pos),
                 None => None,
-            }
+            };
+            s.pending.store(q.deque.len(), Ordering::Relaxed);
+            removed
         };
         if let Some(job) = removed {
             finish(s, &job, job.cancelled_outcome(cause, true));
@@ -272,6 +283,7 @@ impl Pool {
         let drained: Vec<_> = {
             let mut q = lock(&s.queue);
             q.closed = true;
+            s.pending.store(0, Ordering::Relaxed);
             q.deque.drain(..).collect()
         };
         for job in &drained {
@@ -320,6 +332,9 @@ fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome) {
 }
 
 fn worker(s: Arc<Shared>, index: usize) {
+    let spin = s.idle_spin;
+    // Whether this worker has already polled since its last job (it polls once, then sleeps).
+    let mut spun = false;
     loop {
         let job = {
             let mut q = lock(&s.queue);
@@ -328,6 +343,7 @@ fn worker(s: Arc<Shared>, index: usize) {
                     return;
                 }
                 if let Some(job) = q.deque.pop_front() {
+                    s.pending.store(q.deque.len(), Ordering::Relaxed);
                     if job.mark_running(index) {
                         q.running += 1;
                         s.solving.fetch_add(1, Ordering::Relaxed);
@@ -335,9 +351,24 @@ fn worker(s: Arc<Shared>, index: usize) {
                     }
                     continue;
                 }
+                // Queue empty right after a job: poll (yielding the core to anything runnable)
+                // for `idle_spin` before sleeping. When the next job follows closely, as in a
+                // closed loop with as many clients as workers, this saves the wake-up of a
+                // sleeping thread, which in a VM means waking a halted vCPU.
+                if !spun && spin > Duration::ZERO {
+                    spun = true;
+                    drop(q);
+                    let t0 = Instant::now();
+                    while s.pending.load(Ordering::Relaxed) == 0 && t0.elapsed() < spin {
+                        std::thread::yield_now();
+                    }
+                    q = lock(&s.queue);
+                    continue;
+                }
                 q = s.queue_cv.wait(q).unwrap_or_else(|e| e.into_inner());
             }
         };
+        spun = false;
         let span = tracing::info_span!("job", job_id = %job.id, worker = index);
         let _enter = span.enter();
         // One INFO line per job ("job finished"); the start is DEBUG (a log line is a write
