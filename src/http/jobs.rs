@@ -126,10 +126,26 @@ pub struct JobState {
 
 impl JobState {
     /// The serialized `result` (the bytes `serde_json::to_string(&result)` gives), once the
-    /// job has ended with one. It is a slice of the final event, which is always the last.
-    pub fn result_json(&self) -> Option<&str> {
+    /// job has ended with one: a slice of the final event (always the last), shared, not
+    /// copied. The body of `/v1/solve`.
+    pub fn result_bytes(&self) -> Option<ResultBytes> {
         let span = self.result_span.clone()?;
-        self.events.last().and_then(|e| e.data.get(span))
+        let event = self.events.last()?.clone();
+        event.data.get(span.clone())?;
+        Some(ResultBytes { event, span })
+    }
+}
+
+/// A job's serialized result, owned through its final event (see [`JobState::result_bytes`]).
+pub struct ResultBytes {
+    event: Arc<JobEvent>,
+    span: std::ops::Range<usize>,
+}
+
+impl AsRef<[u8]> for ResultBytes {
+    fn as_ref(&self) -> &[u8] {
+        // The span was checked against this event's data when the value was made.
+        &self.event.data.as_bytes()[self.span.clone()]
     }
 }
 

@@ -79,11 +79,11 @@ pub async fn solve(
     let s = job.lock();
     let result = match (s.status, &s.result, &s.rejected) {
         (_, _, Some(e)) => Err(ApiError::InvalidScenario(e.clone())),
-        (JobStatus::Succeeded | JobStatus::Failed, Some(_), _) => match s.result_json() {
-            Some(text) => Ok((
+        (JobStatus::Succeeded | JobStatus::Failed, Some(_), _) => match s.result_bytes() {
+            Some(bytes) => Ok((
                 StatusCode::OK,
                 [(CONTENT_TYPE, HeaderValue::from_static("application/json"))],
-                Bytes::copy_from_slice(text.as_bytes()),
+                Bytes::from_owner(bytes),
             )
                 .into_response()),
             None => Err(ApiError::Internal(format!(
