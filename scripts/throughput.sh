@@ -2,8 +2,7 @@
 # Library vs service throughput, interleaved so that both see the same machine (figures on a
 # shared VM drift by up to 30 % within minutes; runs made at different times compare badly).
 # Each round: the library on one thread and on two (`uavplan bench --sustained`), then the
-# service (a
-# release `uavplan serve` on loopback, 2 workers by default) under `uavplan loadgen` at
+# service (a release `uavplan serve` on loopback, 2 workers by default) under `uavplan loadgen` at
 # concurrency 2, 4 and 16 (sync, /v1/solve) and 16 (async, POST + SSE). Prints one line per
 # measurement and, per round, service / (2 × library) — the 90 % criterion — and
 # service / (library on 2 threads), what the machine gives two solvers at that moment.
