@@ -404,6 +404,9 @@ paths:
             X-Job-Id:
               description: The id of the job that ran.
               schema: {type: string}
+            X-Plan-Status:
+              description: The result's `status`, readable without parsing the body.
+              schema: {type: string, enum: [succeeded, failed]}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/PlanResult'}

@@ -118,3 +118,70 @@ fn serve_rejects_a_bad_setting() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--workers"), "{err}");
 }
+
+/// Run `uavplan loadgen ARGS --json` (blocking, off the runtime) and parse its one JSON line.
+async fn loadgen(args: Vec<String>) -> Value {
+    tokio::task::spawn_blocking(move || {
+        let out = Command::new(env!("CARGO_BIN_EXE_uavplan"))
+            .arg("loadgen")
+            .args(&args)
+            .arg("--json")
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run uavplan loadgen");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("one JSON line")
+    })
+    .await
+    .unwrap()
+}
+
+#[tokio::test]
+async fn loadgen_counts_outcomes_and_reports_latencies() {
+    api::bounded(async {
+        let app = api::spawn_real().await;
+        let dir = std::env::temp_dir().join(format!("uavplan-loadgen-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, r#"{"start":[0,0],"goal":[10,10],"speed":-1}"#).unwrap();
+        let run = |mode: &str, scenario: &str| {
+            let args = ["--url", &app.url, "--scenario", scenario, "--mode", mode]
+                .into_iter()
+                .map(String::from)
+                .chain(["--concurrency", "3", "--requests", "12"].map(String::from))
+                .collect::<Vec<_>>();
+            loadgen(args)
+        };
+        for mode in ["sync", "async"] {
+            let v = run(mode, "scenarios/ex1.json").await;
+            assert_eq!(v["mode"], mode);
+            assert_eq!(v["concurrency"], 3);
+            let o = &v["outcomes"];
+            assert_eq!(o["succeeded"], 12, "{mode}: {v}");
+            for k in ["failed", "cancelled", "429", "other_errors"] {
+                assert_eq!(o[k], 0, "{mode} {k}: {v}");
+            }
+            let l = &v["latency_ms"];
+            let q = |k: &str| l[k].as_f64().unwrap();
+            assert!(0.0 < q("p50") && q("p50") <= q("p95"), "{v}");
+            assert!(q("p95") <= q("p99") && q("p99") <= q("max"), "{v}");
+            let sps = v["solves_per_second"].as_f64().unwrap();
+            let d = v["duration_s"].as_f64().unwrap();
+            assert!(
+                (sps * d - 12.0).abs() < 1e-6,
+                "solves/s × duration = solves: {v}"
+            );
+        }
+        // An invalid scenario: every request is a 422, counted as an error, none as solved.
+        let v = run("sync", bad.to_str().unwrap()).await;
+        assert_eq!(v["outcomes"]["other_errors"], 12, "{v}");
+        assert_eq!(v["outcomes"]["succeeded"], 0);
+        assert_eq!(v["solves_per_second"], 0.0);
+        let _ = std::fs::remove_dir_all(&dir);
+    })
+    .await
+}

@@ -299,6 +299,7 @@ async fn job_over_its_time_limit_fails_with_timeout() {
         let t0 = Instant::now();
         let r = app.post_json("/v1/solve", &fake_limited("slow", 0.1)).await;
         assert_eq!(r.status(), 200);
+        assert_eq!(r.headers()["x-plan-status"], "failed");
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["status"], "failed");
         assert_eq!(v["failure"]["code"], "timeout");

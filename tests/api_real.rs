@@ -83,6 +83,7 @@ async fn solve_matches_the_library() {
         let r = app.post_json("/v1/solve", &ex1_text()).await;
         assert_eq!(r.status(), 200);
         assert_eq!(r.headers()["content-type"], "application/json");
+        assert_eq!(r.headers()["x-plan-status"], "succeeded");
         let id = r.headers()["x-job-id"].to_str().unwrap().to_string();
         let body = r.text().await.unwrap();
         let v: Value = serde_json::from_str(&body).unwrap();

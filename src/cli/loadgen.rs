@@ -270,11 +270,37 @@ async fn submit(
 }
 
 async fn one_sync(client: &reqwest::Client, base: &str, body: &str) -> (Outcome, Option<Duration>) {
-    let (status, v) = match submit(client, format!("{base}/v1/solve"), body).await {
+    let resp = match client
+        .post(format!("{base}/v1/solve"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+    {
         Ok(r) => r,
-        Err(e) => return e,
+        Err(_) => return (Outcome::Error, Some(Duration::from_millis(100))),
     };
-    match (status, v.status.as_deref()) {
+    let status = resp.status().as_u16();
+    if status == 429 || status == 503 {
+        return (Outcome::TooMany, Some(retry_after(&resp)));
+    }
+    // The outcome from the `X-Plan-Status` header when the server sends it (the body, the
+    // whole trajectory, is then read but not parsed), else from the body's `status`.
+    let header = resp
+        .headers()
+        .get("x-plan-status")
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string);
+    let Ok(bytes) = resp.bytes().await else {
+        return (Outcome::Error, None);
+    };
+    let plan_status = match header {
+        Some(h) => Some(h),
+        None => serde_json::from_slice::<Reply>(&bytes)
+            .ok()
+            .and_then(|r| r.status),
+    };
+    match (status, plan_status.as_deref()) {
         (200, Some("succeeded")) => (Outcome::Succeeded, None),
         (200, Some("failed")) => (Outcome::Failed, None),
         (200, Some("cancelled")) => (Outcome::Cancelled, None),

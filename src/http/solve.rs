@@ -14,7 +14,7 @@ use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::State;
 use axum::http::header::CONTENT_TYPE;
-use axum::http::{HeaderMap, HeaderValue, StatusCode};
+use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
@@ -82,7 +82,15 @@ pub async fn solve(
         (JobStatus::Succeeded | JobStatus::Failed, Some(_), _) => match s.result_bytes() {
             Some(bytes) => Ok((
                 StatusCode::OK,
-                [(CONTENT_TYPE, HeaderValue::from_static("application/json"))],
+                [
+                    (CONTENT_TYPE, HeaderValue::from_static("application/json")),
+                    // The result's `status`, for clients and proxies that route or count on
+                    // it without parsing a body that holds the whole trajectory.
+                    (
+                        HeaderName::from_static("x-plan-status"),
+                        HeaderValue::from_static(s.status.as_str()),
+                    ),
+                ],
                 Bytes::from_owner(bytes),
             )
                 .into_response()),
