@@ -61,11 +61,14 @@ impl Scenario {
     /// (unknown field, wrong type, malformed number) in [`ScenarioError::field`].
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let scenario: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+        let scenario: Scenario = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
             let field = if path == "." { String::new() } else { path };
             ScenarioError::new(field, e.inner().to_string())
         })?;
+        // Nothing but whitespace may follow the object.
+        de.end()
+            .map_err(|e| ScenarioError::new("", e.to_string()))?;
         Ok(scenario)
     }
 
@@ -239,5 +242,22 @@ impl Scenario {
             }
         }
         self.solver.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn from_json_rejects_anything_after_the_object() {
+        let ok = r#"{"start":[0,0],"goal":[10,10],"speed":1}"#;
+        assert!(Scenario::from_json(ok).is_ok());
+        assert!(Scenario::from_json(&format!(" {ok} \n")).is_ok());
+        for bad in [format!("{ok} x"), format!("{ok}{ok}"), format!("{ok},")] {
+            let e = Scenario::from_json(&bad).expect_err(&bad);
+            assert_eq!(e.field, "", "{bad}: {e:?}");
+            assert!(e.message.contains("trailing"), "{bad}: {e:?}");
+        }
     }
 }

@@ -21,12 +21,12 @@ use crate::scenario::{Scenario, ScenarioError};
 pub const MAX_IDEMPOTENCY_KEY: usize = 255;
 
 /// Check content type, size, JSON syntax, schema and validity, in that order
-/// (415, 413, 400, 422, 422). Returns the scenario and its fingerprint.
+/// (415, 413, 400, 422, 422). Returns the scenario.
 pub(crate) fn parse_scenario(
     st: &AppState,
     headers: &HeaderMap,
     body: Result<Bytes, BytesRejection>,
-) -> Result<(Scenario, u64), ApiError> {
+) -> Result<Scenario, ApiError> {
     let ct = headers
         .get(header::CONTENT_TYPE)
         .map(|v| v.to_str().unwrap_or("(not text)").to_string());
@@ -44,22 +44,35 @@ pub(crate) fn parse_scenario(
     })?;
     let text = std::str::from_utf8(&body)
         .map_err(|e| ApiError::MalformedJson(format!("the body is not UTF-8: {e}")))?;
-    // Syntax only (numbers are not range-checked here, so 1e999 reaches the typed parse and
-    // gets a field path).
-    serde_json::from_str::<serde::de::IgnoredAny>(text)
-        .map_err(|e| ApiError::MalformedJson(e.to_string()))?;
-    if !text.trim_start().starts_with('{') {
-        return Err(ApiError::InvalidScenario(ScenarioError::new(
-            "",
-            "the scenario must be a JSON object",
-        )));
-    }
-    let scenario = Scenario::from_json(text).map_err(name_field)?;
+    // One typed pass on the happy path (a scenario that parses is valid JSON and an object);
+    // on failure, tell a syntax error (400) from a schema error (422).
+    let scenario = match Scenario::from_json(text) {
+        Ok(s) => s,
+        Err(e) => {
+            // Syntax only (numbers are not range-checked here, so 1e999 gets the typed
+            // parse's error, with a field path).
+            serde_json::from_str::<serde::de::IgnoredAny>(text)
+                .map_err(|e| ApiError::MalformedJson(e.to_string()))?;
+            if !text.trim_start().starts_with('{') {
+                return Err(ApiError::InvalidScenario(ScenarioError::new(
+                    "",
+                    "the scenario must be a JSON object",
+                )));
+            }
+            return Err(name_field(e).into());
+        }
+    };
     scenario.validate()?;
-    let canonical = serde_json::to_string(&scenario).unwrap_or_default();
+    Ok(scenario)
+}
+
+/// Hash of the canonical scenario (its re-serialization: key order and spacing of the request
+/// do not matter), compared when an `Idempotency-Key` is reused.
+pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
+    let canonical = serde_json::to_string(scenario).unwrap_or_default();
     let mut h = std::hash::DefaultHasher::new();
     canonical.hash(&mut h);
-    Ok((scenario, h.finish()))
+    h.finish()
 }
 
 /// After a submission, on the async thread: `--http-sched adaptive` makes it SCHED_BATCH
@@ -155,8 +168,10 @@ pub async fn create(
     if st.shutdown.is_triggered() {
         return Err(ApiError::ShuttingDown);
     }
-    let (scenario, fp) = parse_scenario(&st, &headers, body)?;
+    let scenario = parse_scenario(&st, &headers, body)?;
     let key = idempotency_key(&headers)?;
+    // Only an idempotency key needs the fingerprint.
+    let fp = key.as_ref().map_or(0, |_| fingerprint(&scenario));
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
     let (job, new) = st
         .pool

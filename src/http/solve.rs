@@ -52,7 +52,7 @@ pub async fn solve(
     if st.shutdown.is_triggered() {
         return Err(ApiError::ShuttingDown);
     }
-    let (scenario, fp) = parse_scenario(&st, &headers, body)?;
+    let scenario = parse_scenario(&st, &headers, body)?;
     let cfg = &st.config;
     let limit = time_limit(
         &scenario,
@@ -61,7 +61,7 @@ pub async fn solve(
     );
     let (job, _) = st
         .pool
-        .submit(scenario, limit, fp, None, true)
+        .submit(scenario, limit, 0, None, true)
         .map_err(submit_error)?;
     adapt_sched(&st);
     let mut guard = CancelOnDrop {
