@@ -65,7 +65,7 @@ pub struct ServeArgs {
     /// Log format; filter with RUST_LOG (default `info`).
     #[arg(long, env = "UAVPLAN_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
-    /// Threads of the async (HTTP) runtime. Default 1: the HTTP work is ~0.3 ms per solve, and
+    /// Threads of the async (HTTP) runtime. Default 1: the HTTP work is ~0.1 ms per solve, and
     /// on a small machine a second async thread only preempts the solver threads (measured on
     /// 2 cores: +6 % solves/s with 1). Valid 1–256.
     #[arg(long, env = "UAVPLAN_HTTP_THREADS", default_value_t = 1)]
