@@ -60,8 +60,14 @@ impl Scenario {
     /// Parse JSON text into a scenario, reporting the JSON path of a type error
     /// (unknown field, wrong type, malformed number) in [`ScenarioError::field`].
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
+        // The plain parse first (a request's happy path); only a failure is parsed again,
+        // tracking the path, to name the field.
+        let plain = match serde_json::from_str::<Scenario>(text) {
+            Ok(s) => return Ok(s),
+            Err(e) => e,
+        };
         let de = &mut serde_json::Deserializer::from_str(text);
-        let scenario: Scenario = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+        let _: Scenario = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
             let field = if path == "." { String::new() } else { path };
             ScenarioError::new(field, e.inner().to_string())
@@ -69,7 +75,8 @@ impl Scenario {
         // Nothing but whitespace may follow the object.
         de.end()
             .map_err(|e| ScenarioError::new("", e.to_string()))?;
-        Ok(scenario)
+        // Both parsers accept the same texts; should they ever differ, the plain error stands.
+        Err(ScenarioError::new("", plain.to_string()))
     }
 
     /// Space dimension (2 or 3), from `start`.
