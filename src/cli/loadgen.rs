@@ -234,25 +234,25 @@ fn retry_after(resp: &reqwest::Response) -> Duration {
 /// The fields of a reply the generator reads (`/v1/solve`: `status`; `/v1/plans`: `id`,
 /// `links.events`). Everything else, the trajectory above all, is skipped without building a
 /// tree: the generator shares the machine with the server it measures.
-#[derive(serde::Deserialize, Default)]
+#[derive(serde::Deserialize)]
 struct Reply {
     status: Option<String>,
     id: Option<String>,
     links: Option<Links>,
 }
 
-#[derive(serde::Deserialize, Default)]
+#[derive(serde::Deserialize)]
 struct Links {
     events: Option<String>,
 }
 
-/// POST the scenario to `path`; `Err` with the outcome (and back-off) for a transport error,
-/// 429 or 503, else the status and the JSON body.
-async fn submit(
+/// POST the scenario to `url`; `Err` with the outcome (and back-off) for a transport error,
+/// 429 or 503, else the response.
+async fn post(
     client: &reqwest::Client,
     url: String,
     body: &str,
-) -> Result<(u16, Reply), (Outcome, Option<Duration>)> {
+) -> Result<reqwest::Response, (Outcome, Option<Duration>)> {
     let resp = client
         .post(url)
         .header("content-type", "application/json")
@@ -264,26 +264,15 @@ async fn submit(
     if status == 429 || status == 503 {
         return Err((Outcome::TooMany, Some(retry_after(&resp))));
     }
-    let bytes = resp.bytes().await.map_err(|_| (Outcome::Error, None))?;
-    let v = serde_json::from_slice::<Reply>(&bytes).map_err(|_| (Outcome::Error, None))?;
-    Ok((status, v))
+    Ok(resp)
 }
 
 async fn one_sync(client: &reqwest::Client, base: &str, body: &str) -> (Outcome, Option<Duration>) {
-    let resp = match client
-        .post(format!("{base}/v1/solve"))
-        .header("content-type", "application/json")
-        .body(body.to_string())
-        .send()
-        .await
-    {
+    let resp = match post(client, format!("{base}/v1/solve"), body).await {
         Ok(r) => r,
-        Err(_) => return (Outcome::Error, Some(Duration::from_millis(100))),
+        Err(e) => return e,
     };
     let status = resp.status().as_u16();
-    if status == 429 || status == 503 {
-        return (Outcome::TooMany, Some(retry_after(&resp)));
-    }
     // The outcome from the `X-Plan-Status` header when the server sends it (the body, the
     // whole trajectory, is then read but not parsed), else from the body's `status`.
     let header = resp
@@ -294,12 +283,11 @@ async fn one_sync(client: &reqwest::Client, base: &str, body: &str) -> (Outcome,
     let Ok(bytes) = resp.bytes().await else {
         return (Outcome::Error, None);
     };
-    let plan_status = match header {
-        Some(h) => Some(h),
-        None => serde_json::from_slice::<Reply>(&bytes)
+    let plan_status = header.or_else(|| {
+        serde_json::from_slice::<Reply>(&bytes)
             .ok()
-            .and_then(|r| r.status),
-    };
+            .and_then(|r| r.status)
+    });
     match (status, plan_status.as_deref()) {
         (200, Some("succeeded")) => (Outcome::Succeeded, None),
         (200, Some("failed")) => (Outcome::Failed, None),
@@ -313,13 +301,19 @@ async fn one_async(
     base: &str,
     body: &str,
 ) -> (Outcome, Option<Duration>) {
-    let (status, v) = match submit(client, format!("{base}/v1/plans"), body).await {
+    let resp = match post(client, format!("{base}/v1/plans"), body).await {
         Ok(r) => r,
         Err(e) => return e,
     };
-    if status != 202 {
+    if resp.status().as_u16() != 202 {
         return (Outcome::Error, None);
     }
+    let Ok(bytes) = resp.bytes().await else {
+        return (Outcome::Error, None);
+    };
+    let Ok(v) = serde_json::from_slice::<Reply>(&bytes) else {
+        return (Outcome::Error, None);
+    };
     let Some(id) = v.id.as_deref() else {
         return (Outcome::Error, None);
     };

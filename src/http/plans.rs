@@ -1,6 +1,7 @@
 //! `POST /v1/plans`, `GET /v1/plans/{id}`, `DELETE /v1/plans/{id}`, and the request-body
 //! checks shared with `/v1/solve`.
 use std::hash::{Hash, Hasher};
+use std::sync::Arc;
 use std::time::Duration;
 
 use axum::body::Bytes;
@@ -75,13 +76,23 @@ pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
     h.finish()
 }
 
-/// After a submission, on the async thread: `--http-sched adaptive` makes it SCHED_BATCH
-/// while jobs wait in the queue (see [`super::sched`]).
-pub(crate) fn adapt_sched(st: &AppState) {
-    let setting = st.config.http_sched;
-    if setting == super::sched::HttpSched::Adaptive {
-        super::sched::adapt(setting, st.pool.saturated());
-    }
+/// Submit a job to the pool (the errors as API errors); then, on this async thread,
+/// `--http-sched adaptive` makes it SCHED_BATCH while jobs wait in the queue (see
+/// [`super::sched`]). Returns the job and whether it is new.
+pub(crate) fn submit_job(
+    st: &AppState,
+    scenario: Scenario,
+    limit: Duration,
+    fingerprint: u64,
+    key: Option<String>,
+    sync: bool,
+) -> Result<(Arc<Job>, bool), ApiError> {
+    let r = st
+        .pool
+        .submit(scenario, limit, fingerprint, key, sync)
+        .map_err(submit_error)?;
+    super::sched::adapt(st.config.http_sched, || st.pool.saturated());
+    Ok(r)
 }
 
 /// `application/json`, `application/…+json`, with or without parameters.
@@ -173,11 +184,7 @@ pub async fn create(
     // Only an idempotency key needs the fingerprint.
     let fp = key.as_ref().map_or(0, |_| fingerprint(&scenario));
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
-    let (job, new) = st
-        .pool
-        .submit(scenario, limit, fp, key, false)
-        .map_err(submit_error)?;
-    adapt_sched(&st);
+    let (job, new) = submit_job(&st, scenario, limit, fp, key, false)?;
     if new {
         tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }

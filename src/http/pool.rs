@@ -81,8 +81,6 @@ struct Shared {
     queue_capacity: usize,
     /// Workers inside the planner (a scheduling hint; see [`Pool::saturated`]).
     solving: AtomicUsize,
-    /// `deque.len()`, readable without the lock (polled by idle workers).
-    pending: AtomicUsize,
     /// How long a worker that finds the queue empty after a job polls before sleeping.
     idle_spin: Duration,
 }
@@ -127,7 +125,6 @@ impl Pool {
             workers,
             queue_capacity,
             solving: AtomicUsize::new(0),
-            pending: AtomicUsize::new(0),
             idle_spin,
         });
         // One solver per core: when there are no more workers than cores, pin worker i to
@@ -207,7 +204,6 @@ impl Pool {
             }
             let job = Job::new(scenario, time_limit, fingerprint, idempotency_key, sync);
             q.deque.push_back(job.clone());
-            s.pending.store(q.deque.len(), Ordering::Relaxed);
             s.queue_cv.notify_one();
             Ok(job)
         });
@@ -258,12 +254,10 @@ impl Pool {
         let s = &self.shared;
         let removed = {
             let mut q = lock(&s.queue);
-            let removed = match q.deque.iter().position(|j| Arc::ptr_eq(j, job)) {
+            match q.deque.iter().position(|j| Arc::ptr_eq(j, job)) {
                 Some(pos) => q.deque.remove(pos),
                 None => None,
-            };
-            s.pending.store(q.deque.len(), Ordering::Relaxed);
-            removed
+            }
         };
         if let Some(job) = removed {
             finish(s, &job, job.cancelled_outcome(cause, true));
@@ -283,7 +277,6 @@ impl Pool {
         let drained: Vec<_> = {
             let mut q = lock(&s.queue);
             q.closed = true;
-            s.pending.store(0, Ordering::Relaxed);
             q.deque.drain(..).collect()
         };
         for job in &drained {
@@ -343,7 +336,6 @@ fn worker(s: Arc<Shared>, index: usize) {
                     return;
                 }
                 if let Some(job) = q.deque.pop_front() {
-                    s.pending.store(q.deque.len(), Ordering::Relaxed);
                     if job.mark_running(index) {
                         q.running += 1;
                         s.solving.fetch_add(1, Ordering::Relaxed);
@@ -357,12 +349,12 @@ fn worker(s: Arc<Shared>, index: usize) {
                 // sleeping thread, which in a VM means waking a halted vCPU.
                 if !spun && spin > Duration::ZERO {
                     spun = true;
-                    drop(q);
                     let t0 = Instant::now();
-                    while s.pending.load(Ordering::Relaxed) == 0 && t0.elapsed() < spin {
+                    while q.deque.is_empty() && !q.stopped && t0.elapsed() < spin {
+                        drop(q);
                         std::thread::yield_now();
+                        q = lock(&s.queue);
                     }
-                    q = lock(&s.queue);
                     continue;
                 }
                 q = s.queue_cv.wait(q).unwrap_or_else(|e| e.into_inner());

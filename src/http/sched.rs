@@ -48,10 +48,11 @@ pub fn initial(setting: HttpSched) -> Policy {
 }
 
 /// Under `adaptive`, called on the async thread after each submission: batch iff
-/// `saturated` (more accepted jobs than solver threads). A system call only on a change.
-pub fn adapt(setting: HttpSched, saturated: bool) {
+/// `saturated()` (more accepted jobs than solver threads; asked only under `adaptive`). A
+/// system call only on a change.
+pub fn adapt(setting: HttpSched, saturated: impl FnOnce() -> bool) {
     if setting == HttpSched::Adaptive {
-        let want = if saturated {
+        let want = if saturated() {
             Policy::Batch
         } else {
             Policy::Normal
@@ -114,14 +115,14 @@ mod tests {
     #[test]
     fn adaptive_follows_saturation_and_fixed_settings_do_not() {
         std::thread::spawn(|| {
-            adapt(HttpSched::Adaptive, true);
+            adapt(HttpSched::Adaptive, || true);
             assert_eq!(policy(), libc::SCHED_BATCH);
-            adapt(HttpSched::Adaptive, true);
+            adapt(HttpSched::Adaptive, || true);
             assert_eq!(policy(), libc::SCHED_BATCH);
-            adapt(HttpSched::Adaptive, false);
+            adapt(HttpSched::Adaptive, || false);
             assert_eq!(policy(), libc::SCHED_OTHER);
-            adapt(HttpSched::Normal, true);
-            adapt(HttpSched::Batch, false);
+            adapt(HttpSched::Normal, || true);
+            adapt(HttpSched::Batch, || false);
             assert_eq!(
                 policy(),
                 libc::SCHED_OTHER,

@@ -19,7 +19,7 @@ use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
-use super::plans::{adapt_sched, parse_scenario, submit_error, time_limit};
+use super::plans::{parse_scenario, submit_job, time_limit};
 use super::pool::Pool;
 use super::AppState;
 
@@ -59,11 +59,7 @@ pub async fn solve(
         cfg.job_timeout.min(cfg.solve_timeout),
         cfg.max_job_timeout.min(cfg.solve_timeout),
     );
-    let (job, _) = st
-        .pool
-        .submit(scenario, limit, 0, None, true)
-        .map_err(submit_error)?;
-    adapt_sched(&st);
+    let (job, _) = submit_job(&st, scenario, limit, 0, None, true)?;
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),
