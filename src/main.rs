@@ -11,6 +11,22 @@ mod cli;
 /// solve under load (see the README's load figures).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// `mi_option_purge_delay` in mimalloc v3's `mi_option_t` (`mimalloc.h`; the Rust binding has
+/// no constant for it). Pinned by the test below: its default is v3's 1000 ms.
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// How long (ms) memory unused by the allocator stays committed before it goes back to the OS.
+/// mimalloc's default, 1 s, let steady load re-fault 0.6–6 pages per ex1 solve on a service
+/// worker (pages freed by the async thread idle past the delay), each a 2 MiB transparent huge
+/// page zeroed in the kernel (`clear_page_erms`, 1.4 % of a worker's time in a profile); at 10 s,
+/// 0.02 per solve. Memory still returns to the OS ten seconds after a load ends.
+const PURGE_DELAY_MS: std::ffi::c_long = 10_000;
+
+fn tune_allocator() {
+    // SAFETY: mi_option_set only stores an integer in mimalloc's option table (atomic, any time).
+    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, PURGE_DELAY_MS) }
+}
 use uavplan::planner::{self, PlanResult, PlanStatus, Strategy};
 use uavplan::scenario::Scenario;
 
@@ -95,6 +111,7 @@ impl From<StrategyArg> for Strategy {
 }
 
 fn main() -> ExitCode {
+    tune_allocator();
     let cli = Cli::parse();
     match cli.command {
         Command::Solve {
@@ -260,5 +277,25 @@ fn status_word(r: &PlanResult) -> &'static str {
     match r.status {
         PlanStatus::Succeeded => "succeeded",
         PlanStatus::Failed => "failed",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The option index is mimalloc's purge delay: v3's default for it is 1000 ms (the options
+    /// either side default to 1 and 0), and setting it reads back.
+    #[test]
+    fn purge_delay_option_index() {
+        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {
+            // SAFETY: option getter of the linked mimalloc.
+            let default = unsafe { libmimalloc_sys::mi_option_get(MI_OPTION_PURGE_DELAY) };
+            assert_eq!(default, 1000);
+        }
+        tune_allocator();
+        // SAFETY: as above.
+        let now = unsafe { libmimalloc_sys::mi_option_get(MI_OPTION_PURGE_DELAY) };
+        assert_eq!(now, PURGE_DELAY_MS);
     }
 }
