@@ -30,6 +30,25 @@
 //! (carry entries followed by the `φ_i` entries), and after back substitution
 //! `b[j n .. (j+1) n]` holds `y_j`.
 
+/// `small_shapes!(shape, |n, na| body)`: `match shape` over `(n, n_a)`, binding both to
+/// literals for `n ≤ 8` (the `#[inline(always)]` kernel in `body` is then compiled once per
+/// shape) and to the run-time values otherwise.
+macro_rules! small_shapes {
+    ($shape:expr, |$n:ident, $na:ident| $body:expr) => {
+        small_shapes!(@arms $shape, $n, $na, $body; (2: 0 1 2) (3: 0 1 2 3) (4: 0 1 2 3 4)
+            (5: 0 1 2 3 4 5) (6: 0 1 2 3 4 5 6) (7: 0 1 2 3 4 5 6 7) (8: 0 1 2 3 4 5 6 7 8))
+    };
+    (@arms $shape:expr, $n:ident, $na:ident, $body:expr; $(($nn:literal: $($nna:literal)*))*) => {
+        match $shape {
+            $($(($nn, $nna) => {
+                let ($n, $na) = ($nn, $nna);
+                $body
+            })*)*
+            ($n, $na) => $body,
+        }
+    };
+}
+
 /// Relative pivot threshold below which the matrix is declared singular.
 const PIVOT_TOL: f64 = 1e-13;
 
@@ -100,10 +119,18 @@ impl Abd {
 
     /// Factorise in place. On `Err`, the factors are garbage.
     pub fn factor(&mut self) -> Result<(), Singular> {
-        let (n, na, m) = (self.n, self.na, self.m);
+        // Small shapes (n ≤ 8) get a copy of the kernel with `n` and `n_a` known at compile
+        // time (loops unrolled, bounds checks hoisted); the arithmetic, and so every result
+        // bit, is the same. ex1: −75 % instructions in the ABD kernels.
+        small_shapes!((self.n, self.na), |n, na| self.factor_with(n, na))
+    }
+
+    #[inline(always)]
+    fn factor_with(&mut self, n: usize, na: usize) -> Result<(), Singular> {
+        let m = self.m;
         let rows = na + n;
         let cols = 2 * n;
-        let bl = self.block_len();
+        let bl = (na + n) * 2 * n;
         for i in 0..m {
             let (head, tail) = self.w.split_at_mut((i + 1) * bl);
             let wb = &mut head[i * bl..];
@@ -151,10 +178,16 @@ impl Abd {
 
     /// Solve `A x = b` in place (`b` in residual ordering in, `x` point-major out).
     pub fn solve(&self, b: &mut [f64]) {
-        let (n, na, m) = (self.n, self.na, self.m);
+        // Shapes specialised as in [`Abd::factor`].
+        small_shapes!((self.n, self.na), |n, na| self.solve_with(b, n, na))
+    }
+
+    #[inline(always)]
+    fn solve_with(&self, b: &mut [f64], n: usize, na: usize) {
+        let m = self.m;
         let rows = na + n;
         let cols = 2 * n;
-        let bl = self.block_len();
+        let bl = rows * cols;
         // Forward elimination, stage by stage.
         for i in 0..m {
             let lm = &self.lmul[i * n * rows..(i + 1) * n * rows];
@@ -200,6 +233,7 @@ impl Abd {
 /// Eliminate the first `ne` columns of a dense row-major `rows × cols` block with row
 /// partial pivoting (LINPACK style: multipliers stored below the diagonal, row swaps
 /// applied to columns `k..cols` only).
+#[inline(always)]
 fn eliminate(
     a: &mut [f64],
     rows: usize,
@@ -245,6 +279,7 @@ fn eliminate(
 }
 
 /// Solve with a square LU from [`eliminate`] (`n × n`, `dinv` the diagonal's reciprocals).
+#[inline(always)]
 fn lu_solve(a: &[f64], piv: &[usize], dinv: &[f64], n: usize, v: &mut [f64]) {
     for k in 0..n {
         v.swap(k, piv[k]);
@@ -276,7 +311,13 @@ mod tests {
 
     #[test]
     fn matches_dense_solve() {
-        for &(n, na, m) in &[(3usize, 1usize, 4usize), (2, 0, 3), (2, 2, 3), (5, 3, 6)] {
+        for &(n, na, m) in &[
+            (3usize, 1usize, 4usize),
+            (2, 0, 3),
+            (2, 2, 3),
+            (5, 3, 6),
+            (9, 4, 5),
+        ] {
             let mut st = 42u64 + n as u64 * 7 + na as u64;
             let mut abd = Abd::default();
             abd.resize(n, na, m);
@@ -325,6 +366,38 @@ mod tests {
                 worst = worst.max((s - b[r]).abs());
             }
             assert!(worst < 1e-10, "n={n} na={na} m={m} residual {worst}");
+        }
+    }
+
+    /// The shapes compiled with literal sizes ([`small_shapes!`]) compute exactly what the
+    /// run-time-sized kernel computes: same factors, same solution, bit for bit.
+    #[test]
+    fn specialised_shapes_match_the_generic_kernel_bitwise() {
+        for &(n, na, m) in &[(5usize, 2usize, 7usize), (7, 3, 4), (4, 1, 3), (8, 8, 2)] {
+            let mut st = 7u64 + n as u64;
+            let mut abd = Abd::default();
+            abd.resize(n, na, m);
+            for v in abd.left_rows_mut().chunks_mut(2 * n) {
+                for (c, x) in v.iter_mut().enumerate() {
+                    *x = if c < n { lcg(&mut st) } else { 0.0 };
+                }
+            }
+            for i in 0..m {
+                abd.interval_rows_mut(i).fill_with(|| lcg(&mut st));
+            }
+            abd.right_rows_mut().fill_with(|| lcg(&mut st));
+            let b: Vec<f64> = (0..n * (m + 1)).map(|_| lcg(&mut st)).collect();
+            let mut generic = abd.clone();
+            // Opaque sizes: the compiler cannot fold them into literals.
+            let (gn, gna) = (std::hint::black_box(n), std::hint::black_box(na));
+            generic.factor_with(gn, gna).unwrap();
+            abd.factor().unwrap();
+            assert_eq!(abd.w, generic.w, "factors, n={n} na={na}");
+            assert_eq!(abd.fin, generic.fin, "final block, n={n} na={na}");
+            let (mut x, mut xg) = (b.clone(), b);
+            abd.solve(&mut x);
+            generic.solve_with(&mut xg, gn, gna);
+            assert_eq!(x, xg, "solution, n={n} na={na}");
         }
     }
 

@@ -220,12 +220,18 @@ impl Solution {
     /// the midpoints ([`Solution::midpoint_values`] of length `2 m n`, `O(h⁶)`); quartic
     /// (`O(h⁵)`) with midpoint values only; cubic Hermite (`O(h⁴)`) without.
     pub fn eval(&self, s: f64, out: &mut [f64]) {
-        mesh::interpolate(
+        self.eval_first(s, self.n, out);
+    }
+
+    /// [`Solution::eval`] of the first `k ≤ n` components (into `out[..k]`).
+    pub fn eval_first(&self, s: f64, k: usize, out: &mut [f64]) {
+        mesh::interpolate_first(
             &self.mesh,
             &self.values,
             &self.derivatives,
             &self.midpoint_values,
             self.n,
+            k.min(self.n),
             s,
             out,
         );

@@ -50,9 +50,16 @@ impl Frame {
 
     /// Internal point → scenario point.
     pub fn to_world(&self, p: &[f64]) -> Vec<f64> {
-        (0..self.dim)
-            .map(|a| self.origin[a] + self.length * p[a])
-            .collect()
+        self.to_world_point(p)[..self.dim].to_vec()
+    }
+
+    /// [`Frame::to_world`] without the allocation (components past `dim` are 0).
+    pub fn to_world_point(&self, p: &[f64]) -> [f64; 3] {
+        let mut w = [0.0; 3];
+        for a in 0..self.dim {
+            w[a] = self.origin[a] + self.length * p[a];
+        }
+        w
     }
 
     /// Internal time → scenario time (`× L / V`).

@@ -89,7 +89,20 @@ impl Quadric {
     /// `q(p)`.
     #[inline]
     pub fn q(&self, p: &[f64]) -> f64 {
-        let d = self.dim;
+        self.q_in(p, self.dim)
+    }
+
+    /// `q(p)` and `∇q(p) = 2 M (p − c)` (written to `grad[..dim]`).
+    #[inline]
+    pub fn q_grad(&self, p: &[f64], grad: &mut [f64; 3]) -> f64 {
+        self.q_grad_in(p, grad, self.dim)
+    }
+
+    /// [`Quadric::q`] with the dimension passed in (`d = self.dim`), for callers that know it
+    /// at compile time: inlined there, the loops unroll.
+    #[inline(always)]
+    pub fn q_in(&self, p: &[f64], d: usize) -> f64 {
+        debug_assert_eq!(d, self.dim);
         let mut r = [0.0; 3];
         for (ra, (pa, ca)) in r.iter_mut().zip(p.iter().zip(&self.center)).take(d) {
             *ra = pa - ca;
@@ -102,10 +115,10 @@ impl Quadric {
         q
     }
 
-    /// `q(p)` and `∇q(p) = 2 M (p − c)` (written to `grad[..dim]`).
-    #[inline]
-    pub fn q_grad(&self, p: &[f64], grad: &mut [f64; 3]) -> f64 {
-        let d = self.dim;
+    /// [`Quadric::q_grad`] with the dimension passed in (`d = self.dim`), as [`Quadric::q_in`].
+    #[inline(always)]
+    pub fn q_grad_in(&self, p: &[f64], grad: &mut [f64; 3], d: usize) -> f64 {
+        debug_assert_eq!(d, self.dim);
         let mut r = [0.0; 3];
         for (ra, (pa, ca)) in r.iter_mut().zip(p.iter().zip(&self.center)).take(d) {
             *ra = pa - ca;

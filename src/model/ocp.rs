@@ -50,6 +50,25 @@ pub struct UavProblem {
     pub terms: Vec<PenaltyTerm>,
 }
 
+/// `with_dim!(d, |d| body)`: `body` with `d` bound to the literal 2 or 3 (the space
+/// dimensions; the `#[inline(always)]` kernels it calls are then compiled once per dimension,
+/// loops unrolled), or to the run-time value otherwise. Same arithmetic, same bits.
+macro_rules! with_dim {
+    ($dim:expr, |$d:ident| $body:expr) => {
+        match $dim {
+            2 => {
+                let $d = 2;
+                $body
+            }
+            3 => {
+                let $d = 3;
+                $body
+            }
+            $d => $body,
+        }
+    };
+}
+
 impl UavProblem {
     /// `P(x)`.
     pub fn penalty(&self, x: &[f64]) -> f64 {
@@ -61,15 +80,20 @@ impl UavProblem {
 
     /// `P(x)` and `∇P(x)` (into `grad[..d]`).
     pub fn penalty_grad(&self, x: &[f64], grad: &mut [f64; 3]) -> f64 {
+        with_dim!(self.d, |d| self.penalty_grad_in(x, grad, d))
+    }
+
+    #[inline(always)]
+    fn penalty_grad_in(&self, x: &[f64], grad: &mut [f64; 3], d: usize) -> f64 {
         *grad = [0.0; 3];
         let mut p = 0.0;
         let mut gq = [0.0; 3];
         for t in &self.terms {
-            let g = t.quadric.q_grad(x, &mut gq) - t.sigma;
+            let g = t.quadric.q_grad_in(x, &mut gq, d) - t.sigma;
             let w = t.k / g;
             p += w;
             let c = w / g;
-            for a in 0..self.d {
+            for a in 0..d {
                 grad[a] -= c * gq[a];
             }
         }
@@ -77,13 +101,19 @@ impl UavProblem {
     }
 
     /// `∇P(x)` and `∇²P(x)`.
-    fn penalty_hessian(&self, x: &[f64], grad: &mut [f64; 3], hess: &mut [[f64; 3]; 3]) {
+    #[inline(always)]
+    fn penalty_hessian_in(
+        &self,
+        x: &[f64],
+        grad: &mut [f64; 3],
+        hess: &mut [[f64; 3]; 3],
+        d: usize,
+    ) {
         *grad = [0.0; 3];
         *hess = [[0.0; 3]; 3];
         let mut gq = [0.0; 3];
-        let d = self.d;
         for t in &self.terms {
-            let g = t.quadric.q_grad(x, &mut gq) - t.sigma;
+            let g = t.quadric.q_grad_in(x, &mut gq, d) - t.sigma;
             let c2 = t.k / (g * g);
             let c3 = 2.0 * c2 / g;
             for a in 0..d {
@@ -97,9 +127,14 @@ impl UavProblem {
 
     /// Smallest `q_i(x) − σ_i` over the active terms (`+∞` if none).
     pub fn min_margin(&self, x: &[f64]) -> f64 {
+        with_dim!(self.d, |d| self.min_margin_in(x, d))
+    }
+
+    #[inline(always)]
+    fn min_margin_in(&self, x: &[f64], d: usize) -> f64 {
         self.terms
             .iter()
-            .map(|t| t.quadric.q(x) - t.sigma)
+            .map(|t| t.quadric.q_in(x, d) - t.sigma)
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -107,6 +142,43 @@ impl UavProblem {
     pub fn hamiltonian(&self, y: &[f64]) -> f64 {
         let d = self.d;
         1.0 + self.penalty(&y[..d]) - self.v * norm(&y[d..2 * d])
+    }
+
+    #[inline(always)]
+    fn rhs_in(&self, y: &[f64], f: &mut [f64], d: usize) {
+        let (x, lam, tf) = (&y[..d], &y[d..2 * d], y[2 * d]);
+        let ln = norm(lam);
+        let mut gp = [0.0; 3];
+        self.penalty_grad_in(x, &mut gp, d);
+        for a in 0..d {
+            f[a] = -self.v * tf * lam[a] / ln;
+            f[d + a] = -tf * gp[a];
+        }
+        f[2 * d] = 0.0;
+    }
+
+    #[inline(always)]
+    fn jacobian_in(&self, y: &[f64], jac: &mut [f64], d: usize) {
+        let n = 2 * d + 1;
+        let (x, lam, tf) = (&y[..d], &y[d..2 * d], y[2 * d]);
+        let ln = norm(lam);
+        let mut gp = [0.0; 3];
+        let mut hp = [[0.0; 3]; 3];
+        self.penalty_hessian_in(x, &mut gp, &mut hp, d);
+        jac.iter_mut().for_each(|v| *v = 0.0);
+        for a in 0..d {
+            let la = lam[a] / ln;
+            for b in 0..d {
+                let lb = lam[b] / ln;
+                let delta = if a == b { 1.0 } else { 0.0 };
+                // ∂x'_a/∂λ_b
+                jac[a * n + d + b] = -self.v * tf * (delta - la * lb) / ln;
+                // ∂λ'_a/∂x_b
+                jac[(d + a) * n + b] = -tf * hp[a][b];
+            }
+            jac[a * n + 2 * d] = -self.v * la;
+            jac[(d + a) * n + 2 * d] = -gp[a];
+        }
     }
 }
 
@@ -125,40 +197,11 @@ impl Problem for UavProblem {
     }
 
     fn rhs(&self, _s: f64, y: &[f64], f: &mut [f64]) {
-        let d = self.d;
-        let (x, lam, tf) = (&y[..d], &y[d..2 * d], y[2 * d]);
-        let ln = norm(lam);
-        let mut gp = [0.0; 3];
-        self.penalty_grad(x, &mut gp);
-        for a in 0..d {
-            f[a] = -self.v * tf * lam[a] / ln;
-            f[d + a] = -tf * gp[a];
-        }
-        f[2 * d] = 0.0;
+        with_dim!(self.d, |d| self.rhs_in(y, f, d))
     }
 
     fn jacobian(&self, _s: f64, y: &[f64], jac: &mut [f64]) {
-        let d = self.d;
-        let n = 2 * d + 1;
-        let (x, lam, tf) = (&y[..d], &y[d..2 * d], y[2 * d]);
-        let ln = norm(lam);
-        let mut gp = [0.0; 3];
-        let mut hp = [[0.0; 3]; 3];
-        self.penalty_hessian(x, &mut gp, &mut hp);
-        jac.iter_mut().for_each(|v| *v = 0.0);
-        for a in 0..d {
-            let la = lam[a] / ln;
-            for b in 0..d {
-                let lb = lam[b] / ln;
-                let delta = if a == b { 1.0 } else { 0.0 };
-                // ∂x'_a/∂λ_b
-                jac[a * n + d + b] = -self.v * tf * (delta - la * lb) / ln;
-                // ∂λ'_a/∂x_b
-                jac[(d + a) * n + b] = -tf * hp[a][b];
-            }
-            jac[a * n + 2 * d] = -self.v * la;
-            jac[(d + a) * n + 2 * d] = -gp[a];
-        }
+        with_dim!(self.d, |d| self.jacobian_in(y, jac, d))
     }
 
     fn left_bc(&self, ya: &[f64], r: &mut [f64]) {
@@ -200,8 +243,9 @@ impl Problem for UavProblem {
     }
 
     fn in_domain(&self, _s: f64, y: &[f64]) -> bool {
-        let d = self.d;
-        y[2 * d] > 0.0 && norm(&y[d..2 * d]) > 0.0 && self.min_margin(&y[..d]) > 0.0
+        with_dim!(self.d, |d| {
+            y[2 * d] > 0.0 && norm(&y[d..2 * d]) > 0.0 && self.min_margin_in(&y[..d], d) > 0.0
+        })
     }
 }
 
@@ -289,6 +333,30 @@ mod tests {
             p.left_bc_jacobian(&y, &mut ja);
             let e = fd_check(n, d, &y, |y, r| p.left_bc(y, r), &ja);
             assert!(e < 1e-9, "d={d}: left BC Jacobian error {e}");
+        }
+    }
+
+    /// The kernels compiled for the literal dimensions 2 and 3 ([`with_dim!`]) compute
+    /// exactly what the run-time-sized ones do, bit for bit.
+    #[test]
+    fn dimension_specialised_kernels_match_the_generic_ones_bitwise() {
+        for d in [2, 3] {
+            let p = problem(d);
+            let n = 2 * d + 1;
+            let y: Vec<f64> = (0..n).map(|i| 0.2 + 0.13 * i as f64).collect();
+            let gd = std::hint::black_box(d);
+            let (mut f, mut fg) = (vec![0.0; n], vec![0.0; n]);
+            p.rhs(0.5, &y, &mut f);
+            p.rhs_in(&y, &mut fg, gd);
+            assert_eq!(f, fg, "rhs, d={d}");
+            let (mut j, mut jg) = (vec![0.0; n * n], vec![0.0; n * n]);
+            p.jacobian(0.5, &y, &mut j);
+            p.jacobian_in(&y, &mut jg, gd);
+            assert_eq!(j, jg, "jacobian, d={d}");
+            assert_eq!(
+                p.min_margin(&y[..d]).to_bits(),
+                p.min_margin_in(&y[..d], gd).to_bits()
+            );
         }
     }
 

@@ -338,13 +338,13 @@ fn progress_of(model: &Model, r: &StepReport) -> Progress {
 }
 
 /// Dense resampling of a solution: `(s, world position, yaw, pitch)` at `m` uniform points.
-fn dense_positions(model: &Model, sol: &Solution, m: usize) -> Vec<Vec<f64>> {
+fn dense_positions(model: &Model, sol: &Solution, m: usize) -> Vec<[f64; 3]> {
     let d = model.d;
-    let mut y = vec![0.0; sol.n];
     (0..m)
         .map(|j| {
-            sol.eval(j as f64 / (m - 1) as f64, &mut y);
-            y[..d].to_vec()
+            let mut p = [0.0; 3];
+            sol.eval_first(j as f64 / (m - 1) as f64, d, &mut p);
+            p
         })
         .collect()
 }
@@ -416,19 +416,24 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
     let dense = dense_positions(model, sol, DENSE_CHECK_POINTS.max(20 * sol.mesh.len()));
     let mut worst: Option<(usize, f64)> = None;
     for (i, q) in model.original.iter().enumerate() {
-        let c = dense.iter().map(|p| q.g(p)).fold(f64::INFINITY, f64::min);
+        let c = dense
+            .iter()
+            .map(|p| q.g(&p[..d]))
+            .fold(f64::INFINITY, f64::min);
         result.obstacles[i].clearance = Some(c);
         if c < 0.0 && worst.is_none_or(|(_, w)| c < w) {
             worst = Some((i, c));
         }
     }
-    let world: Vec<Vec<f64>> = dense.iter().map(|p| model.frame.to_world(p)).collect();
-    let length: f64 = world
+    let length: f64 = dense
         .windows(2)
         .map(|w| {
-            w[0].iter()
-                .zip(&w[1])
-                .map(|(a, b)| (a - b) * (a - b))
+            let (a, b) = (
+                model.frame.to_world_point(&w[0]),
+                model.frame.to_world_point(&w[1]),
+            );
+            (0..d)
+                .map(|i| (a[i] - b[i]) * (a[i] - b[i]))
                 .sum::<f64>()
                 .sqrt()
         })
