@@ -4,7 +4,9 @@
 use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
 
-use uavplan::bvp::{solve, Guess, Outcome, Problem, Settings, SettingsError, Status};
+use uavplan::bvp::{
+    solve, solve_in, Guess, Outcome, Problem, Settings, SettingsError, Status, Workspace,
+};
 
 fn uniform(a: f64, b: f64, points: usize) -> Vec<f64> {
     (0..points)
@@ -210,6 +212,61 @@ fn boundary_layer_meets_tolerance_with_bounded_mesh() {
             "eps {eps}: {} points",
             out.stats.mesh_points
         );
+    }
+}
+
+/// A workspace left by other solves (larger mesh, other values), even with its arrays
+/// poisoned with NaN, gives the same outcome bit for bit as a fresh one.
+#[test]
+fn a_reused_workspace_changes_nothing() {
+    let bratu = || Guess::from_fn(2, uniform(0.0, 1.0, 6), |_, y| y.fill(0.0));
+    let fresh = solve(&Bratu { lambda: 1.0 }, bratu(), &settings(1e-8), None).unwrap();
+    let mut ws = Workspace::default();
+    let layer = solve_in(
+        &Layer { eps: 1e-4 },
+        linear_guess(11),
+        &settings(1e-6),
+        None,
+        &mut ws,
+    )
+    .unwrap();
+    assert_eq!(layer.status, Status::Converged);
+    for v in [
+        &mut ws.res,
+        &mut ws.res_t,
+        &mut ws.dx,
+        &mut ws.dxbar,
+        &mut ws.trial,
+        &mut ws.psi,
+        &mut ws.eta4,
+        &mut ws.local,
+        &mut ws.local6,
+        &mut ws.mids,
+        &mut ws.pieces,
+        &mut ws.wt,
+    ] {
+        v.fill(f64::NAN);
+    }
+    for _ in 0..2 {
+        let again = solve_in(
+            &Bratu { lambda: 1.0 },
+            bratu(),
+            &settings(1e-8),
+            None,
+            &mut ws,
+        )
+        .unwrap();
+        assert_eq!(again.status, fresh.status);
+        assert_eq!(again.solution.mesh, fresh.solution.mesh);
+        assert_eq!(again.solution.values, fresh.solution.values);
+        assert_eq!(again.solution.derivatives, fresh.solution.derivatives);
+        assert_eq!(
+            again.solution.midpoint_values,
+            fresh.solution.midpoint_values
+        );
+        let mut a = again.stats.clone();
+        a.wall_time_s = fresh.stats.wall_time_s;
+        assert_eq!(format!("{a:?}"), format!("{:?}", fresh.stats));
     }
 }
 

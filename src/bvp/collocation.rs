@@ -88,7 +88,18 @@ pub fn eval_f_mesh<P: Problem + ?Sized>(
     b: &mut Buffers,
     stats: &mut Statistics,
 ) {
-    let n = p.dimension();
+    eval_f_mesh_n(p, mesh, y, b, stats, p.dimension());
+}
+
+#[inline(always)]
+fn eval_f_mesh_n<P: Problem + ?Sized>(
+    p: &P,
+    mesh: &[f64],
+    y: &[f64],
+    b: &mut Buffers,
+    stats: &mut Statistics,
+    n: usize,
+) {
     for (j, &s) in mesh.iter().enumerate() {
         p.rhs(s, &y[j * n..(j + 1) * n], &mut b.f[j * n..(j + 1) * n]);
     }
@@ -107,7 +118,30 @@ pub fn residual<P: Problem + ?Sized>(
     check_domain: bool,
     stats: &mut Statistics,
 ) -> bool {
-    let n = p.dimension();
+    small_dim!(p.dimension(), |n| residual_n(
+        p,
+        mesh,
+        y,
+        b,
+        res,
+        check_domain,
+        stats,
+        n
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn residual_n<P: Problem + ?Sized>(
+    p: &P,
+    mesh: &[f64],
+    y: &[f64],
+    b: &mut Buffers,
+    res: &mut [f64],
+    check_domain: bool,
+    stats: &mut Statistics,
+    n: usize,
+) -> bool {
     let na = p.left_bc_count();
     let m = mesh.len() - 1;
     if check_domain {
@@ -117,7 +151,7 @@ pub fn residual<P: Problem + ?Sized>(
             }
         }
     }
-    eval_f_mesh(p, mesh, y, b, stats);
+    eval_f_mesh_n(p, mesh, y, b, stats, n);
     for i in 0..m {
         let h = mesh[i + 1] - mesh[i];
         let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
@@ -160,7 +194,19 @@ pub fn assemble<P: Problem + ?Sized>(
     abd: &mut Abd,
     stats: &mut Statistics,
 ) {
-    let n = p.dimension();
+    small_dim!(p.dimension(), |n| assemble_n(p, mesh, y, b, abd, stats, n))
+}
+
+#[inline(always)]
+fn assemble_n<P: Problem + ?Sized>(
+    p: &P,
+    mesh: &[f64],
+    y: &[f64],
+    b: &mut Buffers,
+    abd: &mut Abd,
+    stats: &mut Statistics,
+    n: usize,
+) {
     let na = p.left_bc_count();
     let m = mesh.len() - 1;
     let nn = n * n;

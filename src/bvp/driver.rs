@@ -77,6 +77,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
     guess: Guess,
     settings: &Settings,
     cancel: Option<&AtomicBool>,
+    ws: &mut Workspace,
 ) -> Result<Outcome, SettingsError> {
     let start = Instant::now();
     settings.validate()?;
@@ -91,7 +92,6 @@ pub(super) fn solve<P: Problem + ?Sized>(
     } = guess;
     // The caller's guess, for restarts from meshes whose solution is meaningless.
     let (grid0, y0) = (grid.clone(), y.clone());
-    let mut ws = Workspace::default();
     let mut accepted: Option<Solution> = None;
     let mut new_grid = Vec::with_capacity(grid.len());
     let mut halvings = 0;
@@ -116,7 +116,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
             p,
             &grid,
             &mut y,
-            &mut ws,
+            ws,
             settings.max_newton_iterations,
             NEWTON_TOL_FACTOR * tol,
             cancel,
@@ -125,7 +125,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
         match end {
             NewtonEnd::Converged => {}
             NewtonEnd::Cancelled => {
-                let sol = solution_at(p, &grid, &y, &mut ws, f64::INFINITY, &mut stats);
+                let sol = solution_at(p, &grid, &y, ws, f64::INFINITY, &mut stats);
                 return finish(Status::Cancelled, sol, stats);
             }
             NewtonEnd::Singular | NewtonEnd::Failure => {
@@ -142,7 +142,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
                     && stats.mesh_changes < settings.max_mesh_changes
                     && 2 * m < settings.max_mesh_points;
                 if !can_retry {
-                    let sol = solution_at(p, &grid, &y, &mut ws, f64::INFINITY, &mut stats);
+                    let sol = solution_at(p, &grid, &y, ws, f64::INFINITY, &mut stats);
                     return finish(status, sol, stats);
                 }
                 // Halve every interval; restart from the (linearly interpolated) guess.
@@ -221,7 +221,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
             err = err.max(d.abs() / (1.0 + a.abs()));
         }
         if !err.is_finite() {
-            let sol = solution_at(p, &grid, &y, &mut ws, err, &mut stats);
+            let sol = solution_at(p, &grid, &y, ws, err, &mut stats);
             return finish(Status::NewtonFailure, sol, stats);
         }
         let dmax = ws.local6.iter().fold(0.0f64, |a, &b| a.max(b));

@@ -176,6 +176,23 @@ pub fn interpolate_first(
     s: f64,
     out: &mut [f64],
 ) {
+    small_dim!(n, |n| interpolate_n(
+        mesh, values, derivs, mids, n, k, s, out
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn interpolate_n(
+    mesh: &[f64],
+    values: &[f64],
+    derivs: &[f64],
+    mids: &[f64],
+    n: usize,
+    k: usize,
+    s: f64,
+    out: &mut [f64],
+) {
     let m = mesh.len();
     let s = s.clamp(mesh[0], mesh[m - 1]);
     let j = locate(mesh, s);

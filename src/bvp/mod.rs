@@ -39,11 +39,30 @@
 
 use std::sync::atomic::AtomicBool;
 
+/// `small_dim!(n, |n| body)`: `body` with `n` bound to a literal for `2 ≤ n ≤ 8` (the
+/// `#[inline(always)]` kernel it calls is then compiled once per size: loops unrolled, bounds
+/// checks hoisted) or to the run-time value otherwise. Same arithmetic, so the same bits.
+macro_rules! small_dim {
+    ($dim:expr, |$n:ident| $body:expr) => {
+        small_dim!(@arms $dim, $n, $body; 2 3 4 5 6 7 8)
+    };
+    (@arms $dim:expr, $n:ident, $body:expr; $($lit:literal)*) => {
+        match $dim {
+            $($lit => {
+                let $n = $lit;
+                $body
+            })*
+            $n => $body,
+        }
+    };
+}
+
 pub mod abd;
 pub mod collocation;
 mod driver;
 pub mod mesh;
 pub mod newton;
+pub use newton::Workspace;
 mod settings;
 
 /// A two-point BVP with separated boundary conditions.
@@ -256,5 +275,18 @@ pub fn solve<P: Problem + ?Sized>(
     settings: &Settings,
     cancel: Option<&AtomicBool>,
 ) -> Result<Outcome, SettingsError> {
-    driver::solve(problem, guess, settings, cancel)
+    driver::solve(problem, guess, settings, cancel, &mut Workspace::default())
+}
+
+/// [`solve`] with the caller's scratch arrays: a sequence of solves (a continuation) reuses
+/// one [`Workspace`] instead of allocating and zeroing its arrays per solve. The outcome does
+/// not depend on what the workspace held before (every entry is written before it is read).
+pub fn solve_in<P: Problem + ?Sized>(
+    problem: &P,
+    guess: Guess,
+    settings: &Settings,
+    cancel: Option<&AtomicBool>,
+    workspace: &mut Workspace,
+) -> Result<Outcome, SettingsError> {
+    driver::solve(problem, guess, settings, cancel, workspace)
 }

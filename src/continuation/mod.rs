@@ -233,6 +233,8 @@ struct Runner<'a> {
     /// The converged solution before `current`, with its parameters (for the secant predictor).
     previous: Option<(Solution, Parameters)>,
     n_steps: Vec<u32>,
+    /// The BVP solver's scratch arrays, shared by all the solves of this continuation.
+    workspace: bvp::Workspace,
 }
 
 impl<'a> Runner<'a> {
@@ -263,6 +265,7 @@ impl<'a> Runner<'a> {
             solved_any: solved,
             previous: None,
             n_steps: vec![settings.initial_steps; model.obstacles.len()],
+            workspace: bvp::Workspace::default(),
         }
     }
 
@@ -310,7 +313,13 @@ impl<'a> Runner<'a> {
     fn solve_once(&mut self, params: &Parameters, step: u32, obstacle: Option<usize>) -> Status {
         let problem = params.problem(self.model);
         let guess = self.predict(params, &problem);
-        let outcome = match bvp::solve(&problem, guess, &self.bvp, Some(self.cancel)) {
+        let outcome = match bvp::solve_in(
+            &problem,
+            guess,
+            &self.bvp,
+            Some(self.cancel),
+            &mut self.workspace,
+        ) {
             Ok(o) => o,
             // Settings were validated and the guess comes from a previous solution: an error
             // here means a non-finite iterate; report it as a Newton failure.
