@@ -20,7 +20,8 @@ const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 /// mimalloc's default, 1 s, let steady load re-fault 0.6–6 pages per ex1 solve on a service
 /// worker (pages freed by the async thread idle past the delay), each a 2 MiB transparent huge
 /// page zeroed in the kernel (`clear_page_erms`, 1.4 % of a worker's time in a profile); at 10 s,
-/// 0.02 per solve. Memory still returns to the OS ten seconds after a load ends.
+/// 0.02 per solve. Freed memory still goes back to the OS, when the allocator next collects
+/// at least ten seconds later (the soak's resident memory plateaus ≈ 25 MiB higher: README).
 const PURGE_DELAY_MS: std::ffi::c_long = 10_000;
 
 fn tune_allocator() {
