@@ -573,12 +573,14 @@ const REFINE_CHECK_POINTS: usize = 2000;
 
 /// `min_i min g_i` of the obstacles as given over a dense uniform resampling of `sol`.
 pub fn dense_clearance(model: &Model, sol: &Solution, points: usize) -> f64 {
-    let mut y = vec![0.0; sol.n];
+    let d = model.d;
+    let mut x = [0.0; 3];
     let mut worst = f64::INFINITY;
     for j in 0..points {
-        sol.eval(j as f64 / (points - 1) as f64, &mut y);
+        // Only the position components are needed.
+        sol.eval_first(j as f64 / (points - 1) as f64, d, &mut x);
         for q in &model.original {
-            worst = worst.min(q.g(&y[..model.d]));
+            worst = worst.min(q.g(&x[..d]));
         }
     }
     worst

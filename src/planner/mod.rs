@@ -307,11 +307,11 @@ pub const DENSE_CHECK_POINTS: usize = 4000;
 fn progress_of(model: &Model, r: &StepReport) -> Progress {
     let d = model.d;
     let sol = r.solution;
-    let mut y = vec![0.0; sol.n];
+    let mut x = [0.0; 3];
     let path = (0..64)
         .map(|j| {
-            sol.eval(j as f64 / 63.0, &mut y);
-            model.frame.to_world(&y[..d])
+            sol.eval_first(j as f64 / 63.0, d, &mut x);
+            model.frame.to_world(&x[..d])
         })
         .collect();
     Progress {
