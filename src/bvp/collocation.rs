@@ -88,18 +88,7 @@ pub fn eval_f_mesh<P: Problem + ?Sized>(
     b: &mut Buffers,
     stats: &mut Statistics,
 ) {
-    eval_f_mesh_n(p, mesh, y, b, stats, p.dimension());
-}
-
-#[inline(always)]
-fn eval_f_mesh_n<P: Problem + ?Sized>(
-    p: &P,
-    mesh: &[f64],
-    y: &[f64],
-    b: &mut Buffers,
-    stats: &mut Statistics,
-    n: usize,
-) {
+    let n = p.dimension();
     for (j, &s) in mesh.iter().enumerate() {
         p.rhs(s, &y[j * n..(j + 1) * n], &mut b.f[j * n..(j + 1) * n]);
     }
@@ -118,69 +107,47 @@ pub fn residual<P: Problem + ?Sized>(
     check_domain: bool,
     stats: &mut Statistics,
 ) -> bool {
-    small_dim!(p.dimension(), |n| residual_n(
-        p,
-        mesh,
-        y,
-        b,
-        res,
-        check_domain,
-        stats,
-        n
-    ))
-}
-
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn residual_n<P: Problem + ?Sized>(
-    p: &P,
-    mesh: &[f64],
-    y: &[f64],
-    b: &mut Buffers,
-    res: &mut [f64],
-    check_domain: bool,
-    stats: &mut Statistics,
-    n: usize,
-) -> bool {
-    let na = p.left_bc_count();
-    let m = mesh.len() - 1;
-    if check_domain {
-        for (j, &s) in mesh.iter().enumerate() {
-            if !p.in_domain(s, &y[j * n..(j + 1) * n]) {
-                return false;
+    small_dim!(p.dimension(), |n| {
+        let na = p.left_bc_count();
+        let m = mesh.len() - 1;
+        if check_domain {
+            for (j, &s) in mesh.iter().enumerate() {
+                if !p.in_domain(s, &y[j * n..(j + 1) * n]) {
+                    return false;
+                }
             }
         }
-    }
-    eval_f_mesh_n(p, mesh, y, b, stats, n);
-    for i in 0..m {
-        let h = mesh[i + 1] - mesh[i];
-        let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
-        let (f0, f1) = (&b.f[i * n..(i + 1) * n], &b.f[(i + 1) * n..(i + 2) * n]);
-        let ym = &mut b.ymid[i * n..(i + 1) * n];
-        for k in 0..n {
-            ym[k] = 0.5 * (y0[k] + y1[k]) - h / 8.0 * (f1[k] - f0[k]);
+        eval_f_mesh(p, mesh, y, b, stats);
+        for i in 0..m {
+            let h = mesh[i + 1] - mesh[i];
+            let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
+            let (f0, f1) = (&b.f[i * n..(i + 1) * n], &b.f[(i + 1) * n..(i + 2) * n]);
+            let ym = &mut b.ymid[i * n..(i + 1) * n];
+            for k in 0..n {
+                ym[k] = 0.5 * (y0[k] + y1[k]) - h / 8.0 * (f1[k] - f0[k]);
+            }
+            let sm = mesh[i] + 0.5 * h;
+            if check_domain && !p.in_domain(sm, ym) {
+                return false;
+            }
+            p.rhs(sm, ym, &mut b.fmid[i * n..(i + 1) * n]);
         }
-        let sm = mesh[i] + 0.5 * h;
-        if check_domain && !p.in_domain(sm, ym) {
-            return false;
+        stats.ode_evals += m;
+        for i in 0..m {
+            let h = mesh[i + 1] - mesh[i];
+            let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
+            let (f0, f1) = (&b.f[i * n..(i + 1) * n], &b.f[(i + 1) * n..(i + 2) * n]);
+            let fm = &b.fmid[i * n..(i + 1) * n];
+            let r = &mut res[na + i * n..na + (i + 1) * n];
+            for k in 0..n {
+                r[k] = y1[k] - y0[k] - h / 6.0 * (f0[k] + 4.0 * fm[k] + f1[k]);
+            }
         }
-        p.rhs(sm, ym, &mut b.fmid[i * n..(i + 1) * n]);
-    }
-    stats.ode_evals += m;
-    for i in 0..m {
-        let h = mesh[i + 1] - mesh[i];
-        let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
-        let (f0, f1) = (&b.f[i * n..(i + 1) * n], &b.f[(i + 1) * n..(i + 2) * n]);
-        let fm = &b.fmid[i * n..(i + 1) * n];
-        let r = &mut res[na + i * n..na + (i + 1) * n];
-        for k in 0..n {
-            r[k] = y1[k] - y0[k] - h / 6.0 * (f0[k] + 4.0 * fm[k] + f1[k]);
-        }
-    }
-    p.left_bc(&y[..n], &mut res[..na]);
-    p.right_bc(&y[m * n..], &mut res[na + m * n..]);
-    stats.bc_evals += 1;
-    res.iter().all(|v| v.is_finite())
+        p.left_bc(&y[..n], &mut res[..na]);
+        p.right_bc(&y[m * n..], &mut res[na + m * n..]);
+        stats.bc_evals += 1;
+        res.iter().all(|v| v.is_finite())
+    })
 }
 
 /// Assemble the Newton matrix at `y` into `abd` (needs `b.ymid` from [`residual`] at `y`).
@@ -194,68 +161,57 @@ pub fn assemble<P: Problem + ?Sized>(
     abd: &mut Abd,
     stats: &mut Statistics,
 ) {
-    small_dim!(p.dimension(), |n| assemble_n(p, mesh, y, b, abd, stats, n))
-}
-
-#[inline(always)]
-fn assemble_n<P: Problem + ?Sized>(
-    p: &P,
-    mesh: &[f64],
-    y: &[f64],
-    b: &mut Buffers,
-    abd: &mut Abd,
-    stats: &mut Statistics,
-    n: usize,
-) {
-    let na = p.left_bc_count();
-    let m = mesh.len() - 1;
-    let nn = n * n;
-    for (j, &s) in mesh.iter().enumerate() {
-        p.jacobian(s, &y[j * n..(j + 1) * n], &mut b.jac[j * nn..(j + 1) * nn]);
-    }
-    // Left BC rows (stride 2n, zeros in the y_1 columns).
-    p.left_bc_jacobian(&y[..n], &mut b.t1[..na * n]);
-    {
-        let l = abd.left_rows_mut();
-        for r in 0..na {
-            l[r * 2 * n..r * 2 * n + n].copy_from_slice(&b.t1[r * n..(r + 1) * n]);
-            l[r * 2 * n + n..(r + 1) * 2 * n].fill(0.0);
+    small_dim!(p.dimension(), |n| {
+        let na = p.left_bc_count();
+        let m = mesh.len() - 1;
+        let nn = n * n;
+        for (j, &s) in mesh.iter().enumerate() {
+            p.jacobian(s, &y[j * n..(j + 1) * n], &mut b.jac[j * nn..(j + 1) * nn]);
         }
-    }
-    p.right_bc_jacobian(&y[m * n..], abd.right_rows_mut());
-    stats.bc_evals += 1;
-    for i in 0..m {
-        let h = mesh[i + 1] - mesh[i];
-        let sm = mesh[i] + 0.5 * h;
-        p.jacobian(sm, &b.ymid[i * n..(i + 1) * n], &mut b.jm);
-        let ji = &b.jac[i * nn..(i + 1) * nn];
-        let jn = &b.jac[(i + 1) * nn..(i + 2) * nn];
-        let jm = &b.jm;
-        let blk = abd.interval_rows_mut(i);
-        let (c6, c3, c12) = (h / 6.0, h / 3.0, h * h / 12.0);
-        for r in 0..n {
-            // Row r of A_i and C_i: start from −h/6 J − h/3 J_m ± I, then add ∓h²/12 (J_m J).
-            let (ra, rc) = blk[r * 2 * n..(r + 1) * 2 * n].split_at_mut(n);
-            let jmr = &jm[r * n..(r + 1) * n];
-            for c in 0..n {
-                let id = if r == c { 1.0 } else { 0.0 };
-                ra[c] = -id - c6 * ji[r * n + c] - c3 * jmr[c];
-                rc[c] = id - c6 * jn[r * n + c] - c3 * jmr[c];
+        // Left BC rows (stride 2n, zeros in the y_1 columns).
+        p.left_bc_jacobian(&y[..n], &mut b.t1[..na * n]);
+        {
+            let l = abd.left_rows_mut();
+            for r in 0..na {
+                l[r * 2 * n..r * 2 * n + n].copy_from_slice(&b.t1[r * n..(r + 1) * n]);
+                l[r * 2 * n + n..(r + 1) * 2 * n].fill(0.0);
             }
-            for (k, &a) in jmr.iter().enumerate() {
-                if a != 0.0 {
-                    let (ai, an) = (c12 * a, c12 * a);
-                    for (x, v) in ra.iter_mut().zip(&ji[k * n..(k + 1) * n]) {
-                        *x -= ai * v;
-                    }
-                    for (x, v) in rc.iter_mut().zip(&jn[k * n..(k + 1) * n]) {
-                        *x += an * v;
+        }
+        p.right_bc_jacobian(&y[m * n..], abd.right_rows_mut());
+        stats.bc_evals += 1;
+        for i in 0..m {
+            let h = mesh[i + 1] - mesh[i];
+            let sm = mesh[i] + 0.5 * h;
+            p.jacobian(sm, &b.ymid[i * n..(i + 1) * n], &mut b.jm);
+            let ji = &b.jac[i * nn..(i + 1) * nn];
+            let jn = &b.jac[(i + 1) * nn..(i + 2) * nn];
+            let jm = &b.jm;
+            let blk = abd.interval_rows_mut(i);
+            let (c6, c3, c12) = (h / 6.0, h / 3.0, h * h / 12.0);
+            for r in 0..n {
+                // Row r of A_i and C_i: start from −h/6 J − h/3 J_m ± I, then add ∓h²/12 (J_m J).
+                let (ra, rc) = blk[r * 2 * n..(r + 1) * 2 * n].split_at_mut(n);
+                let jmr = &jm[r * n..(r + 1) * n];
+                for c in 0..n {
+                    let id = if r == c { 1.0 } else { 0.0 };
+                    ra[c] = -id - c6 * ji[r * n + c] - c3 * jmr[c];
+                    rc[c] = id - c6 * jn[r * n + c] - c3 * jmr[c];
+                }
+                for (k, &a) in jmr.iter().enumerate() {
+                    if a != 0.0 {
+                        let (ai, an) = (c12 * a, c12 * a);
+                        for (x, v) in ra.iter_mut().zip(&ji[k * n..(k + 1) * n]) {
+                            *x -= ai * v;
+                        }
+                        for (x, v) in rc.iter_mut().zip(&jn[k * n..(k + 1) * n]) {
+                            *x += an * v;
+                        }
                     }
                 }
             }
         }
-    }
-    stats.jacobian_evals += 2 * m + 1;
+        stats.jacobian_evals += 2 * m + 1;
+    })
 }
 
 /// The MIRK6 stages `Y_3, Y_4` of interval `i` and `f` there (into the buffers' scratch).

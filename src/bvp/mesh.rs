@@ -176,68 +176,53 @@ pub fn interpolate_first(
     s: f64,
     out: &mut [f64],
 ) {
-    small_dim!(n, |n| interpolate_n(
-        mesh, values, derivs, mids, n, k, s, out
-    ))
-}
-
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn interpolate_n(
-    mesh: &[f64],
-    values: &[f64],
-    derivs: &[f64],
-    mids: &[f64],
-    n: usize,
-    k: usize,
-    s: f64,
-    out: &mut [f64],
-) {
-    let m = mesh.len();
-    let s = s.clamp(mesh[0], mesh[m - 1]);
-    let j = locate(mesh, s);
-    let (s0, s1) = (mesh[j], mesh[j + 1]);
-    let h = s1 - s0;
-    let t = (s - s0) / h;
-    let y0 = &values[j * n..(j + 1) * n];
-    let y1 = &values[(j + 1) * n..(j + 2) * n];
-    if derivs.is_empty() {
-        for i in 0..k {
-            out[i] = (1.0 - t) * y0[i] + t * y1[i];
-        }
-        return;
-    }
-    let f0 = &derivs[j * n..(j + 1) * n];
-    let f1 = &derivs[(j + 1) * n..(j + 2) * n];
-    let (h00, h10, h01, h11) = (
-        (1.0 + 2.0 * t) * (1.0 - t) * (1.0 - t),
-        t * (1.0 - t) * (1.0 - t),
-        t * t * (3.0 - 2.0 * t),
-        t * t * (t - 1.0),
-    );
-    for i in 0..k {
-        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
-    }
-    if !mids.is_empty() {
-        let intervals = m - 1;
-        let ym = &mids[j * n..(j + 1) * n];
-        let bump = 16.0 * t * t * (1.0 - t) * (1.0 - t);
-        let quintic = mids.len() == 2 * intervals * n;
-        for i in 0..k {
-            // H(1/2) = (y0 + y1)/2 + h/8 (f0 − f1)
-            let hm = 0.5 * (y0[i] + y1[i]) + h / 8.0 * (f0[i] - f1[i]);
-            out[i] += bump * (ym[i] - hm);
-        }
-        if quintic {
-            let fm = &mids[(intervals + j) * n..(intervals + j + 1) * n];
-            let odd = bump * (t - 0.5);
+    small_dim!(n, |n| {
+        let m = mesh.len();
+        let s = s.clamp(mesh[0], mesh[m - 1]);
+        let j = locate(mesh, s);
+        let (s0, s1) = (mesh[j], mesh[j + 1]);
+        let h = s1 - s0;
+        let t = (s - s0) / h;
+        let y0 = &values[j * n..(j + 1) * n];
+        let y1 = &values[(j + 1) * n..(j + 2) * n];
+        if derivs.is_empty() {
             for i in 0..k {
-                // dH/dt(1/2) = 3/2 (y1 − y0) − h/4 (f0 + f1)
-                let dhm = 1.5 * (y1[i] - y0[i]) - 0.25 * h * (f0[i] + f1[i]);
-                out[i] += odd * (h * fm[i] - dhm);
+                out[i] = (1.0 - t) * y0[i] + t * y1[i];
+            }
+            return;
+        }
+        let f0 = &derivs[j * n..(j + 1) * n];
+        let f1 = &derivs[(j + 1) * n..(j + 2) * n];
+        let (h00, h10, h01, h11) = (
+            (1.0 + 2.0 * t) * (1.0 - t) * (1.0 - t),
+            t * (1.0 - t) * (1.0 - t),
+            t * t * (3.0 - 2.0 * t),
+            t * t * (t - 1.0),
+        );
+        for i in 0..k {
+            out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
+        }
+        if !mids.is_empty() {
+            let intervals = m - 1;
+            let ym = &mids[j * n..(j + 1) * n];
+            let bump = 16.0 * t * t * (1.0 - t) * (1.0 - t);
+            let quintic = mids.len() == 2 * intervals * n;
+            for i in 0..k {
+                // H(1/2) = (y0 + y1)/2 + h/8 (f0 − f1)
+                let hm = 0.5 * (y0[i] + y1[i]) + h / 8.0 * (f0[i] - f1[i]);
+                out[i] += bump * (ym[i] - hm);
+            }
+            if quintic {
+                let fm = &mids[(intervals + j) * n..(intervals + j + 1) * n];
+                let odd = bump * (t - 0.5);
+                for i in 0..k {
+                    // dH/dt(1/2) = 3/2 (y1 − y0) − h/4 (f0 + f1)
+                    let dhm = 1.5 * (y1[i] - y0[i]) - 0.25 * h * (f0[i] + f1[i]);
+                    out[i] += odd * (h * fm[i] - dhm);
+                }
             }
         }
-    }
+    })
 }
 
 #[cfg(test)]

@@ -39,9 +39,10 @@
 
 use std::sync::atomic::AtomicBool;
 
-/// `small_dim!(n, |n| body)`: `body` with `n` bound to a literal for `2 ≤ n ≤ 8` (the
-/// `#[inline(always)]` kernel it calls is then compiled once per size: loops unrolled, bounds
-/// checks hoisted) or to the run-time value otherwise. Same arithmetic, so the same bits.
+/// `small_dim!(n, |n| { body })`: `body` with `n` bound to a literal for `2 ≤ n ≤ 8` (the body,
+/// and the `#[inline(always)]` kernels it calls, are then compiled once per size: loops
+/// unrolled, bounds checks hoisted) or to the run-time value otherwise. Same arithmetic, so
+/// the same bits. `return` in `body` returns from the enclosing function.
 macro_rules! small_dim {
     ($dim:expr, |$n:ident| $body:expr) => {
         small_dim!(@arms $dim, $n, $body; 2 3 4 5 6 7 8)
