@@ -225,9 +225,93 @@ pub fn interpolate_first(
     })
 }
 
+/// Monomial coefficients, in `t = (s − s_j)/h` on `[0, 1]`, of the dense interpolant of
+/// [`interpolate_first`] on interval `j` for the first `k` components: `out[i][p]` multiplies
+/// `t^p`. The same polynomial as the point evaluation (up to rounding), for callers that need
+/// derivatives or rigorous bounds of the continuous output.
+#[allow(clippy::too_many_arguments)]
+pub fn interval_coefficients(
+    mesh: &[f64],
+    values: &[f64],
+    derivs: &[f64],
+    mids: &[f64],
+    n: usize,
+    k: usize,
+    j: usize,
+    out: &mut [[f64; 6]],
+) {
+    // Monomial forms of the Hermite basis and of the midpoint corrections.
+    const H00: [f64; 6] = [1.0, 0.0, -3.0, 2.0, 0.0, 0.0];
+    const H10: [f64; 6] = [0.0, 1.0, -2.0, 1.0, 0.0, 0.0];
+    const H01: [f64; 6] = [0.0, 0.0, 3.0, -2.0, 0.0, 0.0];
+    const H11: [f64; 6] = [0.0, 0.0, -1.0, 1.0, 0.0, 0.0];
+    const BUMP: [f64; 6] = [0.0, 0.0, 16.0, -32.0, 16.0, 0.0];
+    const ODD: [f64; 6] = [0.0, 0.0, -8.0, 32.0, -40.0, 16.0];
+    let m = mesh.len();
+    let h = mesh[j + 1] - mesh[j];
+    let y0 = &values[j * n..(j + 1) * n];
+    let y1 = &values[(j + 1) * n..(j + 2) * n];
+    for (i, c) in out.iter_mut().enumerate().take(k) {
+        *c = [0.0; 6];
+        if derivs.is_empty() {
+            c[0] = y0[i];
+            c[1] = y1[i] - y0[i];
+            continue;
+        }
+        let (f0, f1) = (derivs[j * n + i], derivs[(j + 1) * n + i]);
+        let mut terms = [([0.0; 6], 0.0); 6];
+        terms[..4].copy_from_slice(&[(H00, y0[i]), (H10, h * f0), (H01, y1[i]), (H11, h * f1)]);
+        if !mids.is_empty() {
+            let intervals = m - 1;
+            let hm = 0.5 * (y0[i] + y1[i]) + h / 8.0 * (f0 - f1);
+            terms[4] = (BUMP, mids[j * n + i] - hm);
+            if mids.len() == 2 * intervals * n {
+                let dhm = 1.5 * (y1[i] - y0[i]) - 0.25 * h * (f0 + f1);
+                terms[5] = (ODD, h * mids[(intervals + j) * n + i] - dhm);
+            }
+        }
+        for (basis, weight) in terms {
+            for (cp, b) in c.iter_mut().zip(basis) {
+                *cp += b * weight;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn interval_coefficients_reproduce_the_interpolant() {
+        let (n, mesh) = (2, [0.0, 0.3, 1.0]);
+        let values = [0.1, -0.4, 0.7, 0.2, -0.3, 0.9];
+        let derivs = [1.0, 0.5, -0.2, 0.8, 0.3, -1.1];
+        let all_mids = [0.4, 0.0, 0.2, 0.6, 0.9, -0.7, 0.1, 0.4];
+        for mids in [&all_mids[..0], &all_mids[..4], &all_mids[..]] {
+            for derivs in [&derivs[..0], &derivs[..]] {
+                let mids = if derivs.is_empty() {
+                    &all_mids[..0]
+                } else {
+                    mids
+                };
+                for j in 0..2 {
+                    let mut c = [[0.0; 6]; 2];
+                    interval_coefficients(&mesh, &values, derivs, mids, n, n, j, &mut c);
+                    for step in 0..=10 {
+                        let t = f64::from(step) / 10.0;
+                        let s = mesh[j] + t * (mesh[j + 1] - mesh[j]);
+                        let mut out = [0.0; 2];
+                        interpolate(&mesh, &values, derivs, mids, n, s, &mut out);
+                        for i in 0..n {
+                            let p: f64 = (0..6).rev().fold(0.0, |acc, k| acc * t + c[i][k]);
+                            assert!((p - out[i]).abs() < 1e-13, "j={j} t={t}: {p} vs {}", out[i]);
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn refine_and_coarsen() {

@@ -258,6 +258,23 @@ impl Solution {
     }
 }
 
+impl Solution {
+    /// Monomial coefficients in `t ∈ [0, 1]` of the dense output of the first `k` components on
+    /// mesh interval `j` (`s = mesh[j] + t (mesh[j+1] − mesh[j])`), into `out[..k]`.
+    pub fn interval_coefficients(&self, j: usize, k: usize, out: &mut [[f64; 6]]) {
+        mesh::interval_coefficients(
+            &self.mesh,
+            &self.values,
+            &self.derivatives,
+            &self.midpoint_values,
+            self.n,
+            k.min(self.n),
+            j,
+            out,
+        );
+    }
+}
+
 /// Result of [`solve`]: a status, the last iterate (meaningful when converged), statistics.
 #[derive(Clone, Debug)]
 pub struct Outcome {

@@ -24,6 +24,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::bvp::{self, Guess, Problem, Solution, Statistics, Status};
+use crate::model::clearance::PathPolynomials;
 use crate::model::ocp::{PenaltyTerm, UavProblem};
 use crate::model::Model;
 pub use settings::{Settings, Strategy};
@@ -363,7 +364,10 @@ impl<'a> Runner<'a> {
     /// (`y = y_n + θ (y_n − y_{n−1})` on the current mesh, `θ` the ratio of the parameter
     /// steps), and only if the extrapolated path stays in the new problem's domain.
     fn predict(&self, params: &Parameters, problem: &UavProblem) -> Guess {
-        let plain = Guess::from_solution(&self.current);
+        let plain = match self.model.resolving_mesh(&self.current, &params.sigma) {
+            Some(mesh) => Guess::from_fn(self.current.n, mesh, |s, y| self.current.eval(s, y)),
+            None => Guess::from_solution(&self.current),
+        };
         let Some((prev, prev_params)) = &self.previous else {
             return plain;
         };
@@ -386,7 +390,7 @@ impl<'a> Runner<'a> {
         let n = self.current.n;
         let mut values = plain.values.clone();
         let mut old = vec![0.0; n];
-        for (j, &s) in self.current.mesh.iter().enumerate() {
+        for (j, &s) in plain.mesh.iter().enumerate() {
             prev.eval(s, &mut old);
             let y = &mut values[j * n..(j + 1) * n];
             for (v, o) in y.iter_mut().zip(&old) {
@@ -402,13 +406,26 @@ impl<'a> Runner<'a> {
         }
     }
 
-    /// `min_j g_i^(n+1)` over the mesh points of the current solution.
+    /// `min g_i^(n+1)` over the discrete trajectory of the current solution: the exact minimum
+    /// over each chord between consecutive mesh points that is longer than the obstacle's
+    /// smallest semi-axis (such a chord can pass over it between its ends), the values at the
+    /// mesh points elsewhere (the paper's check, where the mesh resolves the obstacle).
     fn check(&self, i: usize, n: u32) -> f64 {
         let sigma_next = (f64::from(n + 1) / f64::from(self.n_steps[i])).min(1.0);
-        let q = &self.model.obstacles[i];
-        (0..self.current.mesh.len())
-            .map(|j| q.q(&self.current.at_mesh(j)[..self.model.d]) - sigma_next)
+        let (q, d, sol) = (&self.model.obstacles[i], self.model.d, &self.current);
+        let radius2 = q.smallest_axis().powi(2);
+        (0..sol.mesh.len() - 1)
+            .map(|j| {
+                let (a, b) = (&sol.at_mesh(j)[..d], &sol.at_mesh(j + 1)[..d]);
+                let chord2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+                if chord2 > radius2 {
+                    q.chord_min(a, b).0
+                } else {
+                    q.q(a).min(q.q(b))
+                }
+            })
             .fold(f64::INFINITY, f64::min)
+            - sigma_next
     }
 
     /// The dynamic N_i / k_i rule for obstacle `i` after problem `n` was solved; `params` is
@@ -568,22 +585,15 @@ fn sequential(r: &mut Runner) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Number of points of the dense clearance check used by [`refine_k`].
-const REFINE_CHECK_POINTS: usize = 2000;
-
-/// `min_i min g_i` of the obstacles as given over a dense uniform resampling of `sol`.
-pub fn dense_clearance(model: &Model, sol: &Solution, points: usize) -> f64 {
-    let d = model.d;
-    let mut x = [0.0; 3];
-    let mut worst = f64::INFINITY;
-    for j in 0..points {
-        // Only the position components are needed.
-        sol.eval_first(j as f64 / (points - 1) as f64, d, &mut x);
-        for q in &model.original {
-            worst = worst.min(q.g(&x[..d]));
-        }
-    }
-    worst
+/// Certified lower bound of `min_i min g_i` of the obstacles as given over the continuous
+/// dense output of `sol` (see [`crate::model::clearance`]).
+pub fn certified_clearance(model: &Model, sol: &Solution) -> f64 {
+    let path = PathPolynomials::new(sol, model.d);
+    model
+        .original
+        .iter()
+        .map(|q| q.certified_clearance(&path).lower)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// k-refinement (beyond the paper): from a converged solution of the full-size problem, lower
@@ -622,7 +632,7 @@ pub fn refine_k(
         };
         let before = (runner.current.clone(), current);
         let ok = runner.solve_once(&target, 0, None) == Status::Converged
-            && dense_clearance(model, &runner.current, REFINE_CHECK_POINTS) >= 0.0;
+            && certified_clearance(model, &runner.current) >= 0.0;
         if !ok {
             // Back to the last feasible solution and take a gentler step.
             runner.current = before.0;

@@ -6,9 +6,11 @@
 //! * [`ocp`] — the Hamiltonian BVP (eqs. 10–12) with analytic Jacobians;
 //! * [`Model`] — a scenario turned into internal quantities, with the paper's remedy for an
 //!   obstacle centre on the initial straight line, and the initial guess.
+pub mod clearance;
 pub mod frame;
 pub mod obstacle;
 pub mod ocp;
+pub mod resolution;
 pub mod scenario;
 
 use crate::bvp::Guess;

@@ -177,7 +177,7 @@ fn planar_candidates(
                 ) else {
                     continue;
                 };
-                if continuation::dense_clearance(model, &sol, 2000) < 0.0 {
+                if continuation::certified_clearance(model, &sol) < 0.0 {
                     continue;
                 }
                 solved.push((outcome(model, sol, params, last, totals), sides.clone()));
@@ -358,7 +358,7 @@ fn roadmap_candidates(
         let guess = route_guess(model, route, &params);
         let (sol, last, totals) =
             continuation::solve_from_guess(model, s, guess, &params, cancel, observer)?;
-        if continuation::dense_clearance(model, &sol, 2000) < 0.0 {
+        if continuation::certified_clearance(model, &sol) < 0.0 {
             return None;
         }
         Some(outcome(model, sol, params, last, totals))

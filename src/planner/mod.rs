@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bvp::Solution;
 use crate::continuation::{self, FailureKind, StepReport};
+use crate::model::clearance::PathPolynomials;
 use crate::model::Model;
 
 mod global;
@@ -48,8 +49,9 @@ pub struct ObstacleReport {
     pub n: u32,
     /// Final penalty weight `k_i`.
     pub k: f64,
-    /// `min g_i` over a dense resampling (≥ 2000 points) of the continuous solution; < 0 means the
-    /// path enters the obstacle. `null` when no solution was computed.
+    /// Certified lower bound of `min g_i` over the continuous trajectory (the dense output), within
+    /// 1e-6 · max(1, |g|) of the true minimum; < 0 means the path may enter the obstacle (never a
+    /// success). `null` when no solution was computed.
     pub clearance: Option<f64>,
 }
 
@@ -301,7 +303,7 @@ fn no_candidate(scenario: &Scenario, model: &Model) -> PlanResult {
     r
 }
 
-/// Number of points of the dense feasibility check.
+/// Number of points of the dense resampling that measures the path length.
 pub const DENSE_CHECK_POINTS: usize = 4000;
 
 fn progress_of(model: &Model, r: &StepReport) -> Progress {
@@ -412,19 +414,17 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         return result;
     };
     let tf = sol.values[sol.n - 1];
-    // Dense feasibility check against the obstacles as given.
-    let dense = dense_positions(model, sol, DENSE_CHECK_POINTS.max(20 * sol.mesh.len()));
+    // Certified clearance of the continuous dense output against the obstacles as given.
+    let path = PathPolynomials::new(sol, d);
     let mut worst: Option<(usize, f64)> = None;
     for (i, q) in model.original.iter().enumerate() {
-        let c = dense
-            .iter()
-            .map(|p| q.g(&p[..d]))
-            .fold(f64::INFINITY, f64::min);
+        let c = q.certified_clearance(&path).lower;
         result.obstacles[i].clearance = Some(c);
-        if c < 0.0 && worst.is_none_or(|(_, w)| c < w) {
+        if (c.is_nan() || c < 0.0) && worst.is_none_or(|(_, w)| c < w) {
             worst = Some((i, c));
         }
     }
+    let dense = dense_positions(model, sol, DENSE_CHECK_POINTS.max(20 * sol.mesh.len()));
     let length: f64 = dense
         .windows(2)
         .map(|w| {
@@ -453,8 +453,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         result.failure = Some(Failure {
             code: FailureCode::Infeasible,
             reason: format!(
-                "the converged path enters obstacle {i} (min g = {c:.3e} on a dense check of {} points)",
-                dense.len()
+                "the converged path enters obstacle {i} (certified min g ≥ {c:.3e} is below 0 on the continuous path)"
             ),
             continuation_step: None,
             obstacle: Some(i),

@@ -1,0 +1,286 @@
+//! Certified clearance: a rigorous lower bound of `min g` over the *continuous* dense output.
+//!
+//! The dense output is a polynomial of degree ≤ 5 per mesh interval ([`Solution::interval_coefficients`]).
+//! On a piece `[t0, t1]` of an interval, write the path as its chord `L(t)` plus a deviation
+//! `e(t)` that vanishes at both ends, so `|e_k(t)| ≤ (t1 − t0)²/8 · max |P_k''|` (the cubic
+//! `P_k''` is bounded exactly by its Taylor expansion at the midpoint). With `‖v‖_M = √(vᵀMv)`,
+//!
+//! ```text
+//! √q(P(t)) = ‖P(t) − c‖_M ≥ ‖L(t) − c‖_M − ‖e(t)‖_M ≥ √(min_chord q) − √λmax(M) ‖E‖₂ − ρ
+//! ```
+//!
+//! where `min_chord q` is exact (a quadratic in the chord parameter) and `ρ` bounds the rounding
+//! of the evaluation. Branch and bound on the pieces (smallest lower bound first, bisection)
+//! stops when that lower bound is within [`TOLERANCE`]` · max(1, |U|)` of `U`, the smallest `g`
+//! actually evaluated on the path: the result brackets the true minimum, `lower ≤ min g ≤ upper`.
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::obstacle::Quadric;
+use crate::bvp::Solution;
+
+/// Relative gap `(upper − lower) / max(1, |upper|)` at which the bound counts as tight.
+pub const TOLERANCE: f64 = 1e-6;
+/// Bisections per obstacle before giving up on tightness (the bound stays rigorous).
+const MAX_SPLITS: usize = 200_000;
+/// Rounding allowance, in units of the machine epsilon, for a Horner evaluation and `p − c`.
+const ROUNDING_EPS: f64 = 16.0 * f64::EPSILON;
+
+/// A certified bracket of `min g` of one obstacle over a path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// Rigorous lower bound of `min g`.
+    pub lower: f64,
+    /// A value of `g` attained on the path (so `min g ≤ upper`).
+    pub upper: f64,
+    /// Where `upper` is attained (the path's parameter `s`).
+    pub s: f64,
+}
+
+/// The dense output's position polynomials, prepared once per solution for many obstacles.
+pub struct PathPolynomials {
+    d: usize,
+    mesh: Vec<f64>,
+    /// Per interval, per component: monomial coefficients in `t ∈ [0, 1]`.
+    coefficients: Vec<[[f64; 6]; 3]>,
+    /// Per interval: `Σ_p |c_p|` per component plus 1 (scale of the rounding allowance).
+    magnitude: Vec<f64>,
+    /// Whether every coefficient is finite.
+    finite: bool,
+}
+
+impl PathPolynomials {
+    /// The position components (`d` of them) of `sol`'s dense output.
+    pub fn new(sol: &Solution, d: usize) -> Self {
+        let intervals = sol.mesh.len() - 1;
+        let mut coefficients = vec![[[0.0; 6]; 3]; intervals];
+        let mut magnitude = vec![0.0; intervals];
+        for (j, c) in coefficients.iter_mut().enumerate() {
+            sol.interval_coefficients(j, d, &mut c[..d]);
+            magnitude[j] = 1.0
+                + c[..d]
+                    .iter()
+                    .map(|ck| ck.iter().map(|v| v.abs()).sum::<f64>())
+                    .fold(0.0, f64::max);
+        }
+        let finite = magnitude.iter().all(|m| m.is_finite());
+        Self {
+            d,
+            mesh: sol.mesh.clone(),
+            coefficients,
+            magnitude,
+            finite,
+        }
+    }
+
+    /// Number of mesh intervals.
+    pub fn intervals(&self) -> usize {
+        self.coefficients.len()
+    }
+
+    /// Position at `t` of interval `j`.
+    pub fn point(&self, j: usize, t: f64) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        for (pk, c) in p.iter_mut().zip(&self.coefficients[j]).take(self.d) {
+            *pk = c.iter().rev().fold(0.0, |acc, v| acc * t + v);
+        }
+        p
+    }
+
+    /// `s` of `t` on interval `j`.
+    pub fn s_of(&self, j: usize, t: f64) -> f64 {
+        self.mesh[j] + t * (self.mesh[j + 1] - self.mesh[j])
+    }
+
+    /// Per component, a bound of `|P_k − chord|` on `[t0, t1]` of interval `j`.
+    fn chord_deviation(&self, j: usize, t0: f64, t1: f64) -> [f64; 3] {
+        let (m, r) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+        let mut e = [0.0; 3];
+        for (ek, c) in e.iter_mut().zip(&self.coefficients[j]).take(self.d) {
+            // Taylor coefficients at m of the cubic P'' = Σ p(p−1) c_p t^(p−2).
+            let q = [2.0 * c[2], 6.0 * c[3], 12.0 * c[4], 20.0 * c[5]];
+            let q0 = ((q[3] * m + q[2]) * m + q[1]) * m + q[0];
+            let q1 = (3.0 * q[3] * m + 2.0 * q[2]) * m + q[1];
+            let q2 = 3.0 * q[3] * m + q[2];
+            let q3 = q[3];
+            let bound = q0.abs() + r * (q1.abs() + r * (q2.abs() + r * q3.abs()));
+            *ek = (t1 - t0).powi(2) / 8.0 * bound * (1.0 + ROUNDING_EPS);
+        }
+        e
+    }
+}
+
+impl Quadric {
+    /// Smallest semi-axis (the cylinder's vertical axis is infinite and never smallest).
+    pub fn smallest_axis(&self) -> f64 {
+        let n = if self.dim == 3 && !self.cylinder {
+            3
+        } else {
+            2
+        };
+        self.semi_axes[..n]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// `min q` over the segment `a → b`, with the segment parameter `u ∈ [0, 1]` where it is
+    /// reached (`q` along a segment is a quadratic in `u`).
+    pub fn chord_min(&self, a: &[f64], b: &[f64]) -> (f64, f64) {
+        let d = self.dim;
+        let mut r = [0.0; 3];
+        let mut v = [0.0; 3];
+        for i in 0..d {
+            r[i] = a[i] - self.center[i];
+            v[i] = b[i] - a[i];
+        }
+        let (mut rv, mut vv) = (0.0, 0.0);
+        for i in 0..d {
+            let (mut mr, mut mv) = (0.0, 0.0);
+            for k in 0..d {
+                mr += self.m[i][k] * r[k];
+                mv += self.m[i][k] * v[k];
+            }
+            rv += v[i] * mr;
+            vv += v[i] * mv;
+        }
+        let u = if vv > 0.0 {
+            (-rv / vv).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let mut p = [0.0; 3];
+        for i in 0..d {
+            p[i] = a[i] + u * v[i];
+        }
+        (self.q(&p[..d]).min(self.q(a)).min(self.q(b)), u)
+    }
+
+    /// Certified bracket of `min g` over the whole continuous path (see the module docs); a
+    /// path with a non-finite coefficient gets `lower = −∞`.
+    pub fn certified_clearance(&self, path: &PathPolynomials) -> Clearance {
+        if !path.finite {
+            return Clearance {
+                lower: f64::NEG_INFINITY,
+                upper: f64::NAN,
+                s: 0.0,
+            };
+        }
+        Certifier::new(self, path).run()
+    }
+}
+
+/// A piece `[t0, t1]` of interval `j`, keyed by its lower bound of `g`.
+struct Piece {
+    lower: f64,
+    j: usize,
+    t0: f64,
+    t1: f64,
+}
+
+impl PartialEq for Piece {
+    fn eq(&self, o: &Self) -> bool {
+        self.lower.total_cmp(&o.lower) == Ordering::Equal
+    }
+}
+impl Eq for Piece {}
+impl PartialOrd for Piece {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Piece {
+    // Reversed: the max-heap pops the smallest lower bound first.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.lower.total_cmp(&self.lower)
+    }
+}
+
+struct Certifier<'a> {
+    q: &'a Quadric,
+    path: &'a PathPolynomials,
+    sqrt_lambda_max: f64,
+    /// Components that enter `q` (2 for ellipses and cylinders, 3 for ellipsoids).
+    dims: usize,
+    center_norm: f64,
+    best: Clearance,
+}
+
+impl<'a> Certifier<'a> {
+    fn new(q: &'a Quadric, path: &'a PathPolynomials) -> Self {
+        Self {
+            q,
+            path,
+            sqrt_lambda_max: 1.0 / q.smallest_axis(),
+            dims: if q.dim == 3 && !q.cylinder { 3 } else { 2 },
+            center_norm: q.center.iter().map(|c| c.abs()).fold(0.0, f64::max),
+            best: Clearance {
+                lower: f64::INFINITY,
+                upper: f64::INFINITY,
+                s: 0.0,
+            },
+        }
+    }
+
+    fn tolerance(&self) -> f64 {
+        TOLERANCE * self.best.upper.abs().max(1.0)
+    }
+
+    /// Lower bound of `g` on the piece; records the best value of `g` seen on the path.
+    fn piece(&mut self, j: usize, t0: f64, t1: f64) -> Piece {
+        let d = self.q.dim;
+        let (a, b) = (self.path.point(j, t0), self.path.point(j, t1));
+        let (q_chord, u) = self.q.chord_min(&a[..d], &b[..d]);
+        let t = t0 + u * (t1 - t0);
+        let g_at = self.q.q(&self.path.point(j, t)[..d]) - 1.0;
+        if g_at < self.best.upper {
+            self.best.upper = g_at;
+            self.best.s = self.path.s_of(j, t);
+        }
+        let e = self.path.chord_deviation(j, t0, t1);
+        let e_norm = e[..self.dims].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let rounding = ROUNDING_EPS
+            * (self.path.magnitude[j] + self.center_norm)
+            * self.sqrt_lambda_max
+            * (self.dims as f64).sqrt();
+        let root = q_chord.max(0.0).sqrt() * (1.0 - ROUNDING_EPS);
+        let lower = (root - self.sqrt_lambda_max * e_norm - rounding).max(0.0);
+        Piece {
+            lower: lower * lower - 1.0,
+            j,
+            t0,
+            t1,
+        }
+    }
+
+    fn run(mut self) -> Clearance {
+        let mut heap = BinaryHeap::new();
+        for j in 0..self.path.intervals() {
+            let p = self.piece(j, 0.0, 1.0);
+            heap.push(p);
+        }
+        // Smallest lower bound among the pieces set aside as already tight enough.
+        let mut floor = f64::INFINITY;
+        let mut splits = 0;
+        while let Some(p) = heap.pop() {
+            if self.best.upper - p.lower <= self.tolerance()
+                || splits >= MAX_SPLITS
+                || p.t1 - p.t0 < 1e-13
+            {
+                self.best.lower = p.lower.min(floor);
+                return self.best;
+            }
+            splits += 1;
+            let mid = 0.5 * (p.t0 + p.t1);
+            for child in [self.piece(p.j, p.t0, mid), self.piece(p.j, mid, p.t1)] {
+                if self.best.upper - child.lower <= self.tolerance() {
+                    floor = floor.min(child.lower);
+                } else {
+                    heap.push(child);
+                }
+            }
+        }
+        self.best.lower = floor.min(self.best.upper);
+        self.best
+    }
+}
