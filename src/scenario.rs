@@ -136,6 +136,17 @@ impl Scenario {
                 "must differ from start (start == goal: nothing to plan)",
             ));
         }
+        // Every time in the result is a multiple of dist / speed: it must be a finite number.
+        let time_scale = dist / self.speed;
+        if !self.speed.is_normal() || !time_scale.is_finite() || time_scale > MAX_MAGNITUDE {
+            return Err(ScenarioError::new(
+                "speed",
+                format!(
+                    "too small for this leg: the straight-line flight time |goal − start| / speed \
+                     = {time_scale:e} must be a finite number ≤ {MAX_MAGNITUDE:e}"
+                ),
+            ));
+        }
         if self.obstacles.len() > MAX_OBSTACLES {
             return Err(ScenarioError::new(
                 "obstacles",
@@ -266,5 +277,18 @@ mod tests {
             assert_eq!(e.field, "", "{bad}: {e:?}");
             assert!(e.message.contains("trailing"), "{bad}: {e:?}");
         }
+    }
+
+    #[test]
+    fn a_speed_that_makes_the_flight_time_non_finite_is_refused() {
+        for speed in ["2e-313", "1e-300", "1e-8"] {
+            let text = format!(r#"{{"start":[0,0],"goal":[10000,0],"speed":{speed}}}"#);
+            let e = Scenario::from_json(&text)
+                .and_then(|s| s.validate().map(|_| s))
+                .expect_err(speed);
+            assert_eq!(e.field, "speed", "{speed}: {e:?}");
+        }
+        let ok = r#"{"start":[0,0],"goal":[10000,0],"speed":1e-3}"#;
+        assert!(Scenario::from_json(ok).unwrap().validate().is_ok());
     }
 }

@@ -137,7 +137,7 @@ pub struct PlanResult {
     /// Shortest obstacle-free path length / speed (2D and cylinder-only 3D).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound: Option<f64>,
-    /// `flight_time / lower_bound − 1`.
+    /// `max(0, flight_time / lower_bound − 1)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimality_gap: Option<f64>,
     /// Other local minima found by `global` (one per homotopy class), on request.
@@ -193,6 +193,48 @@ pub fn plan(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<PlanResult, ScenarioError> {
+    plan_inner(scenario, progress, cancel, false).map(|(r, _)| r)
+}
+
+/// The continuous trajectory behind a result: the dense output of the BVP solution whose
+/// samples the result lists (what its certified clearances are about).
+#[derive(Clone, Debug)]
+pub struct ContinuousPath {
+    model: Model,
+    solution: Solution,
+}
+
+impl ContinuousPath {
+    /// Flight time, scenario units.
+    pub fn flight_time(&self) -> f64 {
+        let sol = &self.solution;
+        self.model.frame.time_to_world(sol.values[sol.n - 1])
+    }
+
+    /// Position (scenario units) at the fraction `s ∈ [0, 1]` of the flight time.
+    pub fn position(&self, s: f64) -> [f64; 3] {
+        let mut x = [0.0; 3];
+        self.solution.eval_first(s, self.model.d, &mut x);
+        self.model.frame.to_world_point(&x)
+    }
+}
+
+/// [`plan`], also returning the continuous trajectory when a BVP solution was assembled into
+/// the result (succeeded, or failed on its clearance or sign of `tf`).
+pub fn plan_continuous(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
+    plan_inner(scenario, progress, cancel, true)
+}
+
+fn plan_inner(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+    want_path: bool,
+) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
     scenario.validate()?;
     let started = Instant::now();
     let settings = &scenario.solver;
@@ -260,10 +302,15 @@ pub fn plan(
         result.optimality_gap = result
             .flight_time
             .filter(|_| result.status == PlanStatus::Succeeded)
-            .map(|t| t / bound - 1.0);
+            // The bound is exact to rounding: a flight time a hair below it is a gap of zero.
+            .map(|t| (t / bound - 1.0).max(0.0));
     }
     result.stats.wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
-    Ok(result)
+    let path = outcome
+        .and_then(|o| o.solution)
+        .filter(|_| want_path && result.flight_time.is_some())
+        .map(|solution| ContinuousPath { model, solution });
+    Ok((result, path))
 }
 
 fn polyline_length(t: &[TrajectoryPoint]) -> f64 {
