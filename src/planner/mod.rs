@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bvp::Solution;
 use crate::continuation::{self, FailureKind, StepReport};
-use crate::model::clearance::PathPolynomials;
+use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
 mod global;
@@ -209,6 +209,16 @@ impl ContinuousPath {
     pub fn flight_time(&self) -> f64 {
         let sol = &self.solution;
         self.model.frame.time_to_world(sol.values[sol.n - 1])
+    }
+
+    /// Certified bracket of `min g` of each obstacle as given (input order) over this path.
+    pub fn clearances(&self) -> Vec<Clearance> {
+        let path = PathPolynomials::new(&self.solution, self.model.d);
+        self.model
+            .original
+            .iter()
+            .map(|q| q.certified_clearance(&path))
+            .collect()
     }
 
     /// Position (scenario units) at the fraction `s ∈ [0, 1]` of the flight time.
