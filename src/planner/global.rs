@@ -122,6 +122,13 @@ pub fn run(
             }
         }
     }
+    // Only certified-feasible candidates compete: an infeasible one must not hide a feasible one.
+    out.retain(|c| {
+        c.outcome
+            .solution
+            .as_ref()
+            .is_some_and(|s| continuation::certified_clearance(model, s) >= 0.0)
+    });
     out.sort_by(|a, b| tf_of(&a.outcome).total_cmp(&tf_of(&b.outcome)));
     if !planar(model) {
         // Several seeds may converge to one local minimum: report it once.
