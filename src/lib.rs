@@ -20,10 +20,13 @@
 //!   and the 3D analogue of section 4) as a [`bvp::Problem`].
 //! * [`continuation`] — the paper's continuation (section 3.3), both strategies.
 //! * [`planner`] — scenario in, [`planner::PlanResult`] out.
-//! * [`http`] — the axum service (the only module that sees axum or tokio).
+//! * `http` — the axum service (the only module that sees axum or tokio); built with the
+//!   default `service` feature. Without it (`--no-default-features`) the crate is the planner
+//!   alone, with no async runtime, HTTP stack or allocator.
 pub mod bvp;
 pub mod continuation;
 pub mod geometry;
+#[cfg(feature = "service")]
 pub mod http;
 pub mod model;
 pub mod planner;
