@@ -8,7 +8,7 @@
 //! Layers (each depends only on the ones below it):
 //!
 //! ```text
-//! http ──► planner ──► continuation ──► model ──► bvp ──► nalgebra
+//! http ──► planner ──► continuation ──► model ──► bvp
 //!   │         └──────► geometry (exact shortest paths, lower bounds)
 //!   └────────► render (SVG plots, CSV / GeoJSON / QGroundControl exports)
 //! ```

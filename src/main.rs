@@ -8,7 +8,7 @@ mod cli;
 
 /// mimalloc: the solver allocates per solve on the worker threads and results are freed on the
 /// async threads; glibc malloc's arenas made that cross-thread traffic a measurable share of a
-/// solve under load (see the README's load figures).
+/// solve under load (see docs/benchmarks.md).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -21,7 +21,7 @@ const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 /// worker (pages freed by the async thread idle past the delay), each a 2 MiB transparent huge
 /// page zeroed in the kernel (`clear_page_erms`, 1.4 % of a worker's time in a profile); at 10 s,
 /// 0.02 per solve. Freed memory still goes back to the OS, when the allocator next collects
-/// at least ten seconds later (the soak's resident memory plateaus ≈ 25 MiB higher: README).
+/// at least ten seconds later (the soak's resident memory plateaus ≈ 25 MiB higher: docs/benchmarks.md).
 const PURGE_DELAY_MS: std::ffi::c_long = 10_000;
 
 fn tune_allocator() {

@@ -1,7 +1,7 @@
 //! Reproduction of the paper's examples (section 3.4 and 4.1) and of the scenario invariants.
 //!
 //! Printed values (flight times to 4 decimals) come from the paper; see
-//! `../shared/paper/paper-examples.json` and the README for the discussion.
+//! `../shared/paper/paper-examples.json` and docs/benchmarks.md for the discussion.
 use std::sync::atomic::AtomicBool;
 
 use uavplan::planner::{self, PlanResult, PlanStatus, Strategy};
