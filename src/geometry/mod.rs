@@ -44,11 +44,14 @@
 
 mod ellipse;
 mod graph;
+mod homotopy;
 pub mod roadmap3d;
+mod tangents;
 
 pub use ellipse::Ellipse;
 
-use graph::{Graph, SideFrame};
+use graph::Graph;
+use homotopy::SideFrame;
 
 /// Maximum number of product-graph states expanded by [`best_paths_by_homotopy`].
 pub const HOMOTOPY_MAX_EXPANSIONS: usize = 400_000;

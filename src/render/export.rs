@@ -135,6 +135,33 @@ pub fn geojson(scenario: &Scenario, result: &PlanResult) -> Value {
     let frame = if origin.is_some() { "wgs84" } else { "local" };
     let mut features = Vec::with_capacity(1 + scenario.obstacles.len());
 
+    features.push(trajectory_feature(scenario, result, origin, three, frame));
+    for (i, ob) in scenario.obstacles.iter().enumerate() {
+        features.push(obstacle_feature(ob, i, result, origin, frame));
+    }
+
+    let meta = match origin {
+        Some(o) => json!({
+            "frame": "wgs84",
+            "origin": {"lat": o.lat, "lon": o.lon, "alt": o.alt},
+            "note": "positions converted from local east-north-up metres around origin; altitudes are WGS84 ellipsoidal heights",
+        }),
+        None => json!({
+            "frame": "local",
+            "warning": "scenario has no origin: coordinates are the scenario's local x, y(, z), NOT WGS84 longitude/latitude; set scenario.origin for a geo-referenced export",
+        }),
+    };
+    json!({"type": "FeatureCollection", "uavplan": meta, "features": features})
+}
+
+/// The trajectory as a `LineString` feature (geometry `null` with fewer than 2 samples).
+fn trajectory_feature(
+    scenario: &Scenario,
+    result: &PlanResult,
+    origin: Option<&GeoOrigin>,
+    three: bool,
+    frame: &str,
+) -> Value {
     let coords: Vec<Value> = result
         .trajectory
         .iter()
@@ -164,67 +191,61 @@ pub fn geojson(scenario: &Scenario, result: &PlanResult) -> Value {
         props.insert("lower_bound".into(), json!(lb));
     }
     props.insert("frame".into(), json!(frame));
-    features.push(json!({"type": "Feature", "geometry": geometry, "properties": props}));
+    json!({"type": "Feature", "geometry": geometry, "properties": props})
+}
 
-    for (i, ob) in scenario.obstacles.iter().enumerate() {
-        let zc = match ob {
-            ObstacleSpec::Ellipsoid { center, .. } => center[2],
-            _ => 0.0,
-        };
-        let mut ring: Vec<Value> = outline_polygon(ob, OUTLINE_VERTICES)
-            .iter()
-            .map(|v| position(origin, &[v[0], v[1], zc], false))
-            .collect();
-        ring.push(ring[0].clone());
-        let (c, _, rot) = xy_ellipse(ob);
-        let mut props = Map::new();
-        props.insert("kind".into(), json!("obstacle"));
-        props.insert("index".into(), json!(i));
-        props.insert("type".into(), json!(ob.kind()));
-        props.insert("center".into(), json!(ob.center()));
-        props.insert("semi_axes".into(), json!(ob.semi_axes()));
-        props.insert("rotation".into(), json!(rot));
-        match ob {
-            ObstacleSpec::Ellipsoid { semi_axes, .. } => {
-                let (lo, hi) = (zc - semi_axes[2], zc + semi_axes[2]);
-                props.insert("z_min".into(), json!(lo));
-                props.insert("z_max".into(), json!(hi));
-                if let Some(o) = origin {
-                    let g = |z: f64| enu_to_geodetic(o, [c[0], c[1], z]).alt;
-                    props.insert("alt_min".into(), json!(g(lo)));
-                    props.insert("alt_max".into(), json!(g(hi)));
-                }
-            }
-            ObstacleSpec::Cylinder { .. } => {
-                props.insert("vertical_extent".into(), json!("unbounded"));
-            }
-            ObstacleSpec::Ellipse { .. } => {}
-        }
-        if let Some(r) = result.obstacles.get(i) {
-            props.insert("N".into(), json!(r.n));
-            props.insert("k".into(), json!(r.k));
-            props.insert("clearance".into(), json!(r.clearance));
-        }
-        props.insert("frame".into(), json!(frame));
-        features.push(json!({
-            "type": "Feature",
-            "geometry": {"type": "Polygon", "coordinates": [ring]},
-            "properties": props,
-        }));
-    }
-
-    let meta = match origin {
-        Some(o) => json!({
-            "frame": "wgs84",
-            "origin": {"lat": o.lat, "lon": o.lon, "alt": o.alt},
-            "note": "positions converted from local east-north-up metres around origin; altitudes are WGS84 ellipsoidal heights",
-        }),
-        None => json!({
-            "frame": "local",
-            "warning": "scenario has no origin: coordinates are the scenario's local x, y(, z), NOT WGS84 longitude/latitude; set scenario.origin for a geo-referenced export",
-        }),
+/// Obstacle `i` as a `Polygon` feature of its horizontal outline.
+fn obstacle_feature(
+    ob: &ObstacleSpec,
+    i: usize,
+    result: &PlanResult,
+    origin: Option<&GeoOrigin>,
+    frame: &str,
+) -> Value {
+    let zc = match ob {
+        ObstacleSpec::Ellipsoid { center, .. } => center[2],
+        _ => 0.0,
     };
-    json!({"type": "FeatureCollection", "uavplan": meta, "features": features})
+    let mut ring: Vec<Value> = outline_polygon(ob, OUTLINE_VERTICES)
+        .iter()
+        .map(|v| position(origin, &[v[0], v[1], zc], false))
+        .collect();
+    ring.push(ring[0].clone());
+    let (c, _, rot) = xy_ellipse(ob);
+    let mut props = Map::new();
+    props.insert("kind".into(), json!("obstacle"));
+    props.insert("index".into(), json!(i));
+    props.insert("type".into(), json!(ob.kind()));
+    props.insert("center".into(), json!(ob.center()));
+    props.insert("semi_axes".into(), json!(ob.semi_axes()));
+    props.insert("rotation".into(), json!(rot));
+    match ob {
+        ObstacleSpec::Ellipsoid { semi_axes, .. } => {
+            let (lo, hi) = (zc - semi_axes[2], zc + semi_axes[2]);
+            props.insert("z_min".into(), json!(lo));
+            props.insert("z_max".into(), json!(hi));
+            if let Some(o) = origin {
+                let g = |z: f64| enu_to_geodetic(o, [c[0], c[1], z]).alt;
+                props.insert("alt_min".into(), json!(g(lo)));
+                props.insert("alt_max".into(), json!(g(hi)));
+            }
+        }
+        ObstacleSpec::Cylinder { .. } => {
+            props.insert("vertical_extent".into(), json!("unbounded"));
+        }
+        ObstacleSpec::Ellipse { .. } => {}
+    }
+    if let Some(r) = result.obstacles.get(i) {
+        props.insert("N".into(), json!(r.n));
+        props.insert("k".into(), json!(r.k));
+        props.insert("clearance".into(), json!(r.clearance));
+    }
+    props.insert("frame".into(), json!(frame));
+    json!({
+        "type": "Feature",
+        "geometry": {"type": "Polygon", "coordinates": [ring]},
+        "properties": props,
+    })
 }
 
 /// [`geojson`], but refuses (error on the field `origin`) to produce a local-frame file.
@@ -343,6 +364,35 @@ pub fn qgc_plan_with(
     waypoint_count: usize,
     opts: &QgcOptions,
 ) -> Result<Value, ExportError> {
+    let origin = exportable(scenario, result, waypoint_count, opts)?;
+    let items = mission_items(scenario, result, origin, waypoint_count, opts);
+    let (circles, polygons) = geofence(scenario, origin);
+    Ok(json!({
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "QGroundControl",
+        "mission": {
+            "version": 2,
+            "firmwareType": opts.firmware_type,
+            "vehicleType": opts.vehicle_type,
+            "globalPlanAltitudeMode": 1,
+            "cruiseSpeed": scenario.speed,
+            "hoverSpeed": opts.hover_speed.unwrap_or(scenario.speed),
+            "plannedHomePosition": [origin.lat, origin.lon, origin.alt],
+            "items": items,
+        },
+        "geoFence": {"version": 2, "circles": circles, "polygons": polygons},
+        "rallyPoints": {"version": 2, "points": []},
+    }))
+}
+
+/// The origin of a plan that can be exported as a mission, or the field that prevents it.
+fn exportable<'a>(
+    scenario: &'a Scenario,
+    result: &PlanResult,
+    waypoint_count: usize,
+    opts: &QgcOptions,
+) -> Result<&'a GeoOrigin, ExportError> {
     let origin = scenario.origin.as_ref().ok_or_else(|| {
         ExportError::new(
             "origin",
@@ -370,10 +420,22 @@ pub fn qgc_plan_with(
     if !opts.altitude_2d.is_finite() {
         return Err(ExportError::new("altitude_2d", "must be finite"));
     }
+    Ok(origin)
+}
+
+/// The mission's `SimpleItem`s: the optional takeoff, then the waypoints.
+fn mission_items(
+    scenario: &Scenario,
+    result: &PlanResult,
+    origin: &GeoOrigin,
+    waypoint_count: usize,
+    opts: &QgcOptions,
+) -> Vec<Value> {
     let three = dimension(result) == 3;
     let traj = &result.trajectory;
     let idx = thin_indices(traj.len(), waypoint_count);
     let home_alt = origin.alt;
+    // The geodetic point and its altitude above home (3D) or the fixed 2D altitude.
     let locate = |p: &[f64]| -> (Geodetic, f64) {
         let z = if three {
             p.get(2).copied().unwrap_or(0.0)
@@ -431,7 +493,11 @@ pub fn qgc_plan_with(
         }));
         jump += 1;
     }
+    items
+}
 
+/// The geofence's exclusion `circles` (round ellipses and cylinders) and `polygons` (the rest).
+fn geofence(scenario: &Scenario, origin: &GeoOrigin) -> (Vec<Value>, Vec<Value>) {
     let mut circles = Vec::new();
     let mut polygons = Vec::new();
     for ob in &scenario.obstacles {
@@ -463,22 +529,5 @@ pub fn qgc_plan_with(
             polygons.push(json!({"polygon": pts, "inclusion": false, "version": 1}));
         }
     }
-
-    Ok(json!({
-        "fileType": "Plan",
-        "version": 1,
-        "groundStation": "QGroundControl",
-        "mission": {
-            "version": 2,
-            "firmwareType": opts.firmware_type,
-            "vehicleType": opts.vehicle_type,
-            "globalPlanAltitudeMode": 1,
-            "cruiseSpeed": scenario.speed,
-            "hoverSpeed": opts.hover_speed.unwrap_or(scenario.speed),
-            "plannedHomePosition": [origin.lat, origin.lon, origin.alt],
-            "items": items,
-        },
-        "geoFence": {"version": 2, "circles": circles, "polygons": polygons},
-        "rallyPoints": {"version": 2, "points": []},
-    }))
+    (circles, polygons)
 }
