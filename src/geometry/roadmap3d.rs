@@ -344,7 +344,107 @@ struct Roadmap<'a> {
     frame: [[f64; 3]; 3],
 }
 
+/// Altitude range for the cylinder rings: start/goal, widened to the vertical extent of the
+/// ellipsoids (clipped to `span` beyond), plus a pad of `0.1 span`.
+fn ring_altitudes(
+    start: [f64; 3],
+    goal: [f64; 3],
+    obstacles: &[Obstacle3],
+    m: f64,
+    span: f64,
+) -> (f64, f64) {
+    let (mut zlo, mut zhi) = (start[2].min(goal[2]), start[2].max(goal[2]));
+    for o in obstacles.iter().filter(|o| !o.cylinder) {
+        let f = (1.0 + m).sqrt();
+        zlo = zlo.min((o.center[2] - o.semi_axes[2] * f).max(zlo - span));
+        zhi = zhi.max((o.center[2] + o.semi_axes[2] * f).min(zhi + span));
+    }
+    let pad = 0.1 * span;
+    (zlo - pad, zhi + pad)
+}
+
+/// Candidate nodes on an obstacle's inflated surface: staggered rings between `zlo` and `zhi`
+/// for a cylinder, a golden-spiral point set for an ellipsoid, within `budget` points.
+fn surface_points(
+    o: &Obstacle3,
+    settings: &RoadmapSettings,
+    budget: usize,
+    zlo: f64,
+    zhi: f64,
+) -> Vec<[f64; 3]> {
+    let m = settings.margin;
+    let mut pts = Vec::new();
+    if o.cylinder {
+        let rings = settings.rings.max(1);
+        let per = settings.ring_points.min(budget / rings).max(6);
+        for r in 0..rings {
+            let z = if rings == 1 {
+                0.5 * (zlo + zhi)
+            } else {
+                zlo + (zhi - zlo) * r as f64 / (rings - 1) as f64
+            };
+            for i in 0..per {
+                let t = 2.0 * PI * (i as f64 + 0.5 * (r % 2) as f64) / per as f64;
+                pts.push(o.surface([t.cos(), t.sin(), 0.0], m, z));
+            }
+        }
+    } else {
+        let n = settings.ellipsoid_points.min(budget).max(12);
+        let golden = PI * (3.0 - 5f64.sqrt());
+        for i in 0..n {
+            let w = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - w * w).max(0.0).sqrt();
+            let t = golden * i as f64;
+            pts.push(o.surface([r * t.cos(), r * t.sin(), w], m, 0.0));
+        }
+    }
+    pts
+}
+
+/// The dense weight matrix of the free segments between nodes (`∞`: no edge); no edges at all
+/// when the start (node 0) or the goal (node 1) is inside an obstacle.
+fn visibility_weights(
+    nodes: &[[f64; 3]],
+    obstacles: &[Obstacle3],
+    settings: &RoadmapSettings,
+) -> Vec<f64> {
+    let clear = 1.0 + settings.clearance;
+    let (start, goal) = (nodes[0], nodes[1]);
+    let n = nodes.len();
+    let mut w = vec![f64::INFINITY; n * n];
+    // Start and goal must be outside every obstacle.
+    let endpoints_ok = obstacles
+        .iter()
+        .all(|o| o.q(&start) >= clear && o.q(&goal) >= clear);
+    if endpoints_ok {
+        for i in 0..n {
+            for j in i + 1..n {
+                if segment_free(&nodes[i], &nodes[j], obstacles, settings.clearance) {
+                    let l = norm(&sub(&nodes[j], &nodes[i]));
+                    w[i * n + j] = l;
+                    w[j * n + i] = l;
+                }
+            }
+        }
+    }
+    w
+}
+
+/// The start → goal unit direction and its two normals (left, up).
+fn route_frame(start: [f64; 3], goal: [f64; 3], span: f64) -> [[f64; 3]; 3] {
+    let u = scale(&sub(&goal, &start), 1.0 / span);
+    let mut left = cross(&[0.0, 0.0, 1.0], &u);
+    if norm(&left) < 1e-6 {
+        left = [0.0, 1.0, 0.0];
+    }
+    let left = scale(&left, 1.0 / norm(&left));
+    let up = cross(&u, &left);
+    [u, left, up]
+}
+
 impl<'a> Roadmap<'a> {
+    /// Nodes on the inflated obstacle surfaces (those free of the other obstacles), with the
+    /// start and goal as nodes 0 and 1, and every free segment between two nodes as an edge.
     fn build(
         start: [f64; 3],
         goal: [f64; 3],
@@ -357,44 +457,10 @@ impl<'a> Roadmap<'a> {
         let mut owner = vec![usize::MAX, usize::MAX];
         let n_obs = obstacles.len().max(1);
         let budget = settings.max_nodes.saturating_sub(2) / n_obs;
-        // Altitude range for the cylinder rings: start/goal, widened to the vertical extent
-        // of the ellipsoids (clipped), plus a pad.
         let span = norm(&sub(&goal, &start)).max(1e-9);
-        let (mut zlo, mut zhi) = (start[2].min(goal[2]), start[2].max(goal[2]));
-        for o in obstacles.iter().filter(|o| !o.cylinder) {
-            let f = (1.0 + m).sqrt();
-            zlo = zlo.min((o.center[2] - o.semi_axes[2] * f).max(zlo - span));
-            zhi = zhi.max((o.center[2] + o.semi_axes[2] * f).min(zhi + span));
-        }
-        let pad = 0.1 * span;
-        let (zlo, zhi) = (zlo - pad, zhi + pad);
+        let (zlo, zhi) = ring_altitudes(start, goal, obstacles, m, span);
         for (j, o) in obstacles.iter().enumerate() {
-            let mut pts = Vec::new();
-            if o.cylinder {
-                let rings = settings.rings.max(1);
-                let per = settings.ring_points.min(budget / rings).max(6);
-                for r in 0..rings {
-                    let z = if rings == 1 {
-                        0.5 * (zlo + zhi)
-                    } else {
-                        zlo + (zhi - zlo) * r as f64 / (rings - 1) as f64
-                    };
-                    for i in 0..per {
-                        let t = 2.0 * PI * (i as f64 + 0.5 * (r % 2) as f64) / per as f64;
-                        pts.push(o.surface([t.cos(), t.sin(), 0.0], m, z));
-                    }
-                }
-            } else {
-                let n = settings.ellipsoid_points.min(budget).max(12);
-                let golden = PI * (3.0 - 5f64.sqrt());
-                for i in 0..n {
-                    let w = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                    let r = (1.0 - w * w).max(0.0).sqrt();
-                    let t = golden * i as f64;
-                    pts.push(o.surface([r * t.cos(), r * t.sin(), w], m, 0.0));
-                }
-            }
-            for p in pts {
+            for p in surface_points(o, settings, budget, zlo, zhi) {
                 if obstacles
                     .iter()
                     .enumerate()
@@ -405,37 +471,14 @@ impl<'a> Roadmap<'a> {
                 }
             }
         }
-        let n = nodes.len();
-        let mut w = vec![f64::INFINITY; n * n];
-        // Start and goal must be outside every obstacle.
-        let endpoints_ok = obstacles
-            .iter()
-            .all(|o| o.q(&start) >= clear && o.q(&goal) >= clear);
-        if endpoints_ok {
-            for i in 0..n {
-                for j in i + 1..n {
-                    if segment_free(&nodes[i], &nodes[j], obstacles, settings.clearance) {
-                        let l = norm(&sub(&nodes[j], &nodes[i]));
-                        w[i * n + j] = l;
-                        w[j * n + i] = l;
-                    }
-                }
-            }
-        }
-        let u = scale(&sub(&goal, &start), 1.0 / span);
-        let mut left = cross(&[0.0, 0.0, 1.0], &u);
-        if norm(&left) < 1e-6 {
-            left = [0.0, 1.0, 0.0];
-        }
-        let left = scale(&left, 1.0 / norm(&left));
-        let up = cross(&u, &left);
+        let w = visibility_weights(&nodes, obstacles, settings);
         Roadmap {
             obstacles,
             settings,
             nodes,
             owner,
             w,
-            frame: [u, left, up],
+            frame: route_frame(start, goal, span),
         }
     }
 
