@@ -50,8 +50,11 @@ pub struct Scenario {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GeoOrigin {
+    /// Latitude, degrees, in [-90, 90].
     pub lat: f64,
+    /// Longitude, degrees, in [-180, 180].
     pub lon: f64,
+    /// Ellipsoidal height, metres (default 0).
     #[serde(default)]
     pub alt: f64,
 }

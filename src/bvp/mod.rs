@@ -135,7 +135,12 @@ impl Default for Settings {
 pub enum SettingsError {
     /// A setting outside its valid range.
     #[error("setting `{field}` is invalid: {reason}")]
-    Setting { field: &'static str, reason: String },
+    Setting {
+        /// The setting's name.
+        field: &'static str,
+        /// Why its value is refused.
+        reason: String,
+    },
     /// The initial guess does not fit the problem.
     #[error("initial guess is invalid: {0}")]
     Guess(String),
@@ -278,8 +283,11 @@ impl Solution {
 /// Result of [`solve`]: a status, the last iterate (meaningful when converged), statistics.
 #[derive(Clone, Debug)]
 pub struct Outcome {
+    /// How the solve ended.
     pub status: Status,
+    /// The last iterate with its dense output: the solution when `status` is `Converged`.
     pub solution: Solution,
+    /// Work counts of the solve.
     pub stats: Statistics,
 }
 

@@ -31,20 +31,30 @@ const THETA_REUSE: f64 = 0.25;
 /// Preallocated arrays for one mesh (resized on mesh changes only).
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
+    /// Residual and Jacobian-block buffers of the collocation.
     pub bufs: Buffers,
+    /// The almost-block-diagonal Newton matrix and its factorisation.
     pub abd: Abd,
+    /// Residual `F(Y)` of the current iterate.
     pub res: Vec<f64>,
+    /// Residual at the trial iterate.
     pub res_t: Vec<f64>,
+    /// Newton correction `−J⁻¹ F(Y)` of the current iterate.
     pub dx: Vec<f64>,
+    /// Simplified Newton correction at the trial iterate (the damping test).
     pub dxbar: Vec<f64>,
+    /// Trial iterate of the damped step.
     pub trial: Vec<f64>,
     /// Deferred correction: `ψ(η⁴)`, `η⁴`, per-interval local estimate.
     pub psi: Vec<f64>,
+    /// The MIRK4 solution `η⁴`.
     pub eta4: Vec<f64>,
+    /// Per-interval local error estimate of `η⁴`.
     pub local: Vec<f64>,
     /// Order-8 correction: per-interval local estimate of the order-6 solution, and the
     /// dense-output data (midpoint values and derivatives, `2 m n`).
     pub local6: Vec<f64>,
+    /// Dense-output data: midpoint values and derivatives (`2 m n`).
     pub mids: Vec<f64>,
     /// Equidistributing piece counts per interval.
     pub pieces: Vec<f64>,
@@ -80,9 +90,13 @@ impl Workspace {
 /// How a Newton solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NewtonEnd {
+    /// The weighted Newton correction fell below the tolerance.
     Converged,
+    /// The Newton matrix was singular.
     Singular,
+    /// A non-finite residual or correction, the iteration limit, or the damping floor.
     Failure,
+    /// The cancellation flag was raised.
     Cancelled,
 }
 

@@ -33,7 +33,9 @@ pub use settings::{Settings, Strategy};
 /// (`None`: absent) and weight `k_i`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
+    /// Shrink `σ_i` per obstacle (`None`: not yet present).
     pub sigma: Vec<Option<f64>>,
+    /// Penalty weight `k_i` per obstacle.
     pub k: Vec<f64>,
 }
 
@@ -98,6 +100,7 @@ impl Parameters {
 /// What the continuation tells its observer after every BVP solve.
 #[derive(Debug)]
 pub struct StepReport<'a> {
+    /// Strategy of the continuation.
     pub strategy: Strategy,
     /// Obstacle being grown (sequential), input index.
     pub obstacle: Option<usize>,
@@ -109,7 +112,9 @@ pub struct StepReport<'a> {
     pub parameters: &'a Parameters,
     /// BVP solves so far (this one included).
     pub bvp_solves: usize,
+    /// How this BVP solve ended.
     pub status: Status,
+    /// Statistics of this BVP solve.
     pub stats: &'a Statistics,
     /// `min_i min_j (q_i(x_j) − σ_i)` over the present obstacles at the mesh points.
     pub min_clearance: f64,
@@ -133,6 +138,7 @@ pub enum FailureKind {
 /// Where and why the continuation failed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Failure {
+    /// Why it failed.
     pub kind: FailureKind,
     /// Step `n` at which it failed.
     pub step: u32,
@@ -143,12 +149,19 @@ pub struct Failure {
 /// Work totals over a continuation.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Totals {
+    /// BVP solves.
     pub bvp_solves: usize,
+    /// Right-hand side evaluations (per point).
     pub ode_evals: usize,
+    /// Jacobian evaluations (per point).
     pub jacobian_evals: usize,
+    /// Boundary-condition evaluations.
     pub bc_evals: usize,
+    /// Newton iterations.
     pub newton_iterations: usize,
+    /// Factorisations of the Newton matrix.
     pub factorizations: usize,
+    /// Mesh refinements and coarsenings.
     pub mesh_changes: usize,
     /// Retries through intermediate problems (beyond the paper).
     pub bisections: usize,
@@ -192,6 +205,7 @@ pub struct Outcome {
     pub n_steps: Vec<u32>,
     /// Statistics of the last BVP solve.
     pub last: Statistics,
+    /// Work totals of the run.
     pub totals: Totals,
 }
 

@@ -18,6 +18,7 @@ pub enum Strategy {
 }
 
 impl Strategy {
+    /// The strategy's name in the JSON (`"simultaneous"`, `"sequential"`, `"global"`).
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Simultaneous => "simultaneous",

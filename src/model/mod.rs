@@ -32,9 +32,13 @@ pub struct Adjustment {
 /// A validated scenario in the internal frame.
 #[derive(Clone, Debug)]
 pub struct Model {
+    /// Scenario units ↔ the nondimensional internal frame.
     pub frame: Frame,
+    /// Space dimension, 2 or 3.
     pub d: usize,
+    /// Start, internal frame (the origin).
     pub x0: [f64; 3],
+    /// Goal, internal frame (at distance 1).
     pub xf: [f64; 3],
     /// The obstacles the continuation grows (after the remedy), input order.
     pub obstacles: Vec<Quadric>,

@@ -28,6 +28,7 @@ use super::obstacle::Quadric;
 /// One active penalty term `k / (q(x) − σ)`.
 #[derive(Clone, Debug)]
 pub struct PenaltyTerm {
+    /// The obstacle's quadric `q` at full size (`sigma` sets how far it is grown).
     pub quadric: Quadric,
     /// Shrink parameter: the term is singular on `q = σ` (`σ = 1`: full size).
     pub sigma: f64,

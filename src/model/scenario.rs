@@ -11,21 +11,29 @@ pub const MAX_MAGNITUDE: f64 = 1e9;
 pub enum ObstacleSpec {
     /// 2D ellipse; `rotation` (rad) is the counterclockwise angle of the first axis.
     Ellipse {
+        /// `[xc, yc]`.
         center: Vec<f64>,
+        /// `[a, b]`, along the rotated axes.
         semi_axes: Vec<f64>,
+        /// Counterclockwise angle (rad) of the first axis, default 0.
         #[serde(default)]
         rotation: f64,
     },
     /// 3D infinite vertical elliptic cylinder.
     Cylinder {
+        /// `[xc, yc]` of its horizontal cross-section.
         center: Vec<f64>,
+        /// `[a, b]` of its horizontal cross-section.
         semi_axes: Vec<f64>,
+        /// Counterclockwise angle (rad) of the first axis, default 0.
         #[serde(default)]
         rotation: f64,
     },
     /// 3D axis-aligned ellipsoid.
     Ellipsoid {
+        /// `[xc, yc, zc]`.
         center: Vec<f64>,
+        /// `[a, b, c]` along x, y, z.
         semi_axes: Vec<f64>,
     },
 }
@@ -46,6 +54,7 @@ impl ObstacleSpec {
             _ => 3,
         }
     }
+    /// The centre: `[x, y]` (ellipse, cylinder) or `[x, y, z]` (ellipsoid).
     pub fn center(&self) -> &[f64] {
         match self {
             Self::Ellipse { center, .. }
@@ -53,6 +62,7 @@ impl ObstacleSpec {
             | Self::Ellipsoid { center, .. } => center,
         }
     }
+    /// The semi-axes: `[a, b]` (ellipse, cylinder) or `[a, b, c]` (ellipsoid).
     pub fn semi_axes(&self) -> &[f64] {
         match self {
             Self::Ellipse { semi_axes, .. }
@@ -60,6 +70,7 @@ impl ObstacleSpec {
             | Self::Ellipsoid { semi_axes, .. } => semi_axes,
         }
     }
+    /// Counterclockwise rotation (rad) of the first axis; 0 for an ellipsoid.
     pub fn rotation(&self) -> f64 {
         match self {
             Self::Ellipse { rotation, .. } | Self::Cylinder { rotation, .. } => *rotation,
@@ -92,6 +103,7 @@ pub struct ScenarioError {
 }
 
 impl ScenarioError {
+    /// An error on `field` (a JSON path) saying `message`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),
@@ -100,6 +112,8 @@ impl ScenarioError {
     }
 }
 
+/// Checks that every coordinate of point `field` is finite and of magnitude ≤ [`MAX_MAGNITUDE`]
+/// (the error names `field[k]`).
 pub fn check_point(field: &str, p: &[f64]) -> Result<(), ScenarioError> {
     for (k, v) in p.iter().enumerate() {
         if !v.is_finite() || v.abs() > MAX_MAGNITUDE {

@@ -23,7 +23,9 @@ pub use crate::continuation::settings::{Settings as SolverSettings, Strategy};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PlanStatus {
+    /// A feasible trajectory was found.
     Succeeded,
+    /// No feasible trajectory; see `failure`.
     Failed,
 }
 
@@ -58,11 +60,17 @@ pub struct ObstacleReport {
 /// Work totals over the whole continuation.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WorkTotals {
+    /// Right-hand side evaluations (per point).
     pub ode_evals: usize,
+    /// Jacobian evaluations (per point).
     pub jacobian_evals: usize,
+    /// Boundary-condition evaluations.
     pub bc_evals: usize,
+    /// Newton iterations.
     pub newton_iterations: usize,
+    /// Factorisations of the Newton matrix.
     pub factorizations: usize,
+    /// Mesh refinements and coarsenings.
     pub mesh_changes: usize,
 }
 
@@ -108,6 +116,7 @@ pub enum FailureCode {
 /// Why and where a plan failed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Failure {
+    /// What kind of failure.
     pub code: FailureCode,
     /// Human-readable reason.
     pub reason: String,
@@ -120,18 +129,26 @@ pub struct Failure {
 /// The result of a plan (the CLI's `--json` output and the API's result).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanResult {
+    /// The scenario's `name`, echoed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// Whether a feasible trajectory was found.
     pub status: PlanStatus,
     /// Minimum flight time found (scenario time unit); present when a BVP converged.
     pub flight_time: Option<f64>,
     /// Length of the path (scenario length unit).
     pub path_length: Option<f64>,
+    /// The strategy used.
     pub strategy: Strategy,
+    /// Space dimension, 2 or 3.
     pub dimension: usize,
+    /// `samples` points uniform in time (empty on failure).
     pub trajectory: Vec<TrajectoryPoint>,
+    /// Per obstacle, in input order: `N_i`, `k_i`, clearance.
     pub obstacles: Vec<ObstacleReport>,
+    /// Solver statistics.
     pub stats: PlanStats,
+    /// Why and where it failed (status `failed` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<Failure>,
     /// Shortest obstacle-free path length / speed (2D and cylinder-only 3D).
@@ -148,16 +165,20 @@ pub struct PlanResult {
 /// A local minimum in another homotopy class.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Alternative {
+    /// Flight time (scenario time unit).
     pub flight_time: f64,
+    /// Path length (scenario length unit).
     pub path_length: f64,
     /// Per obstacle: +1 passes it on the left, −1 on the right (seen from start to goal).
     pub sides: Vec<i8>,
+    /// The trajectory, as in [`PlanResult::trajectory`].
     pub trajectory: Vec<TrajectoryPoint>,
 }
 
 /// Reported after every BVP solve of the continuation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Progress {
+    /// Strategy of the continuation.
     pub strategy: Strategy,
     /// Index (input order) of the obstacle being grown (sequential), `None` for simultaneous.
     pub obstacle: Option<usize>,
@@ -174,12 +195,15 @@ pub struct Progress {
     pub bvp_solve: usize,
     /// Whether this BVP converged.
     pub converged: bool,
+    /// Points of this solve's final mesh.
     pub mesh_points: usize,
+    /// Newton iterations of this solve.
     pub newton_iterations: usize,
     /// `min_i min_j g_i` of the current (partially grown) obstacles on the mesh of this solve.
     pub min_clearance: f64,
     /// Flight time of this solve (scenario units).
     pub flight_time: f64,
+    /// Milliseconds since this continuation run started (`StepReport::elapsed_s`).
     pub elapsed_ms: f64,
     /// A coarse picture of the current path (≤ 64 points, scenario units).
     pub path: Vec<Vec<f64>>,

@@ -30,6 +30,7 @@ pub struct ExportError {
 }
 
 impl ExportError {
+    /// An error on `field` saying `message`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),

@@ -23,8 +23,11 @@ pub const WGS84_EP2: f64 = WGS84_E2 / (1.0 - WGS84_E2);
 /// A geodetic position: degrees, degrees, metres above the ellipsoid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geodetic {
+    /// Latitude, degrees.
     pub lat: f64,
+    /// Longitude, degrees.
     pub lon: f64,
+    /// Ellipsoidal height, metres.
     pub alt: f64,
 }
 
