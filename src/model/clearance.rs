@@ -284,3 +284,85 @@ impl<'a> Certifier<'a> {
         self.best
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A solution whose dense output (cubic Hermite) is exactly `p(s) = (s, c s² + e, 0…)`.
+    fn parabola(c: f64, e: f64, points: usize) -> Solution {
+        let n = 5;
+        let mesh: Vec<f64> = (0..points).map(|j| j as f64 / (points - 1) as f64).collect();
+        let mut values = vec![0.0; points * n];
+        let mut derivatives = vec![0.0; points * n];
+        for (j, &s) in mesh.iter().enumerate() {
+            values[j * n] = s;
+            values[j * n + 1] = c * s * s + e;
+            derivatives[j * n] = 1.0;
+            derivatives[j * n + 1] = 2.0 * c * s;
+        }
+        Solution {
+            n,
+            mesh,
+            values,
+            derivatives,
+            max_error_estimate: 0.0,
+            midpoint_values: Vec::new(),
+        }
+    }
+
+    fn check(q: &Quadric, sol: &Solution, exact: impl Fn(f64) -> f64) {
+        let c = q.certified_clearance(&PathPolynomials::new(sol, 2));
+        // The true minimum by dense sampling and a golden-section refinement.
+        let m = 200_000;
+        let (mut best, mut at) = (f64::INFINITY, 0.0);
+        for j in 0..=m {
+            let s = j as f64 / m as f64;
+            if exact(s) < best {
+                (best, at) = (exact(s), s);
+            }
+        }
+        let (mut a, mut b) = ((at - 1e-5).max(0.0), (at + 1e-5).min(1.0));
+        for _ in 0..100 {
+            let (x1, x2) = (b - 0.618 * (b - a), a + 0.618 * (b - a));
+            if exact(x1) < exact(x2) {
+                b = x2;
+            } else {
+                a = x1;
+            }
+            best = best.min(exact(x1)).min(exact(x2));
+        }
+        assert!(c.lower <= best + 1e-13, "{c:?} vs {best}");
+        assert!(c.upper >= best - 1e-13, "{c:?} vs {best}");
+        assert!(best - c.lower <= TOLERANCE * best.abs().max(1.0), "{c:?} vs {best}");
+    }
+
+    #[test]
+    fn a_straight_pass_is_bracketed_tightly() {
+        for r in [0.3, 1e-3, 1e-6] {
+            let q = Quadric::new(2, [0.4, 1.5 * r, 0.0], [r, r, 1.0], 0.0, false);
+            check(&q, &parabola(0.0, 0.0, 3), |s| {
+                ((s - 0.4) / r).powi(2) + (1.5f64).powi(2) - 1.0
+            });
+        }
+    }
+
+    #[test]
+    fn a_curved_pass_between_mesh_points_is_seen() {
+        // A tiny rotated ellipse under the middle of a long mesh interval of a bent path.
+        for (r, points) in [(1e-2, 2), (1e-4, 3), (2e-6, 5)] {
+            let (cx, cy) = (0.37, 0.2 * 0.37 * 0.37 - 1.2 * r);
+            let q = Quadric::new(2, [cx, cy, 0.0], [r, 0.5 * r, 1.0], 0.7, false);
+            check(&q, &parabola(0.2, 0.0, points), |s| {
+                q.q(&[s, 0.2 * s * s]) - 1.0
+            });
+        }
+    }
+
+    #[test]
+    fn a_path_through_an_obstacle_between_mesh_points_is_negative() {
+        let q = Quadric::new(2, [0.5, 0.0, 0.0], [1e-4, 1e-4, 1.0], 0.0, false);
+        let c = q.certified_clearance(&PathPolynomials::new(&parabola(0.0, 0.0, 2), 2));
+        assert!(c.lower <= -1.0 + 1e-6 && c.upper < 0.0, "{c:?}");
+    }
+}
