@@ -22,6 +22,7 @@ pub const BUNDLED: &[(&str, &str)] = bundled![
     "mixed-3d",
     "centred-obstacle",
     "no-obstacles",
+    "poles",
 ];
 
 /// The response body, built once: the files' own text (their key order and layout, which
