@@ -694,6 +694,7 @@ components:
         solver: {$ref: '#/components/schemas/SolverSettings'}
         samples: {type: integer, minimum: 2, maximum: 100000, default: 200, description: Trajectory samples, uniform in time.}
         origin: {$ref: '#/components/schemas/GeoOrigin'}
+        geofences: {$ref: '#/components/schemas/Geofences'}
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -898,7 +899,8 @@ components:
         stats: {$ref: '#/components/schemas/PlanStats'}
         failure: {$ref: '#/components/schemas/Failure'}
         lower_bound: {type: number}
-        optimality_gap: {type: number}
+        optimality_gap: {type: number, minimum: 0}
+        geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
     QueuedEvent:
       type: object
@@ -924,3 +926,46 @@ components:
         result: {$ref: '#/components/schemas/PlanResult', description: 'With succeeded; with failed when the solver returned a (partial) result.'}
         failure: {$ref: '#/components/schemas/Failure', description: With failed / cancelled.}
         progress_dropped: {type: integer, description: "Progress reports not kept: over the per-job event limit, or every step of a `/v1/solve` job."}
+    Geofences:
+      type: object
+      description: >-
+        Keep-out areas as a GeoJSON FeatureCollection (RFC 7946, positions [lon, lat] in degrees;
+        either ring winding). Needs the scenario's origin. Each Polygon becomes the minimum-area
+        ellipse of its outer ring's convex hull (holes are covered), each polygon of a
+        MultiPolygon one ellipse, each Point with properties.radius_m a circle; properties.buffer_m
+        (metres, at least 0) grows the shape first. In 3D each becomes a vertical cylinder. The
+        obstacles are appended after the scenario's own obstacles; every vertex must lie within
+        100 km of the origin.
+      required: [type, features]
+      properties:
+        type: {const: FeatureCollection}
+        features:
+          type: array
+          items:
+            type: object
+            required: [type, geometry]
+            properties:
+              type: {const: Feature}
+              geometry:
+                type: object
+                required: [type, coordinates]
+                properties:
+                  type: {type: string, enum: [Polygon, MultiPolygon, Point]}
+                  coordinates: {type: array}
+              properties:
+                type: object
+                properties:
+                  radius_m: {type: number, exclusiveMinimum: 0, description: Circle radius in metres (required for a Point).}
+                  buffer_m: {type: number, minimum: 0, description: Margin in metres added around the shape.}
+    FittedGeofence:
+      type: object
+      description: How one geofence (one polygon of a MultiPolygon) was turned into an obstacle.
+      required: [feature, part, obstacle, center, semi_axes, rotation, area_inflation]
+      properties:
+        feature: {type: integer, description: Index of the feature in the collection.}
+        part: {type: integer, description: Index of the polygon within a MultiPolygon (0 otherwise).}
+        obstacle: {type: integer, description: Index of its obstacle in the result's obstacles.}
+        center: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: 'Ellipse centre, [lon, lat] in degrees.'}
+        semi_axes: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: Semi-axes in metres (the first along rotation).}
+        rotation: {type: number, description: Counterclockwise angle of the first axis from east (radians).}
+        area_inflation: {type: number, minimum: 1, description: Ellipse area divided by the feature's own area (how conservative the fit is).}

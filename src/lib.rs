@@ -25,6 +25,8 @@
 //!   alone, with no async runtime, HTTP stack or allocator.
 pub mod bvp;
 pub mod continuation;
+pub mod geodesy;
+pub mod geofence;
 pub mod geometry;
 #[cfg(feature = "service")]
 // Not yet documented item by item: the module is being reworked in parallel (issue 11).

@@ -5,7 +5,11 @@
 //!  "obstacles": [{"type": "ellipse", "center": [2.2,1.8], "semi_axes": [1,1], "rotation": 0}],
 //!  "solver": {"strategy": "sequential"}, "samples": 200}
 //! ```
+use std::borrow::Cow;
+
 use serde::{Deserialize, Serialize};
+
+use crate::geofence::{self, FeatureCollection, FittedGeofence};
 
 use crate::continuation::settings::Settings as SolverSettings;
 use crate::model::scenario::check_point;
@@ -44,6 +48,10 @@ pub struct Scenario {
     /// Optional geodetic origin of the local east-north-up frame (for GeoJSON / QGC exports).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<GeoOrigin>,
+    /// Keep-out areas as a GeoJSON FeatureCollection (lon/lat; needs `origin`), each fitted
+    /// with an obstacle appended after `obstacles` (see [`crate::geofence`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geofences: Option<FeatureCollection>,
 }
 
 /// A geodetic origin for exports: latitude/longitude in degrees, altitude in metres.
@@ -94,6 +102,34 @@ impl Scenario {
 
     /// Check everything that can be checked before solving. The first violation is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.expanded()?.0.validate_obstacles()
+    }
+
+    /// The scenario with its geofences fitted and appended to `obstacles` (itself when it has
+    /// none), and how each geofence was fitted.
+    pub fn expanded(&self) -> Result<(Cow<'_, Scenario>, Vec<FittedGeofence>), ScenarioError> {
+        let Some(fences) = &self.geofences else {
+            return Ok((Cow::Borrowed(self), Vec::new()));
+        };
+        fences.validate()?;
+        let Some(origin) = &self.origin else {
+            return Err(ScenarioError::new(
+                "geofences",
+                "geofences are in lon/lat: the scenario needs an origin ({lat, lon, alt}) for \
+                 its local east-north-up frame",
+            ));
+        };
+        self.check_origin()?;
+        let dim = self.start.len().clamp(2, 3);
+        let (extra, reports) = geofence::obstacles(fences, origin, dim, self.obstacles.len())?;
+        let mut out = self.clone();
+        out.geofences = None;
+        out.obstacles.extend(extra);
+        Ok((Cow::Owned(out), reports))
+    }
+
+    /// [`Scenario::validate`] of a scenario whose geofences are already obstacles.
+    fn validate_obstacles(&self) -> Result<(), ScenarioError> {
         let d = self.start.len();
         if d != 2 && d != 3 {
             return Err(ScenarioError::new(
@@ -245,6 +281,13 @@ impl Scenario {
                 ));
             }
         }
+        self.check_origin()?;
+        self.solver.validate()
+    }
+}
+
+impl Scenario {
+    fn check_origin(&self) -> Result<(), ScenarioError> {
         if let Some(o) = &self.origin {
             if !o.lat.is_finite() || o.lat.abs() > 90.0 {
                 return Err(ScenarioError::new(
@@ -262,7 +305,7 @@ impl Scenario {
                 return Err(ScenarioError::new("origin.alt", "must be finite"));
             }
         }
-        self.solver.validate()
+        Ok(())
     }
 }
 

@@ -33,6 +33,15 @@ fn job(st: &AppState, id: &str) -> Result<Arc<Job>, ApiError> {
         .ok_or_else(|| ApiError::JobNotFound(id.to_string()))
 }
 
+/// The scenario as the renderers draw it: geofences as their fitted obstacles (an accepted
+/// job's geofences fitted once already, so this cannot fail; if it did, they are left out).
+fn drawn(scenario: &crate::scenario::Scenario) -> crate::scenario::Scenario {
+    scenario
+        .expanded()
+        .map(|(s, _)| s.into_owned())
+        .unwrap_or_else(|_| scenario.clone())
+}
+
 /// The final status and result of a job (409 while it is queued or running).
 fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), ApiError> {
     let s = job.lock();
@@ -58,6 +67,7 @@ fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), Ap
         failure: s.failure.clone(),
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
     });
     Ok((s.status, result, drawable))
@@ -124,7 +134,7 @@ pub async fn plot_svg(
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id)?;
     let (_, _, drawable) = finished(&job)?;
-    let svg = render::svg::plot(&job.scenario, &drawable);
+    let svg = render::svg::plot(&drawn(&job.scenario), &drawable);
     Ok(file_response(&job, svg, "image/svg+xml", "svg", true))
 }
 
@@ -152,7 +162,7 @@ pub async fn trajectory_geojson(
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id)?;
     let r = succeeded(&job)?;
-    let v = render::export::geojson(&job.scenario, &r);
+    let v = render::export::geojson(&drawn(&job.scenario), &r);
     let body = serde_json::to_string(&v).map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok(file_response(
         &job,
@@ -200,7 +210,7 @@ pub async fn mission_plan(
         )));
     }
     let r = succeeded(&job)?;
-    let plan = render::export::qgc_plan(&job.scenario, &r, n).map_err(|mut e| {
+    let plan = render::export::qgc_plan(&drawn(&job.scenario), &r, n).map_err(|mut e| {
         if e.field == "waypoint_count" {
             e.field = "waypoints".into();
         }

@@ -23,6 +23,7 @@ pub const BUNDLED: &[(&str, &str)] = bundled![
     "centred-obstacle",
     "no-obstacles",
     "poles",
+    "city-geofences",
 ];
 
 /// The response body, built once: the files' own text (their key order and layout, which

@@ -292,7 +292,9 @@ mod tests {
     /// A solution whose dense output (cubic Hermite) is exactly `p(s) = (s, c s² + e, 0…)`.
     fn parabola(c: f64, e: f64, points: usize) -> Solution {
         let n = 5;
-        let mesh: Vec<f64> = (0..points).map(|j| j as f64 / (points - 1) as f64).collect();
+        let mesh: Vec<f64> = (0..points)
+            .map(|j| j as f64 / (points - 1) as f64)
+            .collect();
         let mut values = vec![0.0; points * n];
         let mut derivatives = vec![0.0; points * n];
         for (j, &s) in mesh.iter().enumerate() {
@@ -334,7 +336,10 @@ mod tests {
         }
         assert!(c.lower <= best + 1e-13, "{c:?} vs {best}");
         assert!(c.upper >= best - 1e-13, "{c:?} vs {best}");
-        assert!(best - c.lower <= TOLERANCE * best.abs().max(1.0), "{c:?} vs {best}");
+        assert!(
+            best - c.lower <= TOLERANCE * best.abs().max(1.0),
+            "{c:?} vs {best}"
+        );
     }
 
     #[test]

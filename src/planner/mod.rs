@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bvp::Solution;
 use crate::continuation::{self, FailureKind, StepReport};
+use crate::geofence::FittedGeofence;
 use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
@@ -157,6 +158,9 @@ pub struct PlanResult {
     /// `max(0, flight_time / lower_bound − 1)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimality_gap: Option<f64>,
+    /// How each geofence of the request was fitted (its obstacle index, shape, inflation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geofences: Option<Vec<FittedGeofence>>,
     /// Other local minima found by `global` (one per homotopy class), on request.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alternatives: Option<Vec<Alternative>>,
@@ -269,6 +273,8 @@ fn plan_inner(
     cancel: &AtomicBool,
     want_path: bool,
 ) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
+    let (expanded, geofences) = scenario.expanded()?;
+    let scenario = expanded.as_ref();
     scenario.validate()?;
     let started = Instant::now();
     let settings = &scenario.solver;
@@ -338,6 +344,9 @@ fn plan_inner(
             .filter(|_| result.status == PlanStatus::Succeeded)
             // The bound is exact to rounding: a flight time a hair below it is a gap of zero.
             .map(|t| (t / bound - 1.0).max(0.0));
+    }
+    if !geofences.is_empty() {
+        result.geofences = Some(geofences);
     }
     result.stats.wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
     let path = outcome
@@ -479,6 +488,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         failure: None,
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
     };
     if let Some(f) = &outcome.failure {

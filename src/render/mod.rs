@@ -8,7 +8,7 @@
 //!
 //! Everything here is pure (no I/O) and deterministic: the same input gives byte-identical output.
 pub mod export;
-pub mod geo;
+pub use crate::geodesy as geo;
 pub mod svg;
 
 use crate::scenario::ObstacleSpec;

@@ -182,6 +182,7 @@ fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanRes
         failure,
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
     }
 }

@@ -28,6 +28,7 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         solver: SolverSettings::default(),
         samples: None,
         origin,
+        geofences: None,
     }
 }
 
@@ -80,6 +81,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         failure: None,
         lower_bound: Some(6.9),
         optimality_gap: Some(0.0324),
+        geofences: None,
         alternatives: None,
     }
 }
@@ -109,6 +111,7 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         solver: SolverSettings::default(),
         samples: None,
         origin,
+        geofences: None,
     }
 }
 
@@ -148,6 +151,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         failure: None,
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
     }
 }
@@ -171,6 +175,7 @@ pub fn failed_result() -> PlanResult {
         }),
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
     }
 }

@@ -1,0 +1,210 @@
+//! Keep-out geofences given as a GeoJSON FeatureCollection (RFC 7946, lon/lat in degrees),
+//! turned into the paper's obstacles in the scenario's local east-north-up frame (metres at
+//! the scenario's `origin`).
+//!
+//! * `Polygon`: the minimum-area ellipse ([`fit::enclosing_ellipse`]) of the convex hull of
+//!   its outer ring (holes are covered: a keep-out area with a hole stays keep-out), edges
+//!   densified before projection so that the curved image of a lon/lat edge is covered.
+//! * `MultiPolygon`: one ellipse per polygon (no merging, no splitting of concave polygons:
+//!   `area_inflation` says how conservative each one is).
+//! * `Point` with `properties.radius_m`: a circle.
+//! * `properties.buffer_m` (≥ 0): every vertex is replaced by a 32-gon circumscribing the
+//!   buffer's disk before the fit, so the ellipse contains the buffered shape.
+//!
+//! In a 3D scenario each fitted ellipse becomes an infinite vertical cylinder.
+pub mod fit;
+mod geojson;
+
+use serde::{Deserialize, Serialize};
+
+use crate::geodesy::{geodetic_to_enu, Geodetic};
+use crate::model::scenario::{ObstacleSpec, ScenarioError};
+use crate::scenario::GeoOrigin;
+pub use geojson::{Feature, FeatureCollection, Geometry};
+
+/// Largest distance (m) of a geofence vertex from the origin: beyond it the local tangent
+/// frame's distortion is no longer negligible against metre-scale obstacles.
+pub const MAX_DISTANCE_M: f64 = 100_000.0;
+/// Edges are split into pieces of at most this length (m) before projection.
+const DENSIFY_M: f64 = 50.0;
+/// Sides of the polygon circumscribing each vertex's buffer disk.
+const BUFFER_SIDES: usize = 32;
+
+/// How one geofence was turned into an obstacle (reported in the result).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FittedGeofence {
+    /// Index of the feature in the collection.
+    pub feature: usize,
+    /// Index of the polygon within a `MultiPolygon` (0 otherwise).
+    pub part: usize,
+    /// Index of the obstacle it became in the result's `obstacles` (after the given ones).
+    pub obstacle: usize,
+    /// Centre of the fitted ellipse, `[lon, lat]` degrees.
+    pub center: [f64; 2],
+    /// Semi-axes, metres (first along `rotation`).
+    pub semi_axes: [f64; 2],
+    /// Counterclockwise angle of the first axis from east, radians.
+    pub rotation: f64,
+    /// Ellipse area / the feature's own area (≥ 1; buffers included in the ellipse).
+    pub area_inflation: f64,
+}
+
+/// The obstacles (local frame, appended after `first_index - 1`) and their reports.
+pub fn obstacles(
+    fences: &FeatureCollection,
+    origin: &GeoOrigin,
+    dim: usize,
+    first_index: usize,
+) -> Result<(Vec<ObstacleSpec>, Vec<FittedGeofence>), ScenarioError> {
+    let mut specs = Vec::new();
+    let mut reports = Vec::new();
+    for (i, feature) in fences.features.iter().enumerate() {
+        for (part, shape) in feature.shapes(i)?.into_iter().enumerate() {
+            let field = format!("geofences.features[{i}]");
+            let (ellipse, area) = shape.fit(origin, &field)?;
+            let obstacle = first_index + specs.len();
+            specs.push(spec_of(&ellipse, dim));
+            let g = crate::geodesy::enu_to_geodetic(
+                origin,
+                [ellipse.center[0], ellipse.center[1], 0.0],
+            );
+            reports.push(FittedGeofence {
+                feature: i,
+                part,
+                obstacle,
+                center: [g.lon, g.lat],
+                semi_axes: ellipse.semi_axes,
+                rotation: ellipse.rotation,
+                area_inflation: ellipse.area() / area,
+            });
+        }
+    }
+    Ok((specs, reports))
+}
+
+fn spec_of(e: &fit::Ellipse, dim: usize) -> ObstacleSpec {
+    let (center, semi_axes, rotation) = (e.center.to_vec(), e.semi_axes.to_vec(), e.rotation);
+    if dim == 2 {
+        ObstacleSpec::Ellipse {
+            center,
+            semi_axes,
+            rotation,
+        }
+    } else {
+        ObstacleSpec::Cylinder {
+            center,
+            semi_axes,
+            rotation,
+        }
+    }
+}
+
+/// One keep-out shape in lon/lat.
+pub(crate) enum Shape {
+    /// Outer ring (closed, lon/lat), buffer (m).
+    Ring(Vec<[f64; 2]>, f64),
+    /// Centre (lon/lat), radius (m), buffer (m).
+    Circle([f64; 2], f64, f64),
+}
+
+impl Shape {
+    /// The fitted ellipse (local metres) and the shape's own area (m²).
+    fn fit(&self, origin: &GeoOrigin, field: &str) -> Result<(fit::Ellipse, f64), ScenarioError> {
+        let far = |p: [f64; 2]| {
+            ScenarioError::new(
+                field,
+                format!(
+                    "position {p:?} is more than {MAX_DISTANCE_M} m from the scenario's origin \
+                     (the local frame's limit)"
+                ),
+            )
+        };
+        match self {
+            Shape::Circle(c, r, b) => {
+                let e = enu(origin, *c);
+                if e[0].hypot(e[1]) > MAX_DISTANCE_M {
+                    return Err(far(*c));
+                }
+                let ellipse = fit::Ellipse {
+                    center: e,
+                    semi_axes: [r + b, r + b],
+                    rotation: 0.0,
+                };
+                Ok((ellipse, std::f64::consts::PI * r * r))
+            }
+            Shape::Ring(ring, b) => {
+                let mut local = Vec::new();
+                for w in ring.windows(2) {
+                    let (a, z) = (enu(origin, w[0]), enu(origin, w[1]));
+                    if a[0].hypot(a[1]) > MAX_DISTANCE_M {
+                        return Err(far(w[0]));
+                    }
+                    let pieces = ((a[0] - z[0]).hypot(a[1] - z[1]) / DENSIFY_M)
+                        .ceil()
+                        .max(1.0);
+                    for k in 0..pieces as usize {
+                        let t = k as f64 / pieces;
+                        let p = [
+                            w[0][0] + t * (w[1][0] - w[0][0]),
+                            w[0][1] + t * (w[1][1] - w[0][1]),
+                        ];
+                        local.push(enu(origin, p));
+                    }
+                }
+                let area = ring_area(&ring.iter().map(|p| enu(origin, *p)).collect::<Vec<_>>());
+                let hull = convex_hull(&local);
+                let points = if *b > 0.0 { buffered(&hull, *b) } else { hull };
+                let ellipse = fit::enclosing_ellipse(&points).ok_or_else(|| {
+                    ScenarioError::new(field, "the polygon is degenerate (no area)")
+                })?;
+                Ok((ellipse, area))
+            }
+        }
+    }
+}
+
+/// East, north (m) of a lon/lat position, at the origin's height.
+fn enu(origin: &GeoOrigin, p: [f64; 2]) -> [f64; 2] {
+    let e = geodetic_to_enu(
+        origin,
+        Geodetic {
+            lat: p[1],
+            lon: p[0],
+            alt: origin.alt,
+        },
+    );
+    [e[0], e[1]]
+}
+
+/// Unsigned area of a closed ring (shoelace, through `geo`).
+fn ring_area(ring: &[[f64; 2]]) -> f64 {
+    use geo::Area;
+    let ls: geo::LineString<f64> = ring.iter().map(|p| (p[0], p[1])).collect();
+    geo::Polygon::new(ls, vec![]).unsigned_area()
+}
+
+/// Vertices of the convex hull (through `geo`).
+fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    use geo::ConvexHull;
+    let mp: geo::MultiPoint<f64> = points.iter().map(|p| (p[0], p[1])).collect();
+    mp.convex_hull()
+        .exterior()
+        .points()
+        .map(|p| [p.x(), p.y()])
+        .collect()
+}
+
+/// Each vertex replaced by a polygon circumscribing its disk of radius `b`: the convex hull of
+/// the result contains the hull buffered by `b`.
+fn buffered(hull: &[[f64; 2]], b: f64) -> Vec<[f64; 2]> {
+    let step = std::f64::consts::TAU / BUFFER_SIDES as f64;
+    let r = b / (0.5 * step).cos();
+    hull.iter()
+        .flat_map(|v| {
+            (0..BUFFER_SIDES).map(move |k| {
+                let a = k as f64 * step;
+                [v[0] + r * a.cos(), v[1] + r * a.sin()]
+            })
+        })
+        .collect()
+}
