@@ -19,7 +19,8 @@ info:
       `solver.time_limit_s` up to 600 s (`UAVPLAN_MAX_JOB_TIMEOUT`); `/v1/solve` is capped at
       60 s (`UAVPLAN_SOLVE_TIMEOUT`). The limit counts from the job's start (the queue wait
       is not counted, except that a `/v1/solve` request as a whole is bounded too). A job over
-      its limit ends `failed` with code `timeout`;
+      its limit ends `failed` with code `timeout` (never `succeeded`, even when the search had
+      found a route: that route is the job's `best_so_far`);
     - request body: at most 1 MiB (`UAVPLAN_BODY_LIMIT`), else 413;
     - non-streaming requests: 30 s (`UAVPLAN_REQUEST_TIMEOUT`), else 408;
     - job store: in memory. Queued and running jobs are always kept; finished jobs are kept for
@@ -28,8 +29,8 @@ info:
       first; an evicted job is a 404. A job's event history keeps at most 10000 events and
       16 MiB (progress beyond that is counted in the final event's `progress_dropped`);
     - shutdown (SIGTERM / Ctrl-C): new jobs get 503, queued jobs end `cancelled`, running jobs
-      may finish within 10 s (`UAVPLAN_SHUTDOWN_GRACE`) and are cancelled after it; every SSE
-      stream receives its final event.
+      may finish within 10 s (`UAVPLAN_SHUTDOWN_GRACE`) and end `cancelled` after it (a route
+      found by then is their `best_so_far`); every SSE stream receives its final event.
 
     **Exports.** Once a job has finished: `/v1/plans/{id}/plot.svg` (any finished job),
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
@@ -134,7 +135,7 @@ paths:
       tags: [plans]
       operationId: cancelPlan
       summary: Cancel a queued or running job.
-      description: A queued job is cancelled at once (200). A running job's cancel flag is raised (202); its solve stops within one Newton iteration and the job ends `cancelled`. Cancelling a cancelled job is a 200; a job that succeeded or failed is a 409.
+      description: A queued job is cancelled at once (200). A running job's cancel flag is raised (202); its solve stops within one Newton iteration and the job ends `cancelled`, always, whatever the solver had reached (a feasible route found before the stop is the job's `best_so_far`, never a `result`). Cancelling a cancelled job is a 200; a job that succeeded or failed is a 409.
       responses:
         '200':
           description: The job is cancelled.
@@ -390,8 +391,9 @@ paths:
         `/v1/plans/{id}`, id in the `X-Job-Id` header) and waits for it, bounded by the solve
         time limit. The answer is the serialized PlanResult, the same object as the CLI's
         `--json` output: 200 when the plan ran, `status` `succeeded` or `failed` (with
-        `failure`, code `timeout` when over the limit). If the client disconnects, the job is
-        cancelled. Its progress is counted (`progress.bvp_solves` of the job, and
+        `failure`, code `timeout` when over the limit, code `cancelled` for a running job
+        cancelled at shutdown; a feasible route found before such a stop is the result's
+        `best_so_far`, never a success). If the client disconnects, the job ends `cancelled`. Its progress is counted (`progress.bvp_solves` of the job, and
         `progress_dropped` in its final event) but the steps are not kept as events: nobody can
         follow the job live, since its id comes with the result. Use `POST /v1/plans` and its
         event stream to follow a continuation.
@@ -405,8 +407,8 @@ paths:
               description: The id of the job that ran.
               schema: {type: string}
             X-Plan-Status:
-              description: The result's `status`, readable without parsing the body.
-              schema: {type: string, enum: [succeeded, failed]}
+              description: The job's final status, readable without parsing the body (`cancelled` for a running job cancelled at shutdown; its result's `status` is then `failed`).
+              schema: {type: string, enum: [succeeded, failed, cancelled]}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/PlanResult'}
@@ -811,6 +813,7 @@ components:
                 - type: 'null'
         result: {$ref: '#/components/schemas/PlanResult', description: When succeeded.}
         failure: {$ref: '#/components/schemas/Failure', description: When failed or cancelled.}
+        best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'When the job was stopped (cancelled, over its time limit, shut down, its /v1/solve client gone) after a feasible route was found.'}
         links: {$ref: '#/components/schemas/Links'}
     Progress:
       type: object
@@ -900,6 +903,20 @@ components:
         lower_bound: {type: number}
         optimality_gap: {type: number}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
+        best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
+    BestSoFar:
+      type: object
+      description: |
+        The best feasible route found before a search was stopped (a cancel, a time limit,
+        shutdown, a `/v1/solve` client gone). It avoids every obstacle on the dense check, but it
+        is not the plan's answer: the completed search may have found a faster route. It is only
+        ever reported inside a failure (job status `cancelled`, or `failed` with code `timeout`).
+      required: [flight_time, path_length, trajectory, obstacles]
+      properties:
+        flight_time: {type: number}
+        path_length: {type: number}
+        trajectory: {type: array, items: {$ref: '#/components/schemas/TrajectoryPoint'}}
+        obstacles: {type: array, items: {$ref: '#/components/schemas/ObstacleReport'}}
     QueuedEvent:
       type: object
       properties:

@@ -59,6 +59,7 @@ fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), Ap
         lower_bound: None,
         optimality_gap: None,
         alternatives: None,
+        best_so_far: None,
     });
     Ok((s.status, result, drawable))
 }

@@ -352,12 +352,12 @@ impl Job {
         }
     }
 
-    /// Turn what the planner returned into the job's outcome.
+    /// Turn what the planner returned into the job's outcome, before the cancel cause is
+    /// applied (that happens in [`Job::finish`], under the lock that `raise_cancel` takes).
     pub(crate) fn outcome_of(
         &self,
         res: std::thread::Result<Result<PlanResult, ScenarioError>>,
     ) -> Outcome {
-        let cause = self.cancel_cause();
         let failed = |code, reason: String, result| Outcome {
             status: JobStatus::Failed,
             result,
@@ -398,46 +398,15 @@ impl Job {
                 rejected: None,
             },
             Ok(Ok(mut r)) => {
-                let prev = r.failure.take();
-                let (step, obstacle) = prev
-                    .as_ref()
-                    .map(|f| (f.continuation_step, f.obstacle))
-                    .unwrap_or((None, None));
-                let (status, failure) = match cause {
-                    Some(CancelCause::Timeout) => (
-                        JobStatus::Failed,
-                        Failure {
-                            code: FailureCode::Timeout,
-                            reason: format!(
-                                "timeout: the job exceeded its time limit of {} s",
-                                self.time_limit.as_secs_f64()
-                            ),
-                            continuation_step: step,
-                            obstacle,
-                        },
-                    ),
-                    Some(c) => (
-                        JobStatus::Cancelled,
-                        Failure {
-                            code: FailureCode::Cancelled,
-                            reason: c.reason(false).to_string(),
-                            continuation_step: step,
-                            obstacle,
-                        },
-                    ),
-                    None => (
-                        JobStatus::Failed,
-                        prev.unwrap_or(Failure {
-                            code: FailureCode::Internal,
-                            reason: "the planner failed without a reason".into(),
-                            continuation_step: None,
-                            obstacle: None,
-                        }),
-                    ),
-                };
+                let failure = r.failure.clone().unwrap_or(Failure {
+                    code: FailureCode::Internal,
+                    reason: "the planner failed without a reason".into(),
+                    continuation_step: None,
+                    obstacle: None,
+                });
                 r.failure = Some(failure.clone());
                 Outcome {
-                    status,
+                    status: JobStatus::Failed,
                     result: Some(r),
                     failure: Some(failure),
                     rejected: None,
@@ -446,12 +415,78 @@ impl Job {
         }
     }
 
-    /// End the job (no-op, returning false, if it already ended). Appends the final event.
-    pub(crate) fn finish(&self, o: Outcome) -> bool {
+    /// The final word on an outcome once the cancel flag was raised: a cancel (DELETE, a
+    /// `/v1/solve` client gone, shutdown) ends `cancelled`, an expired time limit `failed` /
+    /// `timeout`, whatever the planner returned; a succeeded result becomes a failed one with
+    /// its route as `best_so_far`. A crash stays a crash; a cancellation outcome stays as is.
+    fn settle(&self, o: Outcome, cause: Option<CancelCause>) -> Outcome {
+        let Some(cause) = cause else { return o };
+        let crashed = o
+            .failure
+            .as_ref()
+            .is_some_and(|f| f.code == FailureCode::Internal);
+        if o.status == JobStatus::Cancelled || crashed {
+            return o;
+        }
+        let mut result = o.result;
+        let prev = result
+            .as_ref()
+            .and_then(|r| r.failure.as_ref())
+            .or(o.failure.as_ref());
+        let (step, obstacle) = prev
+            .map(|f| (f.continuation_step, f.obstacle))
+            .unwrap_or((None, None));
+        let (status, code, reason) = match cause {
+            CancelCause::Timeout => (
+                JobStatus::Failed,
+                FailureCode::Timeout,
+                format!(
+                    "timeout: the job exceeded its time limit of {} s",
+                    self.time_limit.as_secs_f64()
+                ),
+            ),
+            c => (
+                JobStatus::Cancelled,
+                FailureCode::Cancelled,
+                c.reason(false).to_string(),
+            ),
+        };
+        let has_best = result
+            .as_ref()
+            .is_some_and(|r| r.status == PlanStatus::Succeeded || r.best_so_far.is_some());
+        let failure = Failure {
+            code,
+            reason: if has_best {
+                format!("{reason}; the best feasible route found until then is in best_so_far")
+            } else {
+                reason
+            },
+            continuation_step: step,
+            obstacle,
+        };
+        if let Some(r) = result.as_mut() {
+            r.stop_short(failure.clone());
+        }
+        Outcome {
+            status,
+            result,
+            failure: Some(failure),
+            rejected: o.rejected,
+        }
+    }
+
+    /// End the job (no-op, returning `None`, if it already ended): settle the outcome against
+    /// the cancel cause (see [`Job::settle`]) and append the final event. Returns the final
+    /// status and failure code.
+    pub(crate) fn finish(&self, o: Outcome) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut st = self.lock();
         if st.status.is_final() {
-            return false;
+            return None;
         }
+        // Under the job's lock: a cancel raised before this point (answered 202) is seen here;
+        // one after it finds the job final (answered 200 / 409).
+        let o = self.settle(o, st.cancel_cause);
+        let ended = (o.status, o.failure.as_ref().map(|f| f.code));
         let now = SystemTime::now();
         st.status = o.status;
         st.finished_at = Some(now);
@@ -498,7 +533,7 @@ impl Job {
         st.failure = o.failure;
         st.rejected = o.rejected;
         self.push(&mut st, o.status.as_str(), data);
-        true
+        Some(ended)
     }
 
     /// The JSON of `GET /v1/plans/{id}`.
@@ -525,6 +560,10 @@ impl Job {
         }
         if let Some(f) = &st.failure {
             v["failure"] = json!(f);
+        }
+        // A stopped search's route: beside the failure, never as `result`.
+        if let Some(b) = st.result.as_ref().and_then(|r| r.best_so_far.as_ref()) {
+            v["best_so_far"] = json!(b);
         }
         v
     }
@@ -672,12 +711,14 @@ impl JobStore {
 
     /// Finish a job with its outcome and make it evictable, atomically with respect to other
     /// store operations (a client that sees the final status also sees the eviction it caused).
-    /// `false` if the job had already finished.
-    pub(crate) fn finish_job(&self, job: &Job, o: Outcome) -> bool {
+    /// `None` if the job had already finished, else its final status and failure code.
+    pub(crate) fn finish_job(
+        &self,
+        job: &Job,
+        o: Outcome,
+    ) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut inner = self.lock();
-        if !job.finish(o) {
-            return false;
-        }
+        let ended = job.finish(o)?;
         if inner.jobs.contains_key(&job.id) {
             let bytes = job.lock().history_bytes;
             inner.finished_bytes += bytes;
@@ -686,7 +727,7 @@ impl JobStore {
                 .push_back((Instant::now(), job.id.clone(), bytes));
         }
         Self::evict_locked(&mut inner, &self.limits);
-        true
+        Some(ended)
     }
 
     /// Evict finished jobs past their time or count.
@@ -750,7 +791,7 @@ mod tests {
                 .ok()
                 .unwrap();
             let o = job.cancelled_outcome(CancelCause::Client, true);
-            assert!(store.finish_job(&job, o));
+            assert!(store.finish_job(&job, o).is_some());
             ids.push(job.id.clone());
         }
         assert!(store.get(&ids[0]).is_none() && store.get(&ids[1]).is_none());

@@ -311,14 +311,13 @@ impl Pool {
 }
 
 fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome) {
-    let status = o.status.as_str();
-    let code = o
-        .failure
-        .as_ref()
-        .map(|f| serde_json::to_value(f.code).ok())
-        .and_then(|v| v.and_then(|v| v.as_str().map(str::to_string)))
-        .unwrap_or_default();
-    if s.store.finish_job(job, o) {
+    // The status and code as settled by the job (a raised cancel flag has the last word).
+    if let Some((status, code)) = s.store.finish_job(job, o) {
+        let status = status.as_str();
+        let code = code
+            .and_then(|c| serde_json::to_value(c).ok())
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
         s.metrics.job_finished(status, &code);
         tracing::info!(job_id = %job.id, status, code, "job finished");
     }

@@ -5,7 +5,8 @@
 //! counted, not kept as events (see [`super::jobs::Job::push_progress`]).
 //!
 //! Status: 200 with the result when the plan ran (`status` `succeeded` or `failed`, including
-//! `timeout`); 422 / 413 / 415 / 400 / 429 as `POST /v1/plans`; 503 when the server shuts
+//! `timeout`, and a running job cancelled at shutdown; `X-Plan-Status` is the job's status, and
+//! a route found before a stop is the result's `best_so_far`, never a success); 422 / 413 / 415 / 400 / 429 as `POST /v1/plans`; 503 when the server shuts
 //! down first; 500 when the solver crashed. If the client disconnects, the job is cancelled.
 use std::sync::Arc;
 use std::time::Duration;
@@ -75,7 +76,9 @@ pub async fn solve(
     let s = job.lock();
     let result = match (s.status, &s.result, &s.rejected) {
         (_, _, Some(e)) => Err(ApiError::InvalidScenario(e.clone())),
-        (JobStatus::Succeeded | JobStatus::Failed, Some(_), _) => match s.result_bytes() {
+        // Any job that ran to a result, also one cancelled at shutdown (`failed` result,
+        // code `cancelled`, `best_so_far` if a route was found; X-Plan-Status `cancelled`).
+        (_, Some(_), _) => match s.result_bytes() {
             Some(bytes) => Ok((
                 StatusCode::OK,
                 [

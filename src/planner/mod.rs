@@ -141,6 +141,39 @@ pub struct PlanResult {
     /// Other local minima found by `global` (one per homotopy class), on request.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alternatives: Option<Vec<Alternative>>,
+    /// On a result stopped before its search completed (cancel, time limit, shutdown): the
+    /// best feasible route found until then. The result itself is `failed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_so_far: Option<Box<BestSoFar>>,
+}
+
+/// The best feasible route of a search that was stopped early: obstacle-free on the dense
+/// check, but not the search's answer (a completed search may find a faster one).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BestSoFar {
+    pub flight_time: f64,
+    pub path_length: f64,
+    pub trajectory: Vec<TrajectoryPoint>,
+    pub obstacles: Vec<ObstacleReport>,
+}
+
+impl PlanResult {
+    /// Turn a succeeded result into a failed one with this failure, its route kept as
+    /// [`PlanResult::best_so_far`] (the top-level route fields are cleared: no success to read).
+    pub fn stop_short(&mut self, failure: Failure) {
+        if self.status == PlanStatus::Succeeded {
+            self.best_so_far = Some(Box::new(BestSoFar {
+                flight_time: self.flight_time.take().unwrap_or(f64::NAN),
+                path_length: self.path_length.take().unwrap_or(f64::NAN),
+                trajectory: std::mem::take(&mut self.trajectory),
+                obstacles: self.obstacles.clone(),
+            }));
+            self.alternatives = None;
+            self.optimality_gap = None;
+        }
+        self.status = PlanStatus::Failed;
+        self.failure = Some(failure);
+    }
 }
 
 /// A local minimum in another homotopy class.
@@ -243,9 +276,17 @@ pub fn plan(
                 .collect(),
         );
     }
-    // Whatever stopped first, a failure after the cancel flag was raised is a cancellation.
-    if result.status == PlanStatus::Failed && cancel.load(std::sync::atomic::Ordering::Relaxed) {
-        if let Some(f) = result.failure.as_mut() {
+    // Whatever stopped first, a failure after the cancel flag was raised is a cancellation;
+    // a feasible route found before it is the best so far, not a success (the search stopped).
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        if result.status == PlanStatus::Succeeded {
+            result.stop_short(Failure {
+                code: FailureCode::Cancelled,
+                reason: "cancelled before the search completed; the best feasible route found so far is in best_so_far".into(),
+                continuation_step: None,
+                obstacle: None,
+            });
+        } else if let Some(f) = result.failure.as_mut() {
             if f.code != FailureCode::Cancelled {
                 f.reason = format!("cancelled ({})", f.reason);
                 f.code = FailureCode::Cancelled;
@@ -397,6 +438,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         lower_bound: None,
         optimality_gap: None,
         alternatives: None,
+        best_so_far: None,
     };
     if let Some(f) = &outcome.failure {
         result.failure = Some(failure_of(f));

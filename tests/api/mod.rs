@@ -1,6 +1,6 @@
 //! Test helpers: spawn the service on 127.0.0.1:0, a controllable fake planner, an SSE reader.
 #![allow(dead_code)]
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -183,6 +183,7 @@ fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanRes
         lower_bound: None,
         optimality_gap: None,
         alternatives: None,
+        best_so_far: None,
     }
 }
 
@@ -190,6 +191,7 @@ fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanRes
 /// * `fast`: 3 progress reports, then success;
 /// * `slow`: a progress report every 5 ms until cancelled (at most 30 s);
 /// * `sleep-<ms>`: like slow, but succeeds after `<ms>` milliseconds;
+/// * `stubborn`: a progress report every 5 ms until cancelled, then success all the same;
 /// * `panic`: panics;
 /// * `reject`: returns `Err`.
 pub fn fake_planner() -> PlanFn {
@@ -220,6 +222,15 @@ pub fn fake_planner() -> PlanFn {
                     Ok(result(s, PlanStatus::Succeeded, None))
                 }
                 "panic" => panic!("fake solver bug"),
+                "stubborn" => {
+                    // Runs until cancelled, then returns a success anyway (as a search that
+                    // stops early with the best route so far would).
+                    while !cancel.load(Ordering::SeqCst) && t0.elapsed() < Duration::from_secs(30) {
+                        progress(&progress_of(1, t0));
+                        std::thread::sleep(Duration::from_millis(5));
+                    }
+                    Ok(result(s, PlanStatus::Succeeded, None))
+                }
                 "reject" => Err(ScenarioError::new("obstacles", "rejected by the fake")),
                 other => {
                     let until = other
@@ -351,4 +362,88 @@ pub async fn bounded<F: std::future::Future<Output = ()>>(f: F) {
     tokio::time::timeout(TEST_TIMEOUT, f)
         .await
         .expect("test took longer than its time limit");
+}
+
+/// Where a [`gated_planner`] pauses: how many solves reached their gate.
+#[derive(Default)]
+pub struct Gate {
+    pub paused: AtomicUsize,
+}
+
+impl Gate {
+    /// Wait until `n` solves have paused at the gate.
+    pub async fn wait_paused(&self, n: usize) {
+        let t0 = Instant::now();
+        while self.paused.load(Ordering::SeqCst) < n {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "no solve reached the gate"
+            );
+            tokio::time::sleep(Duration::from_millis(2)).await;
+        }
+    }
+}
+
+/// The real planner, paused at the first progress report that `at` accepts: there it waits
+/// (at most 20 s) for its cancel flag (DELETE, the watchdog, shutdown, a client gone), then
+/// goes on. So a test cancels at a known phase of the real search.
+pub fn gated_planner(at: fn(&Progress) -> bool) -> (PlanFn, Arc<Gate>) {
+    let gate = Arc::new(Gate::default());
+    let g = gate.clone();
+    let planner: PlanFn = Arc::new(
+        move |s: &Scenario, progress: &mut dyn FnMut(&Progress), cancel: &AtomicBool| {
+            let mut hit = false;
+            let mut report = |p: &Progress| {
+                progress(p);
+                if !hit && at(p) {
+                    hit = true;
+                    g.paused.fetch_add(1, Ordering::SeqCst);
+                    let t0 = Instant::now();
+                    while !cancel.load(Ordering::SeqCst) && t0.elapsed() < Duration::from_secs(20) {
+                        std::thread::sleep(Duration::from_millis(2));
+                    }
+                }
+            };
+            uavplan::planner::plan(s, &mut report, cancel)
+        },
+    );
+    (planner, gate)
+}
+
+/// A progress report of the k-refinement (post-processing): every obstacle full size, every
+/// `k` below the default initial 0.01. Reached only once a feasible route exists.
+pub fn refining(p: &Progress) -> bool {
+    p.converged && !p.k.is_empty() && p.k.iter().all(|&k| k < 0.0099)
+}
+
+/// Any progress report (the continuation is running; nothing feasible yet).
+pub fn first_report(_: &Progress) -> bool {
+    true
+}
+
+/// Paper example 1 (2D, four ellipses) with these solver settings (a JSON object's inside).
+pub fn ex1_with(solver: &str) -> String {
+    let mut v: Value =
+        serde_json::from_str(include_str!("../../scenarios/ex1.json")).expect("ex1 parses");
+    v["solver"] = serde_json::from_str(&format!("{{{solver}}}")).expect("solver settings");
+    v.to_string()
+}
+
+/// Check a `best_so_far` object: a route that avoids every obstacle, not slower than
+/// the lower bound (when one is given).
+pub fn check_best_so_far(b: &Value, obstacles: usize, lower_bound: Option<f64>) {
+    let ft = b["flight_time"].as_f64().expect("best_so_far.flight_time");
+    assert!(ft > 0.0 && b["path_length"].as_f64().unwrap() > 0.0, "{b}");
+    if let Some(lb) = lower_bound {
+        assert!(
+            ft >= lb * (1.0 - 1e-9),
+            "flight time {ft} below the bound {lb}"
+        );
+    }
+    assert!(!b["trajectory"].as_array().unwrap().is_empty());
+    let obs = b["obstacles"].as_array().unwrap();
+    assert_eq!(obs.len(), obstacles);
+    for o in obs {
+        assert!(o["clearance"].as_f64().unwrap() >= 0.0, "{b}");
+    }
 }

@@ -81,6 +81,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         lower_bound: Some(6.9),
         optimality_gap: Some(0.0324),
         alternatives: None,
+        best_so_far: None,
     }
 }
 
@@ -149,6 +150,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         lower_bound: None,
         optimality_gap: None,
         alternatives: None,
+        best_so_far: None,
     }
 }
 
@@ -172,6 +174,7 @@ pub fn failed_result() -> PlanResult {
         lower_bound: None,
         optimality_gap: None,
         alternatives: None,
+        best_so_far: None,
     }
 }
 
