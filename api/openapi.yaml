@@ -23,6 +23,13 @@ info:
       found a route: that route is the job's `best_so_far`);
     - request body: at most 1 MiB (`UAVPLAN_BODY_LIMIT`), else 413;
     - non-streaming requests: 30 s (`UAVPLAN_REQUEST_TIMEOUT`), else 408;
+    - connections: HTTP/1.1 and HTTP/2 (h2c, prior knowledge) on the same port; a request head
+      must arrive within 10 s (`UAVPLAN_HEADER_READ_TIMEOUT`) and a body within 15 s
+      (`UAVPLAN_BODY_READ_TIMEOUT`, else 408); a keep-alive connection with no request and no
+      traffic is closed after 5 s (`UAVPLAN_IDLE_TIMEOUT`); at most 512 connections are open
+      (`UAVPLAN_MAX_CONNECTIONS`), more get a 503 (`too_many_connections`) and are closed; a
+      request with both `Content-Length` and `Transfer-Encoding` is a 400 (RFC 9112 §6.3) and
+      its connection is closed;
     - job store: in memory. Queued and running jobs are always kept; finished jobs are kept for
       3600 s (`UAVPLAN_KEEP_SECS`), at most 1000 of them (`UAVPLAN_KEEP_JOBS`) and at most
       256 MiB of event history in all (`UAVPLAN_KEEP_BYTES`), the oldest finished evicted
@@ -30,7 +37,8 @@ info:
       16 MiB (progress beyond that is counted in the final event's `progress_dropped`);
     - shutdown (SIGTERM / Ctrl-C): new jobs get 503, queued jobs end `cancelled`, running jobs
       may finish within 10 s (`UAVPLAN_SHUTDOWN_GRACE`) and end `cancelled` after it (a route
-      found by then is their `best_so_far`); every SSE stream receives its final event.
+      found by then is their `best_so_far`); every SSE stream receives its final event; the
+      process has closed every connection by the grace period + 1 s, whatever clients do.
 
     **Exports.** Once a job has finished: `/v1/plans/{id}/plot.svg` (any finished job),
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
@@ -431,6 +439,7 @@ paths:
                       - {N: 2, k: 0.01, clearance: 0.03}
                     stats: {mesh_points: 180, ode_evals: 2400, bc_evals: 20, newton_iterations: 31, bvp_solves: 6, wall_time_ms: 4.2, totals: {ode_evals: 9100, jacobian_evals: 31, bc_evals: 70, newton_iterations: 31, factorizations: 31, mesh_changes: 3}}
         '400': {$ref: '#/components/responses/BadRequest'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/InvalidScenario'}
@@ -558,7 +567,7 @@ components:
       schema: {type: integer, minimum: 1}
   responses:
     BadRequest:
-      description: Malformed JSON (syntax, not UTF-8, empty), or a bad header (`Last-Event-ID`, `Idempotency-Key`).
+      description: Malformed JSON (syntax, not UTF-8, empty), a bad header (`Last-Event-ID`, `Idempotency-Key`), or both `Content-Length` and `Transfer-Encoding` (field `Transfer-Encoding`).
       content:
         application/json:
           schema: {$ref: '#/components/schemas/Error'}
@@ -568,7 +577,7 @@ components:
             header:
               value: {error: {code: bad_request, message: must be an event id (a non-negative integer), field: Last-Event-ID}}
     RequestTimeout:
-      description: The request took longer than the request time limit.
+      description: The request took longer than the request time limit, or its body did not arrive within the body read timeout.
       content:
         application/json:
           schema: {$ref: '#/components/schemas/Error'}
@@ -676,7 +685,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
+              enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: With 429 and 503, as the Retry-After header.}

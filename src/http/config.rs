@@ -56,6 +56,22 @@ pub struct ServeArgs {
     /// Time limit of a non-streaming request (everything but SSE and /v1/solve), seconds.
     #[arg(long, env = "UAVPLAN_REQUEST_TIMEOUT", default_value_t = 30.0)]
     pub request_timeout: f64,
+    /// Seconds a client has to send a complete request head (HTTP/1.1); a slower header, or
+    /// no request within idle + this long on an open connection, closes it. Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_HEADER_READ_TIMEOUT", default_value_t = 10.0)]
+    pub header_read_timeout: f64,
+    /// Seconds a client has to send a whole request body (`POST /v1/plans`, `/v1/solve`);
+    /// else 408. Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_BODY_READ_TIMEOUT", default_value_t = 15.0)]
+    pub body_read_timeout: f64,
+    /// Seconds a keep-alive connection may stay open with no request in flight and no byte
+    /// either way (HTTP/1.1 and HTTP/2). Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_IDLE_TIMEOUT", default_value_t = 5.0)]
+    pub idle_timeout: f64,
+    /// Most open client connections; beyond it a new one gets a 503 and is closed at once.
+    /// Keep it below the descriptor limit (`ulimit -n`) minus the job's own needs. Valid 1–1000000.
+    #[arg(long, env = "UAVPLAN_MAX_CONNECTIONS", default_value_t = 512)]
+    pub max_connections: usize,
     /// Seconds between SSE keep-alive comments.
     #[arg(long, env = "UAVPLAN_SSE_KEEPALIVE", default_value_t = 15.0)]
     pub sse_keepalive: f64,
@@ -98,6 +114,10 @@ impl Default for ServeArgs {
             keep_secs: 3600.0,
             shutdown_grace: 10.0,
             request_timeout: 30.0,
+            header_read_timeout: 10.0,
+            body_read_timeout: 15.0,
+            idle_timeout: 5.0,
+            max_connections: 512,
             sse_keepalive: 15.0,
             web_dir: PathBuf::from("web"),
             log_format: LogFormat::Text,
@@ -123,6 +143,10 @@ pub struct Config {
     pub keep_bytes: usize,
     pub shutdown_grace: Duration,
     pub request_timeout: Duration,
+    pub header_read_timeout: Duration,
+    pub body_read_timeout: Duration,
+    pub idle_timeout: Duration,
+    pub max_connections: usize,
     pub sse_keepalive: Duration,
     pub web_dir: Option<PathBuf>,
     pub log_format: LogFormat,
@@ -210,6 +234,15 @@ impl ServeArgs {
             keep_bytes: self.keep_bytes,
             shutdown_grace: secs("shutdown-grace", self.shutdown_grace, 0.0, 3600.0)?,
             request_timeout: secs("request-timeout", self.request_timeout, 0.001, 3600.0)?,
+            header_read_timeout: secs(
+                "header-read-timeout",
+                self.header_read_timeout,
+                0.01,
+                3600.0,
+            )?,
+            body_read_timeout: secs("body-read-timeout", self.body_read_timeout, 0.01, 3600.0)?,
+            idle_timeout: secs("idle-timeout", self.idle_timeout, 0.01, 3600.0)?,
+            max_connections: count("max-connections", self.max_connections, 1, 1_000_000)?,
             sse_keepalive: secs("sse-keepalive", self.sse_keepalive, 0.01, 3600.0)?,
             web_dir,
             log_format: self.log_format,
@@ -259,6 +292,10 @@ mod tests {
         assert_eq!(c.keep_jobs, 1000);
         assert_eq!(c.keep_for, Duration::from_secs(3600));
         assert_eq!(c.body_limit, 1 << 20);
+        assert_eq!(c.header_read_timeout, Duration::from_secs(10));
+        assert_eq!(c.body_read_timeout, Duration::from_secs(15));
+        assert_eq!(c.idle_timeout, Duration::from_secs(5));
+        assert_eq!(c.max_connections, 512);
         assert_eq!((c.http_threads, c.http_sched), (1, HttpSched::Adaptive));
         let d = Config::default();
         assert_eq!((d.queue, d.keep_jobs), (c.queue, c.keep_jobs));

@@ -31,6 +31,9 @@ pub enum ApiError {
     /// 409: the job ended without a trajectory to export (failed or cancelled).
     #[error("job {id} ended {status}: only a succeeded job has a trajectory to export")]
     NoTrajectory { id: String, status: &'static str },
+    /// 408: the request body did not arrive within the body read timeout.
+    #[error("the request body did not arrive within {} s", .0.as_secs_f64())]
+    BodyTimeout(Duration),
     /// 413: body over the limit.
     #[error("the request body exceeds the limit of {0} bytes")]
     PayloadTooLarge(usize),
@@ -78,6 +81,7 @@ impl ApiError {
             Self::JobFinished { .. } | Self::JobNotFinished { .. } | Self::NoTrajectory { .. } => {
                 StatusCode::CONFLICT
             }
+            Self::BodyTimeout(_) => StatusCode::REQUEST_TIMEOUT,
             Self::PayloadTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             Self::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             Self::InvalidScenario(_)
@@ -103,6 +107,7 @@ impl ApiError {
             Self::NoTrajectory { .. } => "no_trajectory",
             Self::InvalidParameter { .. } => "invalid_parameter",
             Self::ExportUnavailable(_) => "export_unavailable",
+            Self::BodyTimeout(_) => "request_timeout",
             Self::PayloadTooLarge(_) => "payload_too_large",
             Self::UnsupportedMediaType(_) => "unsupported_media_type",
             Self::InvalidScenario(_) => "invalid_scenario",

@@ -18,6 +18,7 @@ pub mod plans;
 pub mod pool;
 pub mod scenarios;
 pub mod sched;
+pub mod serve;
 pub mod solve;
 pub mod telemetry;
 
@@ -200,11 +201,40 @@ pub fn app(state: AppState) -> Router {
             }),
         )
         .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))
+        .layer(axum::middleware::from_fn(reject_ambiguous_framing))
         .with_state(state)
 }
 
 async fn not_found(uri: axum::http::Uri) -> ApiError {
     ApiError::RouteNotFound(uri.path().to_string())
+}
+
+/// Refuse a request whose framing is ambiguous (RFC 9112 §6.3): `Content-Length` together with
+/// `Transfer-Encoding` (hyper keeps only one of them; the raw head is scanned by
+/// [`serve::ConnInfo`]). 400, and the connection closes.
+async fn reject_ambiguous_framing(req: Request, next: Next) -> Response {
+    let h = req.headers();
+    let both = h.contains_key(header::CONTENT_LENGTH) && h.contains_key(header::TRANSFER_ENCODING);
+    let scanned = req
+        .extensions()
+        .get::<Arc<serve::ConnInfo>>()
+        .is_some_and(|c| {
+            c.ambiguous_framing
+                .load(std::sync::atomic::Ordering::SeqCst)
+        });
+    if both || scanned {
+        let mut resp = ApiError::BadRequest {
+            field: "Transfer-Encoding".into(),
+            message: "a request must not carry both Content-Length and Transfer-Encoding (RFC 9112 section 6.3)".into(),
+        }
+        .into_response();
+        resp.headers_mut().insert(
+            header::CONNECTION,
+            axum::http::HeaderValue::from_static("close"),
+        );
+        return resp;
+    }
+    next.run(req).await
 }
 
 /// Count the request by route and status, and turn any non-JSON error response (from axum or
@@ -253,21 +283,13 @@ impl Server {
         let state = AppState::new(config, planner);
         let router = app(state.clone());
         let st = state.clone();
+        let limits = serve::EdgeLimits {
+            header_read_timeout: st.config.header_read_timeout,
+            idle_timeout: st.config.idle_timeout,
+            max_connections: st.config.max_connections,
+        };
+        let edge = serve::Edge::start(listener, router, limits);
         let task = tokio::spawn(async move {
-            let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-            // TCP_NODELAY: SSE events and small responses must not wait for Nagle's algorithm
-            // (with delayed ACKs that added ~40 ms to every streamed job).
-            let listener = axum::serve::ListenerExt::tap_io(listener, |tcp| {
-                let _ = tcp.set_nodelay(true);
-            });
-            let serve = axum::serve(listener, router).with_graceful_shutdown(async move {
-                let _ = stop_rx.await;
-            });
-            let http = tokio::spawn(async move {
-                if let Err(e) = serve.await {
-                    tracing::error!(error = %e, "the HTTP server failed");
-                }
-            });
             let sweeper = {
                 let store = st.store.clone();
                 tokio::spawn(async move {
@@ -279,16 +301,14 @@ impl Server {
                 })
             };
             st.shutdown.triggered().await;
+            // Everything, connections included, is over by grace + 1 s.
+            let t0 = tokio::time::Instant::now();
+            let hard = t0 + st.config.shutdown_grace + Duration::from_millis(700);
             drain(&st).await;
             sweeper.abort();
-            let _ = stop_tx.send(());
-            if tokio::time::timeout(Duration::from_secs(5), http)
-                .await
-                .is_err()
-            {
-                tracing::warn!("HTTP connections still open 5 s after the drain; closing");
-            }
-            tracing::info!("shut down");
+            let deadline = (tokio::time::Instant::now() + Duration::from_millis(500)).min(hard);
+            edge.close(deadline).await;
+            tracing::info!(elapsed_s = t0.elapsed().as_secs_f64(), "shut down");
         });
         tracing::info!(%addr, "listening");
         Ok(Self { addr, state, task })
@@ -330,7 +350,8 @@ async fn drain(st: &AppState) {
     if st.pool.busy() > 0 {
         let n = st.pool.cancel_running(jobs::CancelCause::Shutdown);
         tracing::warn!(jobs = n, "grace period over: cancelling running jobs");
-        wait_idle(Duration::from_secs(2)).await;
+        // A solve stops within a Newton iteration; one that does not is ended by `stop`.
+        wait_idle(Duration::from_millis(300)).await;
     }
     st.pool.stop();
 }

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{Path, State};
+use axum::extract::{FromRequest, Path, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -170,15 +170,27 @@ pub(crate) fn submit_error(e: SubmitError) -> ApiError {
     }
 }
 
+/// Read the whole request body within `--body-read-timeout` (else 408): a body that never
+/// comes must not hold a connection (and its handler) open.
+pub(crate) async fn read_body(
+    st: &AppState,
+    req: Request,
+) -> Result<Result<Bytes, BytesRejection>, ApiError> {
+    tokio::time::timeout(st.config.body_read_timeout, Bytes::from_request(req, st))
+        .await
+        .map_err(|_| ApiError::BodyTimeout(st.config.body_read_timeout))
+}
+
 /// `POST /v1/plans`: accept a scenario, 202 with `{id, status, links}` and `Location`.
 pub async fn create(
     State(st): State<AppState>,
     headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
+    req: Request,
 ) -> Result<Response, ApiError> {
     if st.shutdown.is_triggered() {
         return Err(ApiError::ShuttingDown);
     }
+    let body = read_body(&st, req).await?;
     let scenario = parse_scenario(&st, &headers, body)?;
     let key = idempotency_key(&headers)?;
     // Only an idempotency key needs the fingerprint.

@@ -12,15 +12,14 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
-use axum::extract::State;
+use axum::extract::{Request, State};
 use axum::http::header::CONTENT_TYPE;
 use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
-use super::plans::{parse_scenario, submit_job, time_limit};
+use super::plans::{parse_scenario, read_body, submit_job, time_limit};
 use super::pool::Pool;
 use super::AppState;
 
@@ -48,11 +47,12 @@ async fn wait_final(job: &Job) {
 pub async fn solve(
     State(st): State<AppState>,
     headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
+    req: Request,
 ) -> Result<Response, ApiError> {
     if st.shutdown.is_triggered() {
         return Err(ApiError::ShuttingDown);
     }
+    let body = read_body(&st, req).await?;
     let scenario = parse_scenario(&st, &headers, body)?;
     let cfg = &st.config;
     let limit = time_limit(
