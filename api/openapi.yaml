@@ -28,6 +28,7 @@ info:
       (`UAVPLAN_BODY_READ_TIMEOUT`, else 408); a keep-alive connection with no request and no
       traffic is closed after 5 s (`UAVPLAN_IDLE_TIMEOUT`); at most 512 connections are open
       (`UAVPLAN_MAX_CONNECTIONS`), more get a 503 (`too_many_connections`) and are closed; a
+      client that stops reading for 20 s is disconnected (`UAVPLAN_WRITE_TIMEOUT`); a
       request with both `Content-Length` and `Transfer-Encoding` is a 400 (RFC 9112 §6.3) and
       its connection is closed;
     - job store: in memory. Queued and running jobs are always kept; finished jobs are kept for
@@ -183,7 +184,11 @@ paths:
         ([Progress](#/components/schemas/Progress)) per BVP solve of the continuation, then one
         final `succeeded` / `failed` / `cancelled` ([FinalEvent](#/components/schemas/FinalEvent)),
         after which the stream ends. A keep-alive comment is sent every 15 s
-        (`UAVPLAN_SSE_KEEPALIVE`).
+        (`UAVPLAN_SSE_KEEPALIVE`). The first event sent carries `retry: 2000` (reconnect after
+        2 s). At most 16 streams per job (`UAVPLAN_SSE_MAX_PER_JOB`, then 429) and 256 in all
+        (`UAVPLAN_SSE_MAX_STREAMS`, then 503) are open, each with `Retry-After`. A client that
+        stops reading for 20 s (`UAVPLAN_WRITE_TIMEOUT`) is disconnected; it resumes with
+        `Last-Event-ID` and loses nothing.
       responses:
         '200':
           description: The event stream.
@@ -210,6 +215,8 @@ paths:
                     data: {"id":"6f1c…","status":"succeeded","finished_at":"2026-12-12T09:00:00.012Z","result":{"status":"succeeded","flight_time":14.9}}
         '400': {$ref: '#/components/responses/BadRequest'}
         '404': {$ref: '#/components/responses/JobNotFound'}
+        '429': {$ref: '#/components/responses/TooManyStreams'}
+        '503': {$ref: '#/components/responses/TooManyStreams'}
   /v1/plans/{id}/plot.svg:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -628,6 +635,16 @@ components:
           examples:
             full:
               value: {error: {code: queue_full, message: the job queue is full; retry later, retry_after_s: 3}}
+    TooManyStreams:
+      description: Too many event streams are open, for this job (429) or on the server (503).
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            per_job:
+              value: {error: {code: too_many_streams, message: too many event streams are open for this job; retry later, retry_after_s: 5}}
     ShuttingDown:
       description: The server is shutting down (`shutting_down`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
@@ -685,7 +702,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
+              enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: With 429 and 503, as the Retry-After header.}

@@ -72,6 +72,16 @@ pub struct ServeArgs {
     /// Keep it below the descriptor limit (`ulimit -n`) minus the job's own needs. Valid 1–1000000.
     #[arg(long, env = "UAVPLAN_MAX_CONNECTIONS", default_value_t = 512)]
     pub max_connections: usize,
+    /// Seconds a connection may make no progress writing to a client that does not read
+    /// (a stalled SSE subscriber, a slow download); then it is dropped. Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_WRITE_TIMEOUT", default_value_t = 20.0)]
+    pub write_timeout: f64,
+    /// Most open event streams of one job; more get 429. Valid 1–100000.
+    #[arg(long, env = "UAVPLAN_SSE_MAX_PER_JOB", default_value_t = 16)]
+    pub sse_max_per_job: usize,
+    /// Most open event streams in all; more get 503. Valid 1–1000000.
+    #[arg(long, env = "UAVPLAN_SSE_MAX_STREAMS", default_value_t = 256)]
+    pub sse_max_streams: usize,
     /// Seconds between SSE keep-alive comments.
     #[arg(long, env = "UAVPLAN_SSE_KEEPALIVE", default_value_t = 15.0)]
     pub sse_keepalive: f64,
@@ -118,6 +128,9 @@ impl Default for ServeArgs {
             body_read_timeout: 15.0,
             idle_timeout: 5.0,
             max_connections: 512,
+            write_timeout: 20.0,
+            sse_max_per_job: 16,
+            sse_max_streams: 256,
             sse_keepalive: 15.0,
             web_dir: PathBuf::from("web"),
             log_format: LogFormat::Text,
@@ -147,6 +160,9 @@ pub struct Config {
     pub body_read_timeout: Duration,
     pub idle_timeout: Duration,
     pub max_connections: usize,
+    pub write_timeout: Duration,
+    pub sse_max_per_job: usize,
+    pub sse_max_streams: usize,
     pub sse_keepalive: Duration,
     pub web_dir: Option<PathBuf>,
     pub log_format: LogFormat,
@@ -243,6 +259,9 @@ impl ServeArgs {
             body_read_timeout: secs("body-read-timeout", self.body_read_timeout, 0.01, 3600.0)?,
             idle_timeout: secs("idle-timeout", self.idle_timeout, 0.01, 3600.0)?,
             max_connections: count("max-connections", self.max_connections, 1, 1_000_000)?,
+            write_timeout: secs("write-timeout", self.write_timeout, 0.01, 3600.0)?,
+            sse_max_per_job: count("sse-max-per-job", self.sse_max_per_job, 1, 100_000)?,
+            sse_max_streams: count("sse-max-streams", self.sse_max_streams, 1, 1_000_000)?,
             sse_keepalive: secs("sse-keepalive", self.sse_keepalive, 0.01, 3600.0)?,
             web_dir,
             log_format: self.log_format,
@@ -296,6 +315,8 @@ mod tests {
         assert_eq!(c.body_read_timeout, Duration::from_secs(15));
         assert_eq!(c.idle_timeout, Duration::from_secs(5));
         assert_eq!(c.max_connections, 512);
+        assert_eq!(c.write_timeout, Duration::from_secs(20));
+        assert_eq!((c.sse_max_per_job, c.sse_max_streams), (16, 256));
         assert_eq!((c.http_threads, c.http_sched), (1, HttpSched::Adaptive));
         let d = Config::default();
         assert_eq!((d.queue, d.keep_jobs), (c.queue, c.keep_jobs));

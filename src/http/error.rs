@@ -55,6 +55,9 @@ pub enum ApiError {
     /// 429: workers and queue are full.
     #[error("the job queue is full; retry later")]
     QueueFull(Duration),
+    /// 429 (this job) or 503 (the server): too many open event streams.
+    #[error("{}", if *per_job { "too many event streams are open for this job; retry later" } else { "too many event streams are open on this server; retry later" })]
+    TooManyStreams { per_job: bool },
     /// 503: the server is shutting down.
     #[error("the server is shutting down and accepts no new jobs")]
     ShuttingDown,
@@ -88,7 +91,10 @@ impl ApiError {
             | Self::IdempotencyMismatch
             | Self::InvalidParameter { .. }
             | Self::ExportUnavailable(_) => StatusCode::UNPROCESSABLE_ENTITY,
-            Self::QueueFull(_) => StatusCode::TOO_MANY_REQUESTS,
+            Self::QueueFull(_) | Self::TooManyStreams { per_job: true } => {
+                StatusCode::TOO_MANY_REQUESTS
+            }
+            Self::TooManyStreams { per_job: false } => StatusCode::SERVICE_UNAVAILABLE,
             Self::ShuttingDown | Self::QueueTimeout(_) => StatusCode::SERVICE_UNAVAILABLE,
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
             Self::Other { status, .. } => *status,
@@ -113,6 +119,7 @@ impl ApiError {
             Self::InvalidScenario(_) => "invalid_scenario",
             Self::IdempotencyMismatch => "idempotency_key_reused",
             Self::QueueFull(_) => "queue_full",
+            Self::TooManyStreams { .. } => "too_many_streams",
             Self::ShuttingDown => "shutting_down",
             Self::QueueTimeout(_) => "queue_timeout",
             Self::Internal(_) => "internal",
@@ -189,7 +196,7 @@ impl IntoResponse for ApiError {
         }
         let retry = match &self {
             Self::QueueFull(d) | Self::QueueTimeout(d) => Some(retry_secs(*d)),
-            Self::ShuttingDown => Some(5),
+            Self::ShuttingDown | Self::TooManyStreams { .. } => Some(5),
             _ => None,
         };
         if let Some(r) = retry {

@@ -1,15 +1,23 @@
 //! `GET /v1/plans/{id}/events`: the job's events as server-sent events. A late client gets the
 //! history first; `Last-Event-ID: n` resumes after event `n`. The stream ends after the final
 //! event (`succeeded`, `failed` or `cancelled`).
+//!
+//! Memory: every event is sent as the bytes the job made once ([`JobEvent::wire`]); a
+//! subscriber holds references, never a copy. Streams are capped per job
+//! (`--sse-max-per-job`, then 429) and in all (`--sse-max-streams`, then 503); a subscriber
+//! that stops reading is dropped by the connection's write timeout (`--write-timeout`) and
+//! resumes with `Last-Event-ID`. The first event carries `retry:` (the reconnection delay).
 use std::collections::VecDeque;
 use std::convert::Infallible;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
+use std::time::Duration;
 
+use axum::body::{Body, Bytes};
 use axum::extract::{Path, State};
-use axum::http::HeaderMap;
-use axum::response::sse::{Event, KeepAlive, Sse};
-use futures_util::stream::{self, Stream};
+use axum::http::{header, HeaderMap, HeaderValue};
+use axum::response::{IntoResponse, Response};
+use futures_util::stream;
 use tokio::sync::watch;
 
 use super::error::ApiError;
@@ -17,11 +25,19 @@ use super::jobs::{Job, JobEvent};
 use super::telemetry::Metrics;
 use super::AppState;
 
-struct StreamGuard(Arc<Metrics>);
+/// The reconnection delay sent in the `retry:` field, milliseconds.
+pub const SSE_RETRY_MS: u64 = 2000;
+
+/// Holds one stream's places in the per-job and overall counts.
+struct StreamGuard {
+    metrics: Arc<Metrics>,
+    job: Arc<Job>,
+}
 
 impl Drop for StreamGuard {
     fn drop(&mut self) {
-        self.0.sse_streams.fetch_sub(1, Ordering::Relaxed);
+        self.metrics.sse_streams.fetch_sub(1, Ordering::Relaxed);
+        self.job.subscribers.fetch_sub(1, Ordering::Relaxed);
     }
 }
 
@@ -31,6 +47,8 @@ struct Cursor {
     rx: watch::Receiver<u64>,
     pending: VecDeque<Arc<JobEvent>>,
     done: bool,
+    retry_sent: bool,
+    keepalive: Duration,
     _guard: StreamGuard,
 }
 
@@ -55,36 +73,61 @@ fn parse_last_event_id(headers: &HeaderMap) -> Result<u64, ApiError> {
     }
 }
 
+/// Take a place in a counter capped at `cap` (false: full).
+fn take_place(counter: &std::sync::atomic::AtomicU64, cap: usize) -> bool {
+    if counter.fetch_add(1, Ordering::AcqRel) as usize >= cap {
+        counter.fetch_sub(1, Ordering::AcqRel);
+        return false;
+    }
+    true
+}
+
 /// `GET /v1/plans/{id}/events`.
 pub async fn stream(
     State(st): State<AppState>,
     Path(id): Path<String>,
     headers: HeaderMap,
-) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+) -> Result<Response, ApiError> {
     let job = st
         .store
         .get(&id)
         .ok_or_else(|| ApiError::JobNotFound(id.clone()))?;
     let last = parse_last_event_id(&headers)?;
-    st.metrics.sse_streams.fetch_add(1, Ordering::Relaxed);
+    if !take_place(&st.metrics.sse_streams, st.config.sse_max_streams) {
+        return Err(ApiError::TooManyStreams { per_job: false });
+    }
+    if job.subscribers.fetch_add(1, Ordering::AcqRel) >= st.config.sse_max_per_job {
+        job.subscribers.fetch_sub(1, Ordering::AcqRel);
+        st.metrics.sse_streams.fetch_sub(1, Ordering::Relaxed);
+        return Err(ApiError::TooManyStreams { per_job: true });
+    }
     let cursor = Cursor {
         rx: job.subscribe(),
+        _guard: StreamGuard {
+            metrics: st.metrics.clone(),
+            job: job.clone(),
+        },
         job,
         last,
         pending: VecDeque::new(),
         done: false,
-        _guard: StreamGuard(st.metrics.clone()),
+        retry_sent: false,
+        keepalive: st.config.sse_keepalive,
     };
     let s = stream::unfold(cursor, |mut c| async move {
         loop {
             if let Some(ev) = c.pending.pop_front() {
                 c.last = ev.id;
                 c.done = ev.is_final();
-                let event = Event::default()
-                    .id(ev.id.to_string())
-                    .event(ev.kind)
-                    .data(&ev.data);
-                return Some((Ok(event), c));
+                if !c.retry_sent {
+                    // The reconnection delay, in the same block as the first event; the event
+                    // itself follows as the next chunk (shared bytes, no copy).
+                    c.retry_sent = true;
+                    c.pending.push_front(ev);
+                    let retry = Bytes::from(format!("retry: {SSE_RETRY_MS}\n"));
+                    return Some((Ok::<_, Infallible>(retry), c));
+                }
+                return Some((Ok(ev.wire.clone()), c));
             }
             if c.done {
                 return None;
@@ -94,13 +137,22 @@ pub async fn stream(
                 if is_final {
                     return None;
                 }
-                if c.rx.changed().await.is_err() {
-                    return None;
+                match tokio::time::timeout(c.keepalive, c.rx.changed()).await {
+                    Ok(Ok(())) => continue,
+                    Ok(Err(_)) => return None,
+                    // A comment keeps proxies and the client from timing the stream out.
+                    Err(_) => return Some((Ok(Bytes::from_static(b":\n\n")), c)),
                 }
-                continue;
             }
             c.pending.extend(evs);
         }
     });
-    Ok(Sse::new(s).keep_alive(KeepAlive::new().interval(st.config.sse_keepalive)))
+    let mut resp = Body::from_stream(s).into_response();
+    let h = resp.headers_mut();
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/event-stream"),
+    );
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    Ok(resp)
 }

@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use bytes::Bytes;
 use serde::Serialize;
 use serde_json::{json, Value};
 use tokio::sync::watch;
@@ -82,15 +83,38 @@ impl CancelCause {
 }
 
 /// One server-sent event of a job: `queued`, `started`, `progress`, `succeeded`, `failed`,
-/// `cancelled`. `data` is JSON text.
+/// `cancelled`. Kept as its bytes on the wire (`id: …\nevent: …\ndata: <JSON>\n\n`), made
+/// once and shared by every subscriber (a stalled one pins a reference, not a copy).
 #[derive(Clone, Debug)]
 pub struct JobEvent {
     pub id: u64,
     pub kind: &'static str,
-    pub data: String,
+    pub wire: Bytes,
+    /// Where the JSON data sits in `wire`.
+    data: std::ops::Range<usize>,
 }
 
 impl JobEvent {
+    fn new(id: u64, kind: &'static str, data: &str) -> Self {
+        // serde_json's compact output has no raw newline, so the data is one `data:` line.
+        debug_assert!(!data.contains('\n'));
+        let mut w = Vec::with_capacity(data.len() + kind.len() + 40);
+        w.extend_from_slice(format!("id: {id}\nevent: {kind}\ndata: ").as_bytes());
+        let start = w.len();
+        w.extend_from_slice(data.as_bytes());
+        let end = w.len();
+        w.extend_from_slice(b"\n\n");
+        Self {
+            id,
+            kind,
+            wire: Bytes::from(w),
+            data: start..end,
+        }
+    }
+    /// The event's JSON data.
+    pub fn data(&self) -> &str {
+        std::str::from_utf8(&self.wire[self.data.clone()]).unwrap_or("")
+    }
     pub fn is_final(&self) -> bool {
         matches!(self.kind, "succeeded" | "failed" | "cancelled")
     }
@@ -128,24 +152,11 @@ impl JobState {
     /// The serialized `result` (the bytes `serde_json::to_string(&result)` gives), once the
     /// job has ended with one: a slice of the final event (always the last), shared, not
     /// copied. The body of `/v1/solve`.
-    pub fn result_bytes(&self) -> Option<ResultBytes> {
+    pub fn result_bytes(&self) -> Option<Bytes> {
         let span = self.result_span.clone()?;
-        let event = self.events.last()?.clone();
-        event.data.get(span.clone())?;
-        Some(ResultBytes { event, span })
-    }
-}
-
-/// A job's serialized result, owned through its final event (see [`JobState::result_bytes`]).
-pub struct ResultBytes {
-    event: Arc<JobEvent>,
-    span: std::ops::Range<usize>,
-}
-
-impl AsRef<[u8]> for ResultBytes {
-    fn as_ref(&self) -> &[u8] {
-        // The span was checked against this event's data when the value was made.
-        &self.event.data.as_bytes()[self.span.clone()]
+        let event = self.events.last()?;
+        let (start, end) = (event.data.start + span.start, event.data.start + span.end);
+        (end <= event.data.end).then(|| event.wire.slice(start..end))
     }
 }
 
@@ -164,6 +175,8 @@ pub struct Job {
     /// `true` for a synchronous `/v1/solve` job.
     pub sync: bool,
     cancel: AtomicBool,
+    /// Open SSE streams of this job (capped by `--sse-max-per-job`).
+    pub(crate) subscribers: std::sync::atomic::AtomicUsize,
     state: Mutex<JobState>,
     events_tx: watch::Sender<u64>,
     /// Becomes `true` with the final event (waiters for the result need not wake per progress).
@@ -197,6 +210,7 @@ impl Job {
             idempotency_key,
             sync,
             cancel: AtomicBool::new(false),
+            subscribers: Default::default(),
             state: Mutex::new(JobState {
                 status: JobStatus::Queued,
                 events: Vec::new(),
@@ -256,8 +270,9 @@ impl Job {
     fn push(&self, st: &mut JobState, kind: &'static str, data: String) {
         let id = st.next_event_id;
         st.next_event_id += 1;
-        st.history_bytes += data.len() + kind.len() + 8;
-        st.events.push(Arc::new(JobEvent { id, kind, data }));
+        let ev = JobEvent::new(id, kind, &data);
+        st.history_bytes += ev.wire.len();
+        st.events.push(Arc::new(ev));
         self.events_tx.send_replace(id);
         if st.status.is_final() {
             self.final_tx.send_replace(true);

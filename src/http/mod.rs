@@ -287,6 +287,7 @@ impl Server {
             header_read_timeout: st.config.header_read_timeout,
             idle_timeout: st.config.idle_timeout,
             max_connections: st.config.max_connections,
+            write_timeout: st.config.write_timeout,
         };
         let edge = serve::Edge::start(listener, router, limits);
         let task = tokio::spawn(async move {

@@ -35,6 +35,7 @@ pub struct EdgeLimits {
     pub header_read_timeout: Duration,
     pub idle_timeout: Duration,
     pub max_connections: usize,
+    pub write_timeout: Duration,
 }
 
 /// What a connection shares with its requests (a request extension).
@@ -46,6 +47,9 @@ pub struct ConnInfo {
     /// Milliseconds since `start` when the last request ended (0: none yet).
     idle_since_ms: AtomicU64,
     in_flight: AtomicUsize,
+    /// Milliseconds since `start` + 1 when a write first found the socket full (0: none
+    /// pending): a client that stops reading.
+    write_blocked_ms: AtomicU64,
     /// An HTTP/1 head carried both `Content-Length` and `Transfer-Encoding`.
     pub ambiguous_framing: AtomicBool,
 }
@@ -57,6 +61,7 @@ impl ConnInfo {
             last_io_ms: AtomicU64::new(0),
             idle_since_ms: AtomicU64::new(0),
             in_flight: AtomicUsize::new(0),
+            write_blocked_ms: AtomicU64::new(0),
             ambiguous_framing: AtomicBool::new(false),
         }
     }
@@ -65,6 +70,24 @@ impl ConnInfo {
     }
     fn touch(&self) {
         self.last_io_ms.store(self.now_ms(), Ordering::Relaxed);
+    }
+    fn wrote(&self, r: &Poll<io::Result<usize>>) {
+        match r {
+            Poll::Ready(Ok(n)) if *n > 0 => {
+                self.touch();
+                self.write_blocked_ms.store(0, Ordering::Relaxed);
+            }
+            Poll::Pending if self.write_blocked_ms.load(Ordering::Relaxed) == 0 => {
+                self.write_blocked_ms
+                    .store(self.now_ms() + 1, Ordering::Relaxed);
+            }
+            _ => {}
+        }
+    }
+    /// How long writes have been blocked (the client does not read), if they are.
+    fn write_blocked_for(&self) -> Option<Duration> {
+        let since = self.write_blocked_ms.load(Ordering::Relaxed);
+        (since > 0).then(|| Duration::from_millis((self.now_ms() + 1).saturating_sub(since)))
     }
 }
 
@@ -144,9 +167,7 @@ impl AsyncWrite for Tracked {
         buf: &[u8],
     ) -> Poll<io::Result<usize>> {
         let r = Pin::new(&mut self.io).poll_write(cx, buf);
-        if matches!(r, Poll::Ready(Ok(n)) if n > 0) {
-            self.info.touch();
-        }
+        self.info.wrote(&r);
         r
     }
     fn poll_write_vectored(
@@ -155,9 +176,7 @@ impl AsyncWrite for Tracked {
         bufs: &[io::IoSlice<'_>],
     ) -> Poll<io::Result<usize>> {
         let r = Pin::new(&mut self.io).poll_write_vectored(cx, bufs);
-        if matches!(r, Poll::Ready(Ok(n)) if n > 0) {
-            self.info.touch();
-        }
+        self.info.wrote(&r);
         r
     }
     fn is_write_vectored(&self) -> bool {
@@ -463,7 +482,11 @@ async fn serve_one(
     let mut closing = false;
     loop {
         // When the connection could next be idle past its limit.
-        let wake = tokio::time::sleep(idle.min(head).min(Duration::from_secs(1)));
+        let wake = tokio::time::sleep(
+            idle.min(head)
+                .min(limits.write_timeout)
+                .min(Duration::from_secs(1)),
+        );
         tokio::select! {
             _ = conn.as_mut() => return,
             _ = force.wait_for(|f| *f) => return,
@@ -471,7 +494,16 @@ async fn serve_one(
                 closing = true;
                 conn.as_mut().graceful_shutdown();
             }
-            _ = wake, if !closing => {
+            _ = wake => {
+                // A client that has stopped reading: drop the connection (an SSE subscriber
+                // resumes with Last-Event-ID).
+                if info.write_blocked_for().is_some_and(|d| d >= limits.write_timeout) {
+                    tracing::info!("client not reading for the write timeout: dropping the connection");
+                    return;
+                }
+                if closing {
+                    continue;
+                }
                 if info.in_flight.load(Ordering::SeqCst) == 0 {
                     let now = info.now_ms();
                     let quiet = now.saturating_sub(info.last_io_ms.load(Ordering::Relaxed));

@@ -11,7 +11,6 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::body::Bytes;
 use axum::extract::{Request, State};
 use axum::http::header::CONTENT_TYPE;
 use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode};
@@ -90,7 +89,7 @@ pub async fn solve(
                         HeaderValue::from_static(s.status.as_str()),
                     ),
                 ],
-                Bytes::from_owner(bytes),
+                bytes,
             )
                 .into_response()),
             None => Err(ApiError::Internal(format!(

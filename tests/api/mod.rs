@@ -191,6 +191,7 @@ fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanRes
 /// * `fast`: 3 progress reports, then success;
 /// * `slow`: a progress report every 5 ms until cancelled (at most 30 s);
 /// * `sleep-<ms>`: like slow, but succeeds after `<ms>` milliseconds;
+/// * `big`: 16 progress reports of ~0.6 MB each, then success;
 /// * `stubborn`: a progress report every 5 ms until cancelled, then success all the same;
 /// * `panic`: panics;
 /// * `reject`: returns `Err`.
@@ -222,6 +223,17 @@ pub fn fake_planner() -> PlanFn {
                     Ok(result(s, PlanStatus::Succeeded, None))
                 }
                 "panic" => panic!("fake solver bug"),
+                "big" => {
+                    // 16 progress reports of ~0.6 MB each (a 20000-point path), then success.
+                    for i in 1..=16 {
+                        let mut p = progress_of(i, t0);
+                        p.path = (0..20_000)
+                            .map(|j| vec![j as f64 * 1.000_000_1, i as f64 + 0.123_456_789])
+                            .collect();
+                        progress(&p);
+                    }
+                    Ok(result(s, PlanStatus::Succeeded, None))
+                }
                 "stubborn" => {
                     // Runs until cancelled, then returns a success anyway (as a search that
                     // stops early with the best route so far would).
