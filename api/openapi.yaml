@@ -86,10 +86,6 @@ paths:
                     links:
                       self: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716
                       events: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/events
-                      plot: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/plot.svg
-                      trajectory_csv: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/trajectory.csv
-                      trajectory_geojson: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/trajectory.geojson
-                      mission_plan: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/mission.plan
         '400': {$ref: '#/components/responses/BadRequest'}
         '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
@@ -503,7 +499,11 @@ paths:
         `uavplan_jobs_finished_total{outcome,code}`, `uavplan_queue_depth`,
         `uavplan_queue_capacity`, `uavplan_workers`, `uavplan_workers_busy`,
         `uavplan_jobs_stored`, `uavplan_sse_streams`, `uavplan_solve_duration_seconds`
-        (histogram), `uavplan_http_requests_total{route,method,status}`.
+        (histogram), `uavplan_solves_total{strategy,outcome}`, `uavplan_queue_wait_seconds`
+        (histogram), `uavplan_http_requests_total{route,method,status}`,
+        `uavplan_http_request_duration_seconds{route,method}` (histogram, to the response
+        head), `uavplan_build_info{version}`. Labels are bounded: `route` is a path of the
+        route table (or `unmatched`), `method` is `GET`, `POST`, `DELETE` or `other`.
       responses:
         '200':
           description: Prometheus text format 0.0.4.
@@ -705,23 +705,31 @@ components:
               enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
-            retry_after_s: {type: integer, description: With 429 and 503, as the Retry-After header.}
+            retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}
     Scenario:
       type: object
       additionalProperties: false
       required: [start, goal, speed]
+      description: '`null` for an optional field is the same as leaving it out (its default): `"origin": null`, `"solver": null`, `"obstacles": null`, `"samples": null` and `"name": null` are all accepted.'
       properties:
-        name: {type: string, description: Free-form label, echoed in results.}
+        name: {type: [string, 'null'], description: 'Free-form label, echoed in results.'}
         start: {$ref: '#/components/schemas/Point'}
         goal: {$ref: '#/components/schemas/Point'}
         speed: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: Constant speed V.}
         obstacles:
-          type: array
+          type: [array, 'null']
           maxItems: 64
           items: {$ref: '#/components/schemas/Obstacle'}
-        solver: {$ref: '#/components/schemas/SolverSettings'}
-        samples: {type: integer, minimum: 2, maximum: 100000, default: 200, description: Trajectory samples, uniform in time.}
-        origin: {$ref: '#/components/schemas/GeoOrigin'}
+        solver:
+          oneOf:
+            - $ref: '#/components/schemas/SolverSettings'
+            - type: 'null'
+
+        samples: {type: [integer, 'null'], minimum: 2, maximum: 100000, default: 200, description: 'Trajectory samples, uniform in time.'}
+        origin:
+          oneOf:
+            - $ref: '#/components/schemas/GeoOrigin'
+            - type: 'null'
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -748,7 +756,7 @@ components:
         type: {const: ellipse}
         center: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
         semi_axes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
-        rotation: {type: number, default: 0, description: Counterclockwise angle of the first axis, rad.}
+        rotation: {type: number, default: 0, description: 'Counterclockwise angle of the first axis, rad.'}
     Cylinder:
       type: object
       additionalProperties: false
@@ -802,14 +810,15 @@ components:
       enum: [queued, running, succeeded, failed, cancelled]
     Links:
       type: object
+      description: The job itself, its events, and only the downloads that exist for it now.
       required: [self, events]
       properties:
         self: {type: string}
         events: {type: string}
-        plot: {type: string, description: '`/v1/plans/{id}/plot.svg` (once finished).'}
-        trajectory_csv: {type: string, description: '`/v1/plans/{id}/trajectory.csv` (once succeeded).'}
-        trajectory_geojson: {type: string, description: '`/v1/plans/{id}/trajectory.geojson` (once succeeded).'}
-        mission_plan: {type: string, description: '`/v1/plans/{id}/mission.plan` (once succeeded; needs the scenario''s `origin`).'}
+        plot: {type: string, description: '`/v1/plans/{id}/plot.svg` (present once finished).'}
+        trajectory_csv: {type: string, description: '`/v1/plans/{id}/trajectory.csv` (present once succeeded).'}
+        trajectory_geojson: {type: string, description: '`/v1/plans/{id}/trajectory.geojson` (present once succeeded).'}
+        mission_plan: {type: string, description: '`/v1/plans/{id}/mission.plan` (present once succeeded, and only with the scenario''s `origin`).'}
     JobAccepted:
       type: object
       required: [id, status, links]
@@ -855,7 +864,7 @@ components:
         converged: {type: boolean}
         mesh_points: {type: integer}
         newton_iterations: {type: integer}
-        min_clearance: {type: number}
+        min_clearance: {type: [number, 'null'], description: '`min_i min_j g_i` of the grown obstacles on the mesh of this solve; `null` with no obstacle (the minimum over none).'}
         flight_time: {type: number}
         elapsed_ms: {type: number}
         path: {type: array, items: {type: array, items: {type: number}}, maxItems: 64}
@@ -884,7 +893,7 @@ components:
       properties:
         N: {type: integer}
         k: {type: number}
-        clearance: {type: number}
+        clearance: {type: [number, 'null'], description: '`min g` over a dense resampling of the solution (< 0 enters the obstacle); `null` when no solution was computed.'}
     WorkTotals:
       type: object
       properties:

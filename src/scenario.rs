@@ -32,11 +32,11 @@ pub struct Scenario {
     pub goal: Vec<f64>,
     /// Constant speed `V > 0` (length units per time unit).
     pub speed: f64,
-    /// Obstacles (avoidance areas).
-    #[serde(default)]
+    /// Obstacles (avoidance areas). `null` is the same as absent (as for every optional field).
+    #[serde(default, deserialize_with = "null_is_default")]
     pub obstacles: Vec<ObstacleSpec>,
-    /// Solver settings; every field optional.
-    #[serde(default)]
+    /// Solver settings; every field optional. `null` is the same as absent.
+    #[serde(default, deserialize_with = "null_is_default")]
     pub solver: SolverSettings,
     /// Number of trajectory samples uniform in time in the result (default 200).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -44,6 +44,16 @@ pub struct Scenario {
     /// Optional geodetic origin of the local east-north-up frame (for GeoJSON / QGC exports).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<GeoOrigin>,
+}
+
+/// `null` for an optional field means the field is absent (its default), as it already did
+/// for `name`, `samples` and `origin`.
+fn null_is_default<'de, D, T>(d: D) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de> + Default,
+{
+    Ok(Option::<T>::deserialize(d)?.unwrap_or_default())
 }
 
 /// A geodetic origin for exports: latitude/longitude in degrees, altitude in metres.

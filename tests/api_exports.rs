@@ -89,10 +89,11 @@ async fn exports_of_ex1() {
             ("plot", "plot.svg"),
             ("trajectory_csv", "trajectory.csv"),
             ("trajectory_geojson", "trajectory.geojson"),
-            ("mission_plan", "mission.plan"),
         ] {
             assert_eq!(job["links"][k], format!("/v1/plans/{id}/{e}"), "links.{k}");
         }
+        // Only the exports that exist: ex1 has no origin, so no mission.
+        assert!(job["links"].get("mission_plan").is_none(), "{job}");
 
         // SVG: well-formed, with the flight time, inline.
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
@@ -178,6 +179,10 @@ async fn exports_of_a_3d_plan_with_an_origin() {
         sc["origin"] = json!({"lat": 45.0703, "lon": 7.6869, "alt": 240.0});
         let (id, job) = run(&app, &sc).await;
         assert_eq!(job["status"], "succeeded", "{job}");
+        assert_eq!(
+            job["links"]["mission_plan"],
+            format!("/v1/plans/{id}/mission.plan")
+        );
 
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
         assert_eq!(g.status, 200);

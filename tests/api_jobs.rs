@@ -19,6 +19,11 @@ async fn submit_then_sse_then_get() {
         assert_eq!(loc, format!("/v1/plans/{id}"));
         assert!(["queued", "running", "succeeded"].contains(&v["status"].as_str().unwrap()));
         assert_eq!(v["links"]["events"], format!("/v1/plans/{id}/events"));
+        // Before it has finished, no export is linked (none exists yet).
+        if v["status"] != "succeeded" {
+            assert!(v["links"].get("plot").is_none(), "{v}");
+            assert!(v["links"].get("trajectory_csv").is_none(), "{v}");
+        }
 
         let evs = app.events(id, None).await.until_final().await;
         let kinds: Vec<_> = evs.iter().map(|e| e.event.as_str()).collect();
@@ -427,6 +432,10 @@ async fn health_metrics_and_json_errors_for_unknown_routes() {
             "uavplan_solve_duration_seconds_count 1",
             "uavplan_http_requests_total{route=\"/v1/plans\",method=\"POST\",status=\"202\"} 1",
             "uavplan_http_requests_total{route=\"/v1/plans/{id}\",method=\"GET\",status=\"200\"}",
+            "uavplan_build_info{version=\"0.1.0\"} 1",
+            "uavplan_solves_total{strategy=\"sequential\",outcome=\"succeeded\"} 1",
+            "uavplan_queue_wait_seconds_count 1",
+            "uavplan_http_request_duration_seconds_count{route=\"/v1/plans\",method=\"POST\"} 1",
         ] {
             assert!(m.contains(needle), "missing {needle} in\n{m}");
         }
@@ -450,6 +459,23 @@ async fn health_metrics_and_json_errors_for_unknown_routes() {
         assert_eq!(r.status(), 405);
         let e: Value = r.json().await.unwrap();
         assert_eq!(e["error"]["code"], "method_not_allowed");
+        // Any method name is one `other` label, not a series of its own.
+        for m in ["XYZZY1", "XYZZY2"] {
+            let m = reqwest::Method::from_bytes(m.as_bytes()).unwrap();
+            app.client
+                .request(m, app.at("/healthz"))
+                .send()
+                .await
+                .unwrap();
+        }
+        let m = app.metrics().await;
+        assert!(!m.contains("XYZZY"), "{m}");
+        assert!(
+            m.contains(
+                "uavplan_http_requests_total{route=\"/healthz\",method=\"other\",status=\"405\"} 2"
+            ),
+            "{m}"
+        );
     })
     .await
 }

@@ -247,3 +247,103 @@ async fn every_spec_route_is_served() {
     })
     .await
 }
+
+/// Every `description` (and `summary`) is a whole sentence: a string ending with a full stop
+/// (or a closing bracket or code span after one), and no mapping holds a key with a space and
+/// no value, which is what an unquoted comma in a `{…}` flow mapping leaves of a description
+/// cut off (`{description: A, b.}` is `description: A` plus a key `b.`).
+#[test]
+fn descriptions_are_whole_sentences() {
+    let s = spec();
+    fn walk(v: &Value, path: &str, bad: &mut Vec<String>) {
+        match v {
+            Value::Object(m) => {
+                for (k, x) in m {
+                    let p = format!("{path}/{k}");
+                    if k.contains(' ') && x.is_null() {
+                        bad.push(format!(
+                            "{p}: a key with a space and no value (a cut-off text?)"
+                        ));
+                    }
+                    if k == "description" && !path.ends_with("/properties") {
+                        match x.as_str().map(str::trim_end) {
+                            Some(t)
+                                if t.ends_with('.') || t.ends_with(".)") || t.ends_with(".`") => {}
+                            Some(t) if t.ends_with(':') || t.ends_with('`') => {}
+                            _ => bad.push(format!("{p}: {x}")),
+                        }
+                    }
+                    walk(x, &p, bad);
+                }
+            }
+            Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, x)| walk(x, &format!("{path}/{i}"), bad)),
+            _ => {}
+        }
+    }
+    let mut bad = vec![];
+    walk(&s, "", &mut bad);
+    assert!(
+        bad.is_empty(),
+        "descriptions that are not whole sentences:\n{}",
+        bad.join("\n")
+    );
+}
+
+/// JSON type name of a value, as in a schema's `type`.
+fn json_type(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "boolean",
+        Value::Number(n) if n.is_i64() || n.is_u64() => "integer",
+        Value::Number(_) => "number",
+        Value::String(_) => "string",
+        Value::Array(_) => "array",
+        Value::Object(_) => "object",
+    }
+}
+
+/// Whether a value's type is allowed by a schema `type` (a name or a list; integer is a number).
+fn type_allows(schema_type: &Value, v: &Value) -> bool {
+    let t = json_type(v);
+    let names: Vec<&str> = match schema_type {
+        Value::String(s) => vec![s.as_str()],
+        Value::Array(a) => a.iter().filter_map(Value::as_str).collect(),
+        _ => return true,
+    };
+    names.contains(&t) || (t == "integer" && names.contains(&"number"))
+}
+
+#[tokio::test]
+async fn zero_obstacle_responses_match_the_schema_types() {
+    bounded(async {
+        let s = spec();
+        let app = spawn_real().await;
+        // `null` for optional fields is accepted alike (origin, solver, obstacles).
+        let body = r#"{"start":[0,0],"goal":[10,10],"speed":1,"obstacles":null,"solver":null,"origin":null}"#;
+        let id = app.submit(body).await;
+        let job = app.wait_status(&id, &["succeeded"]).await;
+        let check = |schema: &str, v: &Value| {
+            let props = s["components"]["schemas"][schema]["properties"]
+                .as_object()
+                .unwrap();
+            for (k, x) in v.as_object().unwrap() {
+                if let Some(t) = props.get(k).and_then(|p| p.get("type")) {
+                    assert!(type_allows(t, x), "{schema}.{k} = {x} but the schema says {t}");
+                }
+            }
+        };
+        let last = &job["progress"]["last"];
+        assert!(last["min_clearance"].is_null(), "no obstacle: {last}");
+        check("Progress", last);
+        check("Job", &job);
+        check("PlanResult", &job["result"]);
+        let evs = app.events(&id, None).await.until_final().await;
+        for e in evs.iter().filter(|e| e.event == "progress") {
+            check("Progress", &e.json());
+        }
+    })
+    .await
+}

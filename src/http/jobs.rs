@@ -565,7 +565,7 @@ impl Job {
                 "bvp_solves": st.progress_count,
                 "last": st.last_progress.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
             },
-            "links": links(&self.id),
+            "links": links(&self.id, st.status, self.scenario.origin.is_some()),
         });
         if let Some(name) = &self.scenario.name {
             v["name"] = json!(name);
@@ -584,18 +584,26 @@ impl Job {
     }
 }
 
-/// The `links` object of a job: itself, its events, and its downloads (available once it
-/// has finished; see [`super::exports`]).
-pub fn links(id: &str) -> Value {
+/// The `links` object of a job: itself, its events, and the downloads that exist for it now
+/// (see [`super::exports`]): the plot once it has finished; the trajectory exports once it
+/// has succeeded; the mission only with the scenario's `origin`.
+pub fn links(id: &str, status: JobStatus, has_origin: bool) -> Value {
     let base = format!("/v1/plans/{id}");
-    json!({
+    let mut v = json!({
         "self": base,
         "events": format!("{base}/events"),
-        "plot": format!("{base}/plot.svg"),
-        "trajectory_csv": format!("{base}/trajectory.csv"),
-        "trajectory_geojson": format!("{base}/trajectory.geojson"),
-        "mission_plan": format!("{base}/mission.plan"),
-    })
+    });
+    if status.is_final() {
+        v["plot"] = json!(format!("{base}/plot.svg"));
+    }
+    if status == JobStatus::Succeeded {
+        v["trajectory_csv"] = json!(format!("{base}/trajectory.csv"));
+        v["trajectory_geojson"] = json!(format!("{base}/trajectory.geojson"));
+        if has_origin {
+            v["mission_plan"] = json!(format!("{base}/mission.plan"));
+        }
+    }
+    v
 }
 
 /// A second-precision UTC RFC 3339 timestamp (with milliseconds).

@@ -177,6 +177,8 @@ pub fn app(state: AppState) -> Router {
             x_request_id.clone(),
             HeaderName::from_static("x-job-id"),
             header::CONTENT_DISPOSITION,
+            HeaderName::from_static("x-plan-status"),
+            HeaderName::from_static("idempotent-replayed"),
         ]);
     router
         .layer(axum::extract::DefaultBodyLimit::disable())
@@ -246,6 +248,7 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         .map(|m| m.as_str().to_string())
         .unwrap_or_else(|| "unmatched".into());
     let method = req.method().to_string();
+    let t0 = std::time::Instant::now();
     let mut resp = next.run(req).await;
     let status = resp.status();
     let is_json = resp
@@ -263,7 +266,7 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         resp = new;
     }
     st.metrics
-        .http_request(&route, &method, resp.status().as_u16());
+        .http_request(&route, &method, resp.status().as_u16(), t0.elapsed());
     resp
 }
 

@@ -202,7 +202,11 @@ pub async fn create(
     }
     let mut resp = (
         StatusCode::ACCEPTED,
-        Json(json!({"id": job.id, "status": job.status().as_str(), "links": links(&job.id)})),
+        Json({
+            let status = job.status();
+            json!({"id": job.id, "status": status.as_str(),
+                   "links": links(&job.id, status, job.scenario.origin.is_some())})
+        }),
     )
         .into_response();
     let h = resp.headers_mut();

@@ -260,7 +260,7 @@ impl Pool {
             }
         };
         if let Some(job) = removed {
-            finish(s, &job, job.cancelled_outcome(cause, true));
+            finish(s, &job, job.cancelled_outcome(cause, true), false);
             return CancelResult::Cancelled;
         }
         if job.raise_cancel(cause) {
@@ -280,7 +280,12 @@ impl Pool {
             q.deque.drain(..).collect()
         };
         for job in &drained {
-            finish(s, job, job.cancelled_outcome(CancelCause::Shutdown, true));
+            finish(
+                s,
+                job,
+                job.cancelled_outcome(CancelCause::Shutdown, true),
+                false,
+            );
         }
         drained.len()
     }
@@ -301,7 +306,12 @@ impl Pool {
     pub fn stop(&self) {
         let s = &self.shared;
         for job in s.store.active() {
-            finish(s, &job, job.cancelled_outcome(CancelCause::Shutdown, false));
+            finish(
+                s,
+                &job,
+                job.cancelled_outcome(CancelCause::Shutdown, false),
+                true,
+            );
         }
         lock(&s.queue).stopped = true;
         s.queue_cv.notify_all();
@@ -310,10 +320,18 @@ impl Pool {
     }
 }
 
-fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome) {
+fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome, ran: bool) {
     // The status and code as settled by the job (a raised cancel flag has the last word).
     if let Some((status, code)) = s.store.finish_job(job, o) {
         let status = status.as_str();
+        if ran {
+            let strategy = match job.scenario.solver.strategy {
+                crate::planner::Strategy::Simultaneous => "simultaneous",
+                crate::planner::Strategy::Sequential => "sequential",
+                crate::planner::Strategy::Global => "global",
+            };
+            s.metrics.solve_finished(strategy, status);
+        }
         let code = code
             .and_then(|c| serde_json::to_value(c).ok())
             .and_then(|v| v.as_str().map(str::to_string))
@@ -336,6 +354,7 @@ fn worker(s: Arc<Shared>, index: usize) {
                 }
                 if let Some(job) = q.deque.pop_front() {
                     if job.mark_running(index) {
+                        s.metrics.observe_queue_wait(job.created.elapsed());
                         q.running += 1;
                         s.solving.fetch_add(1, Ordering::Relaxed);
                         break job;
@@ -386,7 +405,7 @@ fn worker(s: Arc<Shared>, index: usize) {
         }
         let outcome = job.outcome_of(res);
         s.metrics.observe_solve(elapsed);
-        finish(&s, &job, outcome);
+        finish(&s, &job, outcome, true);
         drop(_enter);
         let mut q = lock(&s.queue);
         q.running -= 1;

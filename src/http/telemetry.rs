@@ -11,11 +11,67 @@ pub const SOLVE_BUCKETS: [f64; 14] = [
     0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 5.0, 30.0, 120.0, 600.0,
 ];
 
+/// Upper bounds (seconds) of the request-duration and queue-wait histogram buckets.
+pub const LATENCY_BUCKETS: [f64; 12] = [
+    0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.5, 1.0, 10.0, 60.0,
+];
+
 #[derive(Default)]
 struct Histogram {
     counts: [u64; SOLVE_BUCKETS.len()],
     count: u64,
     sum: f64,
+}
+
+/// A histogram over [`LATENCY_BUCKETS`].
+#[derive(Clone, Default)]
+struct Latency {
+    counts: [u64; LATENCY_BUCKETS.len()],
+    count: u64,
+    sum: f64,
+}
+
+impl Latency {
+    fn observe(&mut self, s: f64) {
+        for (i, b) in LATENCY_BUCKETS.iter().enumerate() {
+            if s <= *b {
+                self.counts[i] += 1;
+            }
+        }
+        self.count += 1;
+        self.sum += s;
+    }
+    /// Prometheus lines of `name` with `labels` (`k="v",…` or empty).
+    fn render(&self, o: &mut String, name: &str, labels: &str) {
+        let sep = if labels.is_empty() { "" } else { "," };
+        for (i, b) in LATENCY_BUCKETS.iter().enumerate() {
+            let _ = writeln!(
+                o,
+                "{name}_bucket{{{labels}{sep}le=\"{b}\"}} {}",
+                self.counts[i]
+            );
+        }
+        let braces = if labels.is_empty() {
+            String::new()
+        } else {
+            format!("{{{labels}}}")
+        };
+        let _ = writeln!(
+            o,
+            "{name}_bucket{{{labels}{sep}le=\"+Inf\"}} {}\n{name}_sum{braces} {}\n{name}_count{braces} {}",
+            self.count, self.sum, self.count
+        );
+    }
+}
+
+/// The method label: GET, POST, DELETE or `other` (any method name would be a new series).
+pub fn method_label(m: &str) -> &'static str {
+    match m {
+        "GET" => "GET",
+        "POST" => "POST",
+        "DELETE" => "DELETE",
+        _ => "other",
+    }
 }
 
 /// Gauges read at render time.
@@ -36,7 +92,10 @@ pub struct Metrics {
     rejected: Mutex<BTreeMap<&'static str, u64>>,
     outcomes: Mutex<BTreeMap<(&'static str, String), u64>>,
     solve: Mutex<Histogram>,
-    http: Mutex<BTreeMap<(String, String, u16), u64>>,
+    http: Mutex<BTreeMap<(String, &'static str, u16), u64>>,
+    http_duration: Mutex<BTreeMap<(String, &'static str), Latency>>,
+    queue_wait: Mutex<Latency>,
+    solves: Mutex<BTreeMap<(&'static str, &'static str), u64>>,
     pub(crate) sse_streams: AtomicU64,
 }
 
@@ -73,18 +132,45 @@ impl Metrics {
         let h = self.solve.lock().unwrap();
         (h.count > 0).then(|| Duration::from_secs_f64(h.sum / h.count as f64))
     }
-    pub fn http_request(&self, route: &str, method: &str, status: u16) {
+    /// `route`: a path of the route table or `unmatched`; `method` is bucketed by
+    /// [`method_label`].
+    pub fn http_request(&self, route: &str, method: &str, status: u16, took: Duration) {
+        let method = method_label(method);
         *self
             .http
             .lock()
             .unwrap()
-            .entry((route.to_string(), method.to_string(), status))
+            .entry((route.to_string(), method, status))
+            .or_default() += 1;
+        self.http_duration
+            .lock()
+            .unwrap()
+            .entry((route.to_string(), method))
+            .or_default()
+            .observe(took.as_secs_f64());
+    }
+    /// Time a job waited in the queue before a worker took it.
+    pub fn observe_queue_wait(&self, d: Duration) {
+        self.queue_wait.lock().unwrap().observe(d.as_secs_f64());
+    }
+    /// A finished solve, by strategy (`simultaneous`, `sequential`, `global`) and outcome.
+    pub fn solve_finished(&self, strategy: &'static str, outcome: &'static str) {
+        *self
+            .solves
+            .lock()
+            .unwrap()
+            .entry((strategy, outcome))
             .or_default() += 1;
     }
 
     /// Prometheus text exposition format 0.0.4.
     pub fn render(&self, g: Gauges) -> String {
         let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "# HELP uavplan_build_info The running build (value 1).\n# TYPE uavplan_build_info gauge\nuavplan_build_info{{version=\"{}\"}} 1",
+            env!("CARGO_PKG_VERSION")
+        );
         let _ = writeln!(
             o,
             "# HELP uavplan_jobs_accepted_total Jobs accepted (POST /v1/plans and /v1/solve).\n# TYPE uavplan_jobs_accepted_total counter\nuavplan_jobs_accepted_total {}",
@@ -166,13 +252,32 @@ impl Metrics {
                 h.count, h.sum, h.count
             );
         }
+        let _ = writeln!(o, "# HELP uavplan_solves_total Solves that ran on a worker, by strategy and outcome (job status).\n# TYPE uavplan_solves_total counter");
+        for ((st, out), n) in self.solves.lock().unwrap().iter() {
+            let _ = writeln!(
+                o,
+                "uavplan_solves_total{{strategy=\"{st}\",outcome=\"{out}\"}} {n}"
+            );
+        }
+        let _ = writeln!(o, "# HELP uavplan_queue_wait_seconds Time from acceptance until a worker took the job.\n# TYPE uavplan_queue_wait_seconds histogram");
+        self.queue_wait
+            .lock()
+            .unwrap()
+            .render(&mut o, "uavplan_queue_wait_seconds", "");
+        let _ = writeln!(o, "# HELP uavplan_http_request_duration_seconds Time to the response head, by route and method.\n# TYPE uavplan_http_request_duration_seconds histogram");
+        for ((r, m), h) in self.http_duration.lock().unwrap().iter() {
+            h.render(
+                &mut o,
+                "uavplan_http_request_duration_seconds",
+                &format!("route=\"{}\",method=\"{m}\"", esc(r)),
+            );
+        }
         let _ = writeln!(o, "# HELP uavplan_http_requests_total HTTP requests, by route, method and status.\n# TYPE uavplan_http_requests_total counter");
         for ((r, m, s), n) in self.http.lock().unwrap().iter() {
             let _ = writeln!(
                 o,
-                "uavplan_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{s}\"}} {n}",
+                "uavplan_http_requests_total{{route=\"{}\",method=\"{m}\",status=\"{s}\"}} {n}",
                 esc(r),
-                esc(m)
             );
         }
         o
