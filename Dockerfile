@@ -21,6 +21,10 @@ COPY --from=build /src/scenarios /app/scenarios
 COPY --from=build /src/web /app/web
 COPY --from=build /src/api /app/api
 USER uavplan
+# Serving on 0.0.0.0 needs API keys (protected mode refuses non-loopback clients without
+# them): mount a keys file, one `NAME TOKEN` per line, and point UAVPLAN_API_KEYS_FILE at it:
+#   docker run -v $PWD/keys:/run/uavplan/keys:ro -e UAVPLAN_API_KEYS_FILE=/run/uavplan/keys …
+# then call with `Authorization: Bearer TOKEN` (/healthz stays open for the HEALTHCHECK).
 # Finish the graceful shutdown before `docker stop`'s 10 s SIGKILL.
 ENV UAVPLAN_SHUTDOWN_GRACE=8 \
     RUST_LOG=info

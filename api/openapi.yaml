@@ -45,12 +45,24 @@ info:
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
 
+    **Access control.** With API keys configured (`--api-keys-file PATH`,
+    `UAVPLAN_API_KEYS_FILE`; one `NAME TOKEN` per line), every route but `/healthz` and
+    `/readyz` needs `Authorization: Bearer TOKEN` (else 401 `unauthorized` with
+    `WWW-Authenticate: Bearer`); a job belongs to the key that created it and is a 404 for
+    any other key (read, events, cancel, exports); `Idempotency-Key`s are per API key. Without
+    keys, protected mode serves loopback clients only (others get 403 `protected_mode`, whose
+    message says how to configure keys or run `--protected-mode off`). CORS is off unless
+    origins are allowed with `--cors-allow-origins` (`UAVPLAN_CORS_ALLOW_ORIGINS`).
+
     **Errors.** Every error is `{"error": {"code", "message", "field"?}}`; `field` is the JSON
     path of the offending scenario field (e.g. `obstacles[2].semi_axes[1]`) or the header name.
   license:
     name: MIT
 servers:
   - url: http://127.0.0.1:8080
+security:
+  - bearerAuth: []
+  - {}
 tags:
   - name: plans
   - name: exports
@@ -66,6 +78,8 @@ paths:
       requestBody:
         $ref: '#/components/requestBodies/Scenario'
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '202':
           description: Accepted; the job is queued (or, with an Idempotency-Key seen before and the same body, the existing job).
           headers:
@@ -101,6 +115,8 @@ paths:
       operationId: getPlan
       summary: A job's status, progress so far, result or failure.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The job.
           content:
@@ -142,6 +158,8 @@ paths:
       summary: Cancel a queued or running job.
       description: A queued job is cancelled at once (200). A running job's cancel flag is raised (202); its solve stops within one Newton iteration and the job ends `cancelled`, always, whatever the solver had reached (a feasible route found before the stop is the job's `best_so_far`, never a `result`). Cancelling a cancelled job is a 200; a job that succeeded or failed is a 409.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The job is cancelled.
           content:
@@ -186,6 +204,8 @@ paths:
         stops reading for 20 s (`UAVPLAN_WRITE_TIMEOUT`) is disconnected; it resumes with
         `Last-Event-ID` and loses nothing.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The event stream.
           content:
@@ -227,6 +247,8 @@ paths:
         text of `<tspan id="plot-flight-time">` (6 significant digits, `n/a` without one).
         `Content-Disposition: inline; filename="<name>-<id prefix>.svg"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The figure.
           headers:
@@ -258,6 +280,8 @@ paths:
         round-trip form. Scenario units (metres and seconds with an `origin`); angles in rad.
         `Content-Disposition: attachment; filename="<name>-<id prefix>.csv"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The trajectory samples.
           headers:
@@ -290,6 +314,8 @@ paths:
         `"uavplan": {"frame": "local", "warning": …}` and `properties.frame = "local"` on every
         feature. `Content-Disposition: attachment; filename="<name>-<id prefix>.geojson"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The FeatureCollection.
           headers:
@@ -328,6 +354,8 @@ paths:
         `export_unavailable` on `origin` otherwise, whatever the job's state).
         `Content-Disposition: attachment; filename="<name>-<id prefix>.plan"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The .plan file (JSON).
           headers:
@@ -373,6 +401,8 @@ paths:
       summary: The bundled example scenarios.
       description: The files of the repository's `scenarios/` directory, embedded in the binary at build time, the paper's examples (ex1–ex4) first.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: '`[{"name": file stem, "scenario": …}]`.'
           content:
@@ -411,6 +441,8 @@ paths:
       requestBody:
         $ref: '#/components/requestBodies/Scenario'
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The plan result.
           headers:
@@ -454,6 +486,7 @@ paths:
       tags: [ops]
       operationId: healthz
       summary: Liveness.
+      security: []
       responses:
         '200':
           description: The process is up.
@@ -472,6 +505,7 @@ paths:
       tags: [ops]
       operationId: readyz
       summary: Readiness (503 once shutting down).
+      security: []
       responses:
         '200':
           description: Jobs are accepted.
@@ -505,6 +539,8 @@ paths:
         head), `uavplan_build_info{version}`. Labels are bounded: `route` is a path of the
         route table (or `unmatched`), `method` is `GET`, `POST`, `DELETE` or `other`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: Prometheus text format 0.0.4.
           content:
@@ -522,12 +558,19 @@ paths:
       operationId: openapi
       summary: This document.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The OpenAPI document.
           content:
             application/yaml:
               schema: {type: string}
 components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: An API token of the server's keys file (`--api-keys-file`). Required when keys are configured; without keys, loopback clients need none.
   parameters:
     JobId:
       name: id
@@ -573,6 +616,23 @@ components:
       description: Seconds to wait before retrying.
       schema: {type: integer, minimum: 1}
   responses:
+    Unauthorized:
+      description: 'API keys are configured and the request has no valid `Authorization: Bearer` token.'
+      headers:
+        WWW-Authenticate:
+          description: '`Bearer realm="uavplan"`.'
+          schema: {type: string}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            missing:
+              value: {error: {code: unauthorized, message: 'an API key is required: send `Authorization: Bearer <token>`'}}
+    Forbidden:
+      description: Protected mode, no API keys configured and the client is not on loopback.
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
     BadRequest:
       description: Malformed JSON (syntax, not UTF-8, empty), a bad header (`Last-Event-ID`, `Idempotency-Key`), or both `Content-Length` and `Transfer-Encoding` (field `Transfer-Encoding`).
       content:
@@ -702,7 +762,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
+              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}

@@ -439,18 +439,15 @@ async fn health_metrics_and_json_errors_for_unknown_routes() {
         ] {
             assert!(m.contains(needle), "missing {needle} in\n{m}");
         }
-        // CORS preflight for a browser UI on another origin.
+        // CORS is off by default (the viewer is same-origin): no CORS headers at all.
         let r = app
             .client
-            .request(reqwest::Method::OPTIONS, app.at("/v1/plans"))
+            .get(app.at("/healthz"))
             .header("origin", "http://localhost:5173")
-            .header("access-control-request-method", "POST")
-            .header("access-control-request-headers", "content-type")
             .send()
             .await
             .unwrap();
-        assert!(r.status().is_success(), "preflight: {}", r.status());
-        assert_eq!(r.headers()["access-control-allow-origin"], "*");
+        assert!(r.headers().get("access-control-allow-origin").is_none());
         let r = app.client.get(app.at("/nope")).send().await.unwrap();
         assert_eq!(r.status(), 404);
         let e: Value = r.json().await.unwrap();

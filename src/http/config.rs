@@ -6,6 +6,14 @@ use std::time::Duration;
 
 pub use super::sched::HttpSched;
 
+/// A switch.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    #[default]
+    On,
+    Off,
+}
+
 /// Output format of the logs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum LogFormat {
@@ -82,6 +90,18 @@ pub struct ServeArgs {
     /// Most open event streams in all; more get 503. Valid 1–1000000.
     #[arg(long, env = "UAVPLAN_SSE_MAX_STREAMS", default_value_t = 256)]
     pub sse_max_streams: usize,
+    /// File of API keys, one `NAME TOKEN` per line (`#` comments); clients send
+    /// `Authorization: Bearer TOKEN`. Without it, protected mode applies.
+    #[arg(long, env = "UAVPLAN_API_KEYS_FILE")]
+    pub api_keys_file: Option<PathBuf>,
+    /// Protected mode (`on`, `off`): with no API keys configured, only loopback clients are
+    /// served (others get 403). Turn it off only on a trusted network.
+    #[arg(long, env = "UAVPLAN_PROTECTED_MODE", value_enum, default_value_t = OnOff::On)]
+    pub protected_mode: OnOff,
+    /// Origins allowed to call the API from a browser (CORS), comma-separated, e.g.
+    /// `https://ops.example.com`; default none: CORS off (the viewer is same-origin).
+    #[arg(long, env = "UAVPLAN_CORS_ALLOW_ORIGINS", value_delimiter = ',')]
+    pub cors_allow_origins: Vec<String>,
     /// Seconds between SSE keep-alive comments.
     #[arg(long, env = "UAVPLAN_SSE_KEEPALIVE", default_value_t = 15.0)]
     pub sse_keepalive: f64,
@@ -131,6 +151,9 @@ impl Default for ServeArgs {
             write_timeout: 20.0,
             sse_max_per_job: 16,
             sse_max_streams: 256,
+            api_keys_file: None,
+            protected_mode: OnOff::On,
+            cors_allow_origins: vec![],
             sse_keepalive: 15.0,
             web_dir: PathBuf::from("web"),
             log_format: LogFormat::Text,
@@ -163,6 +186,10 @@ pub struct Config {
     pub write_timeout: Duration,
     pub sse_max_per_job: usize,
     pub sse_max_streams: usize,
+    /// Empty: no keys (protected mode decides).
+    pub api_keys: Vec<super::auth::ApiKey>,
+    pub protected_mode: bool,
+    pub cors_allow_origins: Vec<axum::http::HeaderValue>,
     pub sse_keepalive: Duration,
     pub web_dir: Option<PathBuf>,
     pub log_format: LogFormat,
@@ -262,6 +289,29 @@ impl ServeArgs {
             write_timeout: secs("write-timeout", self.write_timeout, 0.01, 3600.0)?,
             sse_max_per_job: count("sse-max-per-job", self.sse_max_per_job, 1, 100_000)?,
             sse_max_streams: count("sse-max-streams", self.sse_max_streams, 1, 1_000_000)?,
+            api_keys: match &self.api_keys_file {
+                None => vec![],
+                Some(p) => super::auth::load_keys(p).map_err(|e| ConfigError {
+                    flag: "api-keys-file",
+                    message: e.to_string(),
+                })?,
+            },
+            protected_mode: self.protected_mode == OnOff::On,
+            cors_allow_origins: self
+                .cors_allow_origins
+                .iter()
+                .map(|o| o.trim())
+                .filter(|o| !o.is_empty())
+                .map(|o| {
+                    axum::http::HeaderValue::from_str(o)
+                        .ok()
+                        .filter(|_| o.starts_with("http://") || o.starts_with("https://"))
+                        .ok_or_else(|| ConfigError {
+                            flag: "cors-allow-origins",
+                            message: format!("not an origin (scheme://host[:port]): {o}"),
+                        })
+                })
+                .collect::<Result<_, _>>()?,
             sse_keepalive: secs("sse-keepalive", self.sse_keepalive, 0.01, 3600.0)?,
             web_dir,
             log_format: self.log_format,

@@ -16,6 +16,12 @@ pub enum ApiError {
     /// 400: a header or query parameter is invalid.
     #[error("{message}")]
     BadRequest { field: String, message: String },
+    /// 401: API keys are configured and the request has no valid one (`true`: one was sent).
+    #[error("{}", if *.0 { "the API key is not valid" } else { "an API key is required: send `Authorization: Bearer <token>`" })]
+    Unauthorized(bool),
+    /// 403: protected mode (no API keys configured) and the peer is not on loopback.
+    #[error("protected mode: no API keys are configured, so only loopback clients are served. Configure keys with --api-keys-file PATH (env UAVPLAN_API_KEYS_FILE; one `NAME TOKEN` per line, sent as `Authorization: Bearer TOKEN`), or, on a trusted network only, turn protection off with --protected-mode off (env UAVPLAN_PROTECTED_MODE=off)")]
+    ProtectedMode,
     /// 404: no such job.
     #[error("no job with id {0} (unknown, or evicted from the job store)")]
     JobNotFound(String),
@@ -80,6 +86,8 @@ impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
             Self::MalformedJson(_) | Self::BadRequest { .. } => StatusCode::BAD_REQUEST,
+            Self::Unauthorized(_) => StatusCode::UNAUTHORIZED,
+            Self::ProtectedMode => StatusCode::FORBIDDEN,
             Self::JobNotFound(_) | Self::RouteNotFound(_) => StatusCode::NOT_FOUND,
             Self::JobFinished { .. } | Self::JobNotFinished { .. } | Self::NoTrajectory { .. } => {
                 StatusCode::CONFLICT
@@ -106,6 +114,8 @@ impl ApiError {
         match self {
             Self::MalformedJson(_) => "malformed_json",
             Self::BadRequest { .. } => "bad_request",
+            Self::Unauthorized(_) => "unauthorized",
+            Self::ProtectedMode => "protected_mode",
             Self::JobNotFound(_) => "job_not_found",
             Self::RouteNotFound(_) => "route_not_found",
             Self::JobFinished { .. } => "job_finished",

@@ -85,13 +85,11 @@ fn take_place(counter: &std::sync::atomic::AtomicU64, cap: usize) -> bool {
 /// `GET /v1/plans/{id}/events`.
 pub async fn stream(
     State(st): State<AppState>,
+    caller: super::auth::Caller,
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let job = st
-        .store
-        .get(&id)
-        .ok_or_else(|| ApiError::JobNotFound(id.clone()))?;
+    let job = super::plans::find(&st, &id, &caller)?;
     let last = parse_last_event_id(&headers)?;
     if !take_place(&st.metrics.sse_streams, st.config.sse_max_streams) {
         return Err(ApiError::TooManyStreams { per_job: false });

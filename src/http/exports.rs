@@ -16,6 +16,7 @@ use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 
+use super::auth::Caller;
 use super::error::ApiError;
 use super::jobs::{Job, JobStatus};
 use super::AppState;
@@ -27,10 +28,8 @@ pub const DEFAULT_WAYPOINTS: usize = 20;
 /// Most waypoints a `.plan` may ask for.
 pub const MAX_WAYPOINTS: usize = 10_000;
 
-fn job(st: &AppState, id: &str) -> Result<Arc<Job>, ApiError> {
-    st.store
-        .get(id)
-        .ok_or_else(|| ApiError::JobNotFound(id.to_string()))
+fn job(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
+    super::plans::find(st, id, caller)
 }
 
 /// The final status and result of a job (409 while it is queued or running).
@@ -121,9 +120,10 @@ fn file_response(
 /// `GET /v1/plans/{id}/plot.svg`.
 pub async fn plot_svg(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id)?;
+    let job = job(&st, &id, &caller)?;
     let (_, _, drawable) = finished(&job)?;
     let svg = render::svg::plot(&job.scenario, &drawable);
     Ok(file_response(&job, svg, "image/svg+xml", "svg", true))
@@ -132,9 +132,10 @@ pub async fn plot_svg(
 /// `GET /v1/plans/{id}/trajectory.csv`.
 pub async fn trajectory_csv(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id)?;
+    let job = job(&st, &id, &caller)?;
     let r = succeeded(&job)?;
     let csv = render::export::csv(&r);
     Ok(file_response(
@@ -149,9 +150,10 @@ pub async fn trajectory_csv(
 /// `GET /v1/plans/{id}/trajectory.geojson` (local frame, flagged, without an `origin`).
 pub async fn trajectory_geojson(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id)?;
+    let job = job(&st, &id, &caller)?;
     let r = succeeded(&job)?;
     let v = render::export::geojson(&job.scenario, &r);
     let body = serde_json::to_string(&v).map_err(|e| ApiError::Internal(e.to_string()))?;
@@ -183,10 +185,11 @@ pub fn waypoints(q: &HashMap<String, String>) -> Result<usize, ApiError> {
 /// `GET /v1/plans/{id}/mission.plan?waypoints=N`.
 pub async fn mission_plan(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
     query: Result<Query<HashMap<String, String>>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id)?;
+    let job = job(&st, &id, &caller)?;
     let q = query
         .map(|Query(q)| q)
         .map_err(|e| ApiError::InvalidParameter {

@@ -174,6 +174,8 @@ pub struct Job {
     pub idempotency_key: Option<String>,
     /// `true` for a synchronous `/v1/solve` job.
     pub sync: bool,
+    /// The API key (its NAME) that created the job; only it sees the job (`None`: no keys).
+    pub owner: Option<Arc<str>>,
     cancel: AtomicBool,
     /// Open SSE streams of this job (capped by `--sse-max-per-job`).
     pub(crate) subscribers: std::sync::atomic::AtomicUsize,
@@ -199,6 +201,7 @@ impl Job {
         fingerprint: u64,
         idempotency_key: Option<String>,
         sync: bool,
+        owner: Option<Arc<str>>,
     ) -> Arc<Self> {
         let job = Arc::new(Self {
             id: uuid::Uuid::new_v4().simple().to_string(),
@@ -209,6 +212,7 @@ impl Job {
             fingerprint,
             idempotency_key,
             sync,
+            owner,
             cancel: AtomicBool::new(false),
             subscribers: Default::default(),
             state: Mutex::new(JobState {
@@ -809,7 +813,14 @@ mod tests {
         for _ in 0..4 {
             let (job, _) = store
                 .insert_with::<()>(None, 0, || {
-                    Ok(Job::new(sc.clone(), Duration::from_secs(1), 0, None, false))
+                    Ok(Job::new(
+                        sc.clone(),
+                        Duration::from_secs(1),
+                        0,
+                        None,
+                        false,
+                        None,
+                    ))
                 })
                 .ok()
                 .unwrap();

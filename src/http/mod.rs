@@ -7,6 +7,7 @@
 //!
 //! Routes are listed once, in [`ROUTES`]; the router is built from that table and
 //! `api/openapi.yaml` is checked against it by the tests.
+pub mod auth;
 pub mod config;
 pub mod error;
 pub mod events;
@@ -34,7 +35,7 @@ use axum::routing::{delete, get, post, MethodRouter};
 use axum::Router;
 use tokio::sync::watch;
 use tower_http::catch_panic::CatchPanicLayer;
-use tower_http::cors::{Any, CorsLayer};
+use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
@@ -167,27 +168,39 @@ pub fn app(state: AppState) -> Router {
         None => router.fallback(not_found),
     };
     let x_request_id = HeaderName::from_static("x-request-id");
-    let cors = CorsLayer::new()
-        .allow_origin(Any)
-        .allow_methods([Method::GET, Method::POST, Method::DELETE])
-        .allow_headers(Any)
-        .expose_headers([
-            header::LOCATION,
-            header::RETRY_AFTER,
-            x_request_id.clone(),
-            HeaderName::from_static("x-job-id"),
-            header::CONTENT_DISPOSITION,
-            HeaderName::from_static("x-plan-status"),
-            HeaderName::from_static("idempotent-replayed"),
-        ]);
+    // CORS only for the configured origins (off by default: the viewer is same-origin).
+    let cors = (!cfg.cors_allow_origins.is_empty()).then(|| {
+        CorsLayer::new()
+            .allow_origin(AllowOrigin::list(cfg.cors_allow_origins.clone()))
+            .allow_methods([Method::GET, Method::POST, Method::DELETE])
+            .allow_headers([
+                header::CONTENT_TYPE,
+                header::AUTHORIZATION,
+                HeaderName::from_static("idempotency-key"),
+                HeaderName::from_static("last-event-id"),
+            ])
+            .expose_headers([
+                header::LOCATION,
+                header::RETRY_AFTER,
+                x_request_id.clone(),
+                HeaderName::from_static("x-job-id"),
+                header::CONTENT_DISPOSITION,
+                HeaderName::from_static("x-plan-status"),
+                HeaderName::from_static("idempotent-replayed"),
+            ])
+    });
     router
         .layer(axum::extract::DefaultBodyLimit::disable())
         .layer(RequestBodyLimitLayer::new(cfg.body_limit))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
+            auth::authenticate,
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
             finish_response,
         ))
-        .layer(cors)
+        .layer(tower::util::option_layer(cors))
         .layer(CatchPanicLayer::custom(|_: Box<dyn std::any::Any + Send>| {
             ApiError::Internal("a request handler panicked".into()).into_response()
         }))
@@ -199,7 +212,8 @@ pub fn app(state: AppState) -> Router {
                     .get("x-request-id")
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("");
-                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %rid)
+                // `key`: the API key's NAME, recorded once authenticated (never the token).
+                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %rid, key = tracing::field::Empty)
             }),
         )
         .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))

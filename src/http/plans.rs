@@ -12,6 +12,7 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::json;
 
+use super::auth::Caller;
 use super::error::ApiError;
 use super::jobs::{links, CancelCause, Job, JobStatus};
 use super::pool::{CancelResult, SubmitError};
@@ -86,10 +87,16 @@ pub(crate) fn submit_job(
     fingerprint: u64,
     key: Option<String>,
     sync: bool,
+    caller: &Caller,
 ) -> Result<(Arc<Job>, bool), ApiError> {
+    // Idempotency keys are per API key: one client's key never meets another's.
+    let key = key.map(|k| match &caller.0 {
+        Some(name) => format!("{name}\u{0}{k}"),
+        None => k,
+    });
     let r = st
         .pool
-        .submit(scenario, limit, fingerprint, key, sync)
+        .submit(scenario, limit, fingerprint, key, sync, caller.0.clone())
         .map_err(submit_error)?;
     super::sched::adapt(st.config.http_sched, || st.pool.saturated());
     Ok(r)
@@ -184,6 +191,7 @@ pub(crate) async fn read_body(
 /// `POST /v1/plans`: accept a scenario, 202 with `{id, status, links}` and `Location`.
 pub async fn create(
     State(st): State<AppState>,
+    caller: Caller,
     headers: HeaderMap,
     req: Request,
 ) -> Result<Response, ApiError> {
@@ -196,7 +204,7 @@ pub async fn create(
     // Only an idempotency key needs the fingerprint.
     let fp = key.as_ref().map_or(0, |_| fingerprint(&scenario));
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
-    let (job, new) = submit_job(&st, scenario, limit, fp, key, false)?;
+    let (job, new) = submit_job(&st, scenario, limit, fp, key, false, &caller)?;
     if new {
         tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }
@@ -219,27 +227,31 @@ pub async fn create(
     Ok(resp)
 }
 
-fn find(st: &AppState, id: &str) -> Result<std::sync::Arc<Job>, ApiError> {
+/// The job `id` if this caller may see it: another key's job is a 404, as an unknown one.
+pub(crate) fn find(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
     st.store
         .get(id)
+        .filter(|j| j.owner == caller.0)
         .ok_or_else(|| ApiError::JobNotFound(id.to_string()))
 }
 
 /// `GET /v1/plans/{id}`.
 pub async fn get_one(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Json<serde_json::Value>, ApiError> {
-    Ok(Json(find(&st, &id)?.view()))
+    Ok(Json(find(&st, &id, &caller)?.view()))
 }
 
 /// `DELETE /v1/plans/{id}`: cancel a queued (200, now `cancelled`) or running job (202, ends
 /// `cancelled` within one Newton iteration). 409 if it already succeeded or failed.
 pub async fn cancel(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = find(&st, &id)?;
+    let job = find(&st, &id, &caller)?;
     let status = match st.pool.cancel(&job, CancelCause::Client) {
         CancelResult::Cancelled | CancelResult::AlreadyFinished(JobStatus::Cancelled) => {
             StatusCode::OK

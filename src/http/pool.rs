@@ -191,6 +191,7 @@ impl Pool {
         fingerprint: u64,
         idempotency_key: Option<String>,
         sync: bool,
+        owner: Option<Arc<str>>,
     ) -> Result<(Arc<Job>, bool), SubmitError> {
         let s = &self.shared;
         let key = idempotency_key.clone();
@@ -202,7 +203,14 @@ impl Pool {
             if q.deque.len() + q.running >= s.workers + s.queue_capacity {
                 return Err(SubmitError::QueueFull(self.retry_after(q.deque.len())));
             }
-            let job = Job::new(scenario, time_limit, fingerprint, idempotency_key, sync);
+            let job = Job::new(
+                scenario,
+                time_limit,
+                fingerprint,
+                idempotency_key,
+                sync,
+                owner,
+            );
             q.deque.push_back(job.clone());
             s.queue_cv.notify_one();
             Ok(job)

@@ -50,13 +50,16 @@ pub struct ConnInfo {
     /// Milliseconds since `start` + 1 when a write first found the socket full (0: none
     /// pending): a client that stops reading.
     write_blocked_ms: AtomicU64,
+    /// The client's address.
+    pub peer: Option<std::net::SocketAddr>,
     /// An HTTP/1 head carried both `Content-Length` and `Transfer-Encoding`.
     pub ambiguous_framing: AtomicBool,
 }
 
 impl ConnInfo {
-    fn new() -> Self {
+    fn new(peer: Option<std::net::SocketAddr>) -> Self {
         Self {
+            peer,
             start: Instant::now(),
             last_io_ms: AtomicU64::new(0),
             idle_since_ms: AtomicU64::new(0),
@@ -406,7 +409,7 @@ async fn accept_loop(
             _ = graceful.wait_for(|g| *g) => return,
             r = listener.accept() => r,
         };
-        let (tcp, _peer) = match accepted {
+        let (tcp, peer) = match accepted {
             Ok(c) => c,
             Err(e) => {
                 // Out of descriptors (or memory): wait for some to close instead of spinning.
@@ -433,7 +436,7 @@ async fn accept_loop(
         let graceful = graceful.clone();
         let force = force.clone();
         tokio::spawn(async move {
-            serve_one(tcp, router, limits, graceful, force).await;
+            serve_one(tcp, peer, router, limits, graceful, force).await;
             drop(permit);
         });
     }
@@ -441,12 +444,13 @@ async fn accept_loop(
 
 async fn serve_one(
     tcp: TcpStream,
+    peer: std::net::SocketAddr,
     router: Router,
     limits: EdgeLimits,
     mut graceful: watch::Receiver<bool>,
     mut force: watch::Receiver<bool>,
 ) {
-    let info = Arc::new(ConnInfo::new());
+    let info = Arc::new(ConnInfo::new(Some(peer)));
     let io = TokioIo::new(Tracked {
         io: tcp,
         info: info.clone(),

@@ -45,6 +45,7 @@ async fn wait_final(job: &Job) {
 /// `POST /v1/solve`.
 pub async fn solve(
     State(st): State<AppState>,
+    caller: super::auth::Caller,
     headers: HeaderMap,
     req: Request,
 ) -> Result<Response, ApiError> {
@@ -59,7 +60,7 @@ pub async fn solve(
         cfg.job_timeout.min(cfg.solve_timeout),
         cfg.max_job_timeout.min(cfg.solve_timeout),
     );
-    let (job, _) = submit_job(&st, scenario, limit, 0, None, true)?;
+    let (job, _) = submit_job(&st, scenario, limit, 0, None, true, &caller)?;
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),

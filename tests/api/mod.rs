@@ -68,6 +68,19 @@ impl TestApp {
         r.json().await.unwrap()
     }
 
+    /// GET a job with an API key.
+    pub async fn get_job_with(&self, id: &str, token: &str) -> Value {
+        let r = self
+            .client
+            .get(self.at(&format!("/v1/plans/{id}")))
+            .bearer_auth(token)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200);
+        r.json().await.unwrap()
+    }
+
     /// Poll GET until the job's status is one of `statuses`.
     pub async fn wait_status(&self, id: &str, statuses: &[&str]) -> Value {
         let t0 = Instant::now();
@@ -103,8 +116,24 @@ impl TestApp {
     }
 }
 
+/// Spawn the fake-planner service on this address.
+pub async fn spawn_fake_on(
+    addr: std::net::SocketAddr,
+    tweak: impl FnOnce(&mut ServeArgs),
+) -> TestApp {
+    spawn_at(addr, tweak, fake_planner()).await
+}
+
 /// Spawn the service with these settings (address forced to 127.0.0.1:0) and planner.
 pub async fn spawn_app_with(tweak: impl FnOnce(&mut ServeArgs), planner: PlanFn) -> TestApp {
+    spawn_at("127.0.0.1:0".parse().unwrap(), tweak, planner).await
+}
+
+async fn spawn_at(
+    addr: std::net::SocketAddr,
+    tweak: impl FnOnce(&mut ServeArgs),
+    planner: PlanFn,
+) -> TestApp {
     let mut args = ServeArgs {
         workers: Some(2),
         queue: 8,
@@ -113,10 +142,10 @@ pub async fn spawn_app_with(tweak: impl FnOnce(&mut ServeArgs), planner: PlanFn)
         ..ServeArgs::default()
     };
     tweak(&mut args);
-    args.addr = "127.0.0.1:0".parse().unwrap();
+    args.addr = addr;
     let cfg = args.validate().expect("valid test settings");
     let server = Server::bind(cfg, planner).await.expect("bind");
-    let url = server.url();
+    let url = format!("http://127.0.0.1:{}", server.addr.port());
     TestApp {
         server,
         url,
