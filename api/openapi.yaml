@@ -19,21 +19,40 @@ info:
       `solver.time_limit_s` up to 600 s (`UAVPLAN_MAX_JOB_TIMEOUT`); `/v1/solve` is capped at
       60 s (`UAVPLAN_SOLVE_TIMEOUT`). The limit counts from the job's start (the queue wait
       is not counted, except that a `/v1/solve` request as a whole is bounded too). A job over
-      its limit ends `failed` with code `timeout`;
+      its limit ends `failed` with code `timeout` (never `succeeded`, even when the search had
+      found a route: that route is the job's `best_so_far`);
     - request body: at most 1 MiB (`UAVPLAN_BODY_LIMIT`), else 413;
     - non-streaming requests: 30 s (`UAVPLAN_REQUEST_TIMEOUT`), else 408;
+    - connections: HTTP/1.1 and HTTP/2 (h2c, prior knowledge) on the same port; a request head
+      must arrive within 10 s (`UAVPLAN_HEADER_READ_TIMEOUT`) and a body within 15 s
+      (`UAVPLAN_BODY_READ_TIMEOUT`, else 408); a keep-alive connection with no request and no
+      traffic is closed after 5 s (`UAVPLAN_IDLE_TIMEOUT`); at most 512 connections are open
+      (`UAVPLAN_MAX_CONNECTIONS`), more get a 503 (`too_many_connections`) and are closed; a
+      client that stops reading for 20 s is disconnected (`UAVPLAN_WRITE_TIMEOUT`); a
+      request with both `Content-Length` and `Transfer-Encoding` is a 400 (RFC 9112 §6.3) and
+      its connection is closed;
     - job store: in memory. Queued and running jobs are always kept; finished jobs are kept for
       3600 s (`UAVPLAN_KEEP_SECS`), at most 1000 of them (`UAVPLAN_KEEP_JOBS`) and at most
       256 MiB of event history in all (`UAVPLAN_KEEP_BYTES`), the oldest finished evicted
       first; an evicted job is a 404. A job's event history keeps at most 10000 events and
       16 MiB (progress beyond that is counted in the final event's `progress_dropped`);
     - shutdown (SIGTERM / Ctrl-C): new jobs get 503, queued jobs end `cancelled`, running jobs
-      may finish within 10 s (`UAVPLAN_SHUTDOWN_GRACE`) and are cancelled after it; every SSE
-      stream receives its final event.
+      may finish within 10 s (`UAVPLAN_SHUTDOWN_GRACE`) and end `cancelled` after it (a route
+      found by then is their `best_so_far`); every SSE stream receives its final event; the
+      process has closed every connection by the grace period + 1 s, whatever clients do.
 
     **Exports.** Once a job has finished: `/v1/plans/{id}/plot.svg` (any finished job),
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
+
+    **Access control.** With API keys configured (`--api-keys-file PATH`,
+    `UAVPLAN_API_KEYS_FILE`; one `NAME TOKEN` per line), every route but `/healthz` and
+    `/readyz` needs `Authorization: Bearer TOKEN` (else 401 `unauthorized` with
+    `WWW-Authenticate: Bearer`); a job belongs to the key that created it and is a 404 for
+    any other key (read, events, cancel, exports); `Idempotency-Key`s are per API key. Without
+    keys, protected mode serves loopback clients only (others get 403 `protected_mode`, whose
+    message says how to configure keys or run `--protected-mode off`). CORS is off unless
+    origins are allowed with `--cors-allow-origins` (`UAVPLAN_CORS_ALLOW_ORIGINS`).
 
     **Errors.** Every error is `{"error": {"code", "message", "field"?}}`; `field` is the JSON
     path of the offending scenario field (e.g. `obstacles[2].semi_axes[1]`) or the header name.
@@ -41,6 +60,9 @@ info:
     name: MIT
 servers:
   - url: http://127.0.0.1:8080
+security:
+  - bearerAuth: []
+  - {}
 tags:
   - name: plans
   - name: exports
@@ -56,6 +78,8 @@ paths:
       requestBody:
         $ref: '#/components/requestBodies/Scenario'
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '202':
           description: Accepted; the job is queued (or, with an Idempotency-Key seen before and the same body, the existing job).
           headers:
@@ -76,10 +100,6 @@ paths:
                     links:
                       self: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716
                       events: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/events
-                      plot: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/plot.svg
-                      trajectory_csv: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/trajectory.csv
-                      trajectory_geojson: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/trajectory.geojson
-                      mission_plan: /v1/plans/6f1c2d0e9b8a4f3e8d7c6b5a49382716/mission.plan
         '400': {$ref: '#/components/responses/BadRequest'}
         '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
@@ -95,6 +115,8 @@ paths:
       operationId: getPlan
       summary: A job's status, progress so far, result or failure.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The job.
           content:
@@ -134,8 +156,10 @@ paths:
       tags: [plans]
       operationId: cancelPlan
       summary: Cancel a queued or running job.
-      description: A queued job is cancelled at once (200). A running job's cancel flag is raised (202); its solve stops within one Newton iteration and the job ends `cancelled`. Cancelling a cancelled job is a 200; a job that succeeded or failed is a 409.
+      description: A queued job is cancelled at once (200). A running job's cancel flag is raised (202); its solve stops within one Newton iteration and the job ends `cancelled`, always, whatever the solver had reached (a feasible route found before the stop is the job's `best_so_far`, never a `result`). Cancelling a cancelled job is a 200; a job that succeeded or failed is a 409.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The job is cancelled.
           content:
@@ -174,8 +198,14 @@ paths:
         ([Progress](#/components/schemas/Progress)) per BVP solve of the continuation, then one
         final `succeeded` / `failed` / `cancelled` ([FinalEvent](#/components/schemas/FinalEvent)),
         after which the stream ends. A keep-alive comment is sent every 15 s
-        (`UAVPLAN_SSE_KEEPALIVE`).
+        (`UAVPLAN_SSE_KEEPALIVE`). The first event sent carries `retry: 2000` (reconnect after
+        2 s). At most 16 streams per job (`UAVPLAN_SSE_MAX_PER_JOB`, then 429) and 256 in all
+        (`UAVPLAN_SSE_MAX_STREAMS`, then 503) are open, each with `Retry-After`. A client that
+        stops reading for 20 s (`UAVPLAN_WRITE_TIMEOUT`) is disconnected; it resumes with
+        `Last-Event-ID` and loses nothing.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The event stream.
           content:
@@ -201,6 +231,8 @@ paths:
                     data: {"id":"6f1c…","status":"succeeded","finished_at":"2026-12-12T09:00:00.012Z","result":{"status":"succeeded","flight_time":14.9}}
         '400': {$ref: '#/components/responses/BadRequest'}
         '404': {$ref: '#/components/responses/JobNotFound'}
+        '429': {$ref: '#/components/responses/TooManyStreams'}
+        '503': {$ref: '#/components/responses/TooManyStreams'}
   /v1/plans/{id}/plot.svg:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -215,6 +247,8 @@ paths:
         text of `<tspan id="plot-flight-time">` (6 significant digits, `n/a` without one).
         `Content-Disposition: inline; filename="<name>-<id prefix>.svg"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The figure.
           headers:
@@ -246,6 +280,8 @@ paths:
         round-trip form. Scenario units (metres and seconds with an `origin`); angles in rad.
         `Content-Disposition: attachment; filename="<name>-<id prefix>.csv"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The trajectory samples.
           headers:
@@ -278,6 +314,8 @@ paths:
         `"uavplan": {"frame": "local", "warning": …}` and `properties.frame = "local"` on every
         feature. `Content-Disposition: attachment; filename="<name>-<id prefix>.geojson"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The FeatureCollection.
           headers:
@@ -316,6 +354,8 @@ paths:
         `export_unavailable` on `origin` otherwise, whatever the job's state).
         `Content-Disposition: attachment; filename="<name>-<id prefix>.plan"`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The .plan file (JSON).
           headers:
@@ -361,6 +401,8 @@ paths:
       summary: The bundled example scenarios.
       description: The files of the repository's `scenarios/` directory, embedded in the binary at build time, the paper's examples (ex1–ex4) first.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: '`[{"name": file stem, "scenario": …}]`.'
           content:
@@ -390,14 +432,17 @@ paths:
         `/v1/plans/{id}`, id in the `X-Job-Id` header) and waits for it, bounded by the solve
         time limit. The answer is the serialized PlanResult, the same object as the CLI's
         `--json` output: 200 when the plan ran, `status` `succeeded` or `failed` (with
-        `failure`, code `timeout` when over the limit). If the client disconnects, the job is
-        cancelled. Its progress is counted (`progress.bvp_solves` of the job, and
+        `failure`, code `timeout` when over the limit, code `cancelled` for a running job
+        cancelled at shutdown; a feasible route found before such a stop is the result's
+        `best_so_far`, never a success). If the client disconnects, the job ends `cancelled`. Its progress is counted (`progress.bvp_solves` of the job, and
         `progress_dropped` in its final event) but the steps are not kept as events: nobody can
         follow the job live, since its id comes with the result. Use `POST /v1/plans` and its
         event stream to follow a continuation.
       requestBody:
         $ref: '#/components/requestBodies/Scenario'
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The plan result.
           headers:
@@ -405,8 +450,8 @@ paths:
               description: The id of the job that ran.
               schema: {type: string}
             X-Plan-Status:
-              description: The result's `status`, readable without parsing the body.
-              schema: {type: string, enum: [succeeded, failed]}
+              description: The job's final status, readable without parsing the body (`cancelled` for a running job cancelled at shutdown; its result's `status` is then `failed`).
+              schema: {type: string, enum: [succeeded, failed, cancelled]}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/PlanResult'}
@@ -429,6 +474,7 @@ paths:
                       - {N: 2, k: 0.01, clearance: 0.03}
                     stats: {mesh_points: 180, ode_evals: 2400, bc_evals: 20, newton_iterations: 31, bvp_solves: 6, wall_time_ms: 4.2, totals: {ode_evals: 9100, jacobian_evals: 31, bc_evals: 70, newton_iterations: 31, factorizations: 31, mesh_changes: 3}}
         '400': {$ref: '#/components/responses/BadRequest'}
+        '408': {$ref: '#/components/responses/RequestTimeout'}
         '413': {$ref: '#/components/responses/PayloadTooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/InvalidScenario'}
@@ -440,6 +486,7 @@ paths:
       tags: [ops]
       operationId: healthz
       summary: Liveness.
+      security: []
       responses:
         '200':
           description: The process is up.
@@ -458,6 +505,7 @@ paths:
       tags: [ops]
       operationId: readyz
       summary: Readiness (503 once shutting down).
+      security: []
       responses:
         '200':
           description: Jobs are accepted.
@@ -485,8 +533,14 @@ paths:
         `uavplan_jobs_finished_total{outcome,code}`, `uavplan_queue_depth`,
         `uavplan_queue_capacity`, `uavplan_workers`, `uavplan_workers_busy`,
         `uavplan_jobs_stored`, `uavplan_sse_streams`, `uavplan_solve_duration_seconds`
-        (histogram), `uavplan_http_requests_total{route,method,status}`.
+        (histogram), `uavplan_solves_total{strategy,outcome}`, `uavplan_queue_wait_seconds`
+        (histogram), `uavplan_http_requests_total{route,method,status}`,
+        `uavplan_http_request_duration_seconds{route,method}` (histogram, to the response
+        head), `uavplan_build_info{version}`. Labels are bounded: `route` is a path of the
+        route table (or `unmatched`), `method` is `GET`, `POST`, `DELETE` or `other`.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: Prometheus text format 0.0.4.
           content:
@@ -504,12 +558,19 @@ paths:
       operationId: openapi
       summary: This document.
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '200':
           description: The OpenAPI document.
           content:
             application/yaml:
               schema: {type: string}
 components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: An API token of the server's keys file (`--api-keys-file`). Required when keys are configured; without keys, loopback clients need none.
   parameters:
     JobId:
       name: id
@@ -555,8 +616,25 @@ components:
       description: Seconds to wait before retrying.
       schema: {type: integer, minimum: 1}
   responses:
+    Unauthorized:
+      description: 'API keys are configured and the request has no valid `Authorization: Bearer` token.'
+      headers:
+        WWW-Authenticate:
+          description: '`Bearer realm="uavplan"`.'
+          schema: {type: string}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            missing:
+              value: {error: {code: unauthorized, message: 'an API key is required: send `Authorization: Bearer <token>`'}}
+    Forbidden:
+      description: Protected mode, no API keys configured and the client is not on loopback.
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
     BadRequest:
-      description: Malformed JSON (syntax, not UTF-8, empty), or a bad header (`Last-Event-ID`, `Idempotency-Key`).
+      description: Malformed JSON (syntax, not UTF-8, empty), a bad header (`Last-Event-ID`, `Idempotency-Key`), or both `Content-Length` and `Transfer-Encoding` (field `Transfer-Encoding`).
       content:
         application/json:
           schema: {$ref: '#/components/schemas/Error'}
@@ -566,7 +644,7 @@ components:
             header:
               value: {error: {code: bad_request, message: must be an event id (a non-negative integer), field: Last-Event-ID}}
     RequestTimeout:
-      description: The request took longer than the request time limit.
+      description: The request took longer than the request time limit, or its body did not arrive within the body read timeout.
       content:
         application/json:
           schema: {$ref: '#/components/schemas/Error'}
@@ -617,6 +695,16 @@ components:
           examples:
             full:
               value: {error: {code: queue_full, message: the job queue is full; retry later, retry_after_s: 3}}
+    TooManyStreams:
+      description: Too many event streams are open, for this job (429) or on the server (503).
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            per_job:
+              value: {error: {code: too_many_streams, message: too many event streams are open for this job; retry later, retry_after_s: 5}}
     ShuttingDown:
       description: The server is shutting down (`shutting_down`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
@@ -674,27 +762,38 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, job_not_found, route_not_found, method_not_allowed, request_timeout, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
+              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
-            retry_after_s: {type: integer, description: With 429 and 503, as the Retry-After header.}
+            retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}
     Scenario:
       type: object
       additionalProperties: false
       required: [start, goal, speed]
+      description: '`null` for an optional field is the same as leaving it out (its default): `"origin": null`, `"solver": null`, `"obstacles": null`, `"samples": null` and `"name": null` are all accepted.'
       properties:
-        name: {type: string, description: Free-form label, echoed in results.}
+        name: {type: [string, 'null'], description: 'Free-form label, echoed in results.'}
         start: {$ref: '#/components/schemas/Point'}
         goal: {$ref: '#/components/schemas/Point'}
         speed: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: Constant speed V.}
         obstacles:
-          type: array
+          type: [array, 'null']
           maxItems: 64
           items: {$ref: '#/components/schemas/Obstacle'}
-        solver: {$ref: '#/components/schemas/SolverSettings'}
-        samples: {type: integer, minimum: 2, maximum: 100000, default: 200, description: Trajectory samples, uniform in time.}
-        origin: {$ref: '#/components/schemas/GeoOrigin'}
-        geofences: {$ref: '#/components/schemas/Geofences'}
+        solver:
+          oneOf:
+            - $ref: '#/components/schemas/SolverSettings'
+            - type: 'null'
+
+        samples: {type: [integer, 'null'], minimum: 2, maximum: 100000, default: 200, description: 'Trajectory samples, uniform in time.'}
+        origin:
+          oneOf:
+            - $ref: '#/components/schemas/GeoOrigin'
+            - type: 'null'
+        geofences:
+          oneOf:
+            - $ref: '#/components/schemas/Geofences'
+            - type: 'null'
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -721,7 +820,7 @@ components:
         type: {const: ellipse}
         center: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
         semi_axes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
-        rotation: {type: number, default: 0, description: Counterclockwise angle of the first axis, rad.}
+        rotation: {type: number, default: 0, description: 'Counterclockwise angle of the first axis, rad.'}
     Cylinder:
       type: object
       additionalProperties: false
@@ -775,14 +874,15 @@ components:
       enum: [queued, running, succeeded, failed, cancelled]
     Links:
       type: object
+      description: The job itself, its events, and only the downloads that exist for it now.
       required: [self, events]
       properties:
         self: {type: string}
         events: {type: string}
-        plot: {type: string, description: '`/v1/plans/{id}/plot.svg` (once finished).'}
-        trajectory_csv: {type: string, description: '`/v1/plans/{id}/trajectory.csv` (once succeeded).'}
-        trajectory_geojson: {type: string, description: '`/v1/plans/{id}/trajectory.geojson` (once succeeded).'}
-        mission_plan: {type: string, description: '`/v1/plans/{id}/mission.plan` (once succeeded; needs the scenario''s `origin`).'}
+        plot: {type: string, description: '`/v1/plans/{id}/plot.svg` (present once finished).'}
+        trajectory_csv: {type: string, description: '`/v1/plans/{id}/trajectory.csv` (present once succeeded).'}
+        trajectory_geojson: {type: string, description: '`/v1/plans/{id}/trajectory.geojson` (present once succeeded).'}
+        mission_plan: {type: string, description: '`/v1/plans/{id}/mission.plan` (present once succeeded, and only with the scenario''s `origin`).'}
     JobAccepted:
       type: object
       required: [id, status, links]
@@ -812,6 +912,7 @@ components:
                 - type: 'null'
         result: {$ref: '#/components/schemas/PlanResult', description: When succeeded.}
         failure: {$ref: '#/components/schemas/Failure', description: When failed or cancelled.}
+        best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'When the job was stopped (cancelled, over its time limit, shut down, its /v1/solve client gone) after a feasible route was found.'}
         links: {$ref: '#/components/schemas/Links'}
     Progress:
       type: object
@@ -827,7 +928,7 @@ components:
         converged: {type: boolean}
         mesh_points: {type: integer}
         newton_iterations: {type: integer}
-        min_clearance: {type: number}
+        min_clearance: {type: [number, 'null'], description: '`min_i min_j g_i` of the grown obstacles on the mesh of this solve; `null` with no obstacle (the minimum over none).'}
         flight_time: {type: number}
         elapsed_ms: {type: number}
         path: {type: array, items: {type: array, items: {type: number}}, maxItems: 64}
@@ -856,7 +957,7 @@ components:
       properties:
         N: {type: integer}
         k: {type: number}
-        clearance: {type: number}
+        clearance: {type: [number, 'null'], description: '`min g` over a dense resampling of the solution (< 0 enters the obstacle); `null` when no solution was computed.'}
     WorkTotals:
       type: object
       properties:
@@ -902,6 +1003,20 @@ components:
         optimality_gap: {type: number, minimum: 0}
         geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
+        best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
+    BestSoFar:
+      type: object
+      description: |
+        The best feasible route found before a search was stopped (a cancel, a time limit,
+        shutdown, a `/v1/solve` client gone). It avoids every obstacle on the dense check, but it
+        is not the plan's answer: the completed search may have found a faster route. It is only
+        ever reported inside a failure (job status `cancelled`, or `failed` with code `timeout`).
+      required: [flight_time, path_length, trajectory, obstacles]
+      properties:
+        flight_time: {type: number}
+        path_length: {type: number}
+        trajectory: {type: array, items: {$ref: '#/components/schemas/TrajectoryPoint'}}
+        obstacles: {type: array, items: {$ref: '#/components/schemas/ObstacleReport'}}
     QueuedEvent:
       type: object
       properties:

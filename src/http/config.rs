@@ -6,6 +6,14 @@ use std::time::Duration;
 
 pub use super::sched::HttpSched;
 
+/// A switch.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    #[default]
+    On,
+    Off,
+}
+
 /// Output format of the logs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum LogFormat {
@@ -56,6 +64,44 @@ pub struct ServeArgs {
     /// Time limit of a non-streaming request (everything but SSE and /v1/solve), seconds.
     #[arg(long, env = "UAVPLAN_REQUEST_TIMEOUT", default_value_t = 30.0)]
     pub request_timeout: f64,
+    /// Seconds a client has to send a complete request head (HTTP/1.1); a slower header, or
+    /// no request within idle + this long on an open connection, closes it. Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_HEADER_READ_TIMEOUT", default_value_t = 10.0)]
+    pub header_read_timeout: f64,
+    /// Seconds a client has to send a whole request body (`POST /v1/plans`, `/v1/solve`);
+    /// else 408. Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_BODY_READ_TIMEOUT", default_value_t = 15.0)]
+    pub body_read_timeout: f64,
+    /// Seconds a keep-alive connection may stay open with no request in flight and no byte
+    /// either way (HTTP/1.1 and HTTP/2). Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_IDLE_TIMEOUT", default_value_t = 5.0)]
+    pub idle_timeout: f64,
+    /// Most open client connections; beyond it a new one gets a 503 and is closed at once.
+    /// Keep it below the descriptor limit (`ulimit -n`) minus the job's own needs. Valid 1–1000000.
+    #[arg(long, env = "UAVPLAN_MAX_CONNECTIONS", default_value_t = 512)]
+    pub max_connections: usize,
+    /// Seconds a connection may make no progress writing to a client that does not read
+    /// (a stalled SSE subscriber, a slow download); then it is dropped. Valid 0.01–3600.
+    #[arg(long, env = "UAVPLAN_WRITE_TIMEOUT", default_value_t = 20.0)]
+    pub write_timeout: f64,
+    /// Most open event streams of one job; more get 429. Valid 1–100000.
+    #[arg(long, env = "UAVPLAN_SSE_MAX_PER_JOB", default_value_t = 16)]
+    pub sse_max_per_job: usize,
+    /// Most open event streams in all; more get 503. Valid 1–1000000.
+    #[arg(long, env = "UAVPLAN_SSE_MAX_STREAMS", default_value_t = 256)]
+    pub sse_max_streams: usize,
+    /// File of API keys, one `NAME TOKEN` per line (`#` comments); clients send
+    /// `Authorization: Bearer TOKEN`. Without it, protected mode applies.
+    #[arg(long, env = "UAVPLAN_API_KEYS_FILE")]
+    pub api_keys_file: Option<PathBuf>,
+    /// Protected mode (`on`, `off`): with no API keys configured, only loopback clients are
+    /// served (others get 403). Turn it off only on a trusted network.
+    #[arg(long, env = "UAVPLAN_PROTECTED_MODE", value_enum, default_value_t = OnOff::On)]
+    pub protected_mode: OnOff,
+    /// Origins allowed to call the API from a browser (CORS), comma-separated, e.g.
+    /// `https://ops.example.com`; default none: CORS off (the viewer is same-origin).
+    #[arg(long, env = "UAVPLAN_CORS_ALLOW_ORIGINS", value_delimiter = ',')]
+    pub cors_allow_origins: Vec<String>,
     /// Seconds between SSE keep-alive comments.
     #[arg(long, env = "UAVPLAN_SSE_KEEPALIVE", default_value_t = 15.0)]
     pub sse_keepalive: f64,
@@ -98,6 +144,16 @@ impl Default for ServeArgs {
             keep_secs: 3600.0,
             shutdown_grace: 10.0,
             request_timeout: 30.0,
+            header_read_timeout: 10.0,
+            body_read_timeout: 15.0,
+            idle_timeout: 5.0,
+            max_connections: 512,
+            write_timeout: 20.0,
+            sse_max_per_job: 16,
+            sse_max_streams: 256,
+            api_keys_file: None,
+            protected_mode: OnOff::On,
+            cors_allow_origins: vec![],
             sse_keepalive: 15.0,
             web_dir: PathBuf::from("web"),
             log_format: LogFormat::Text,
@@ -123,6 +179,17 @@ pub struct Config {
     pub keep_bytes: usize,
     pub shutdown_grace: Duration,
     pub request_timeout: Duration,
+    pub header_read_timeout: Duration,
+    pub body_read_timeout: Duration,
+    pub idle_timeout: Duration,
+    pub max_connections: usize,
+    pub write_timeout: Duration,
+    pub sse_max_per_job: usize,
+    pub sse_max_streams: usize,
+    /// Empty: no keys (protected mode decides).
+    pub api_keys: Vec<super::auth::ApiKey>,
+    pub protected_mode: bool,
+    pub cors_allow_origins: Vec<axum::http::HeaderValue>,
     pub sse_keepalive: Duration,
     pub web_dir: Option<PathBuf>,
     pub log_format: LogFormat,
@@ -210,6 +277,41 @@ impl ServeArgs {
             keep_bytes: self.keep_bytes,
             shutdown_grace: secs("shutdown-grace", self.shutdown_grace, 0.0, 3600.0)?,
             request_timeout: secs("request-timeout", self.request_timeout, 0.001, 3600.0)?,
+            header_read_timeout: secs(
+                "header-read-timeout",
+                self.header_read_timeout,
+                0.01,
+                3600.0,
+            )?,
+            body_read_timeout: secs("body-read-timeout", self.body_read_timeout, 0.01, 3600.0)?,
+            idle_timeout: secs("idle-timeout", self.idle_timeout, 0.01, 3600.0)?,
+            max_connections: count("max-connections", self.max_connections, 1, 1_000_000)?,
+            write_timeout: secs("write-timeout", self.write_timeout, 0.01, 3600.0)?,
+            sse_max_per_job: count("sse-max-per-job", self.sse_max_per_job, 1, 100_000)?,
+            sse_max_streams: count("sse-max-streams", self.sse_max_streams, 1, 1_000_000)?,
+            api_keys: match &self.api_keys_file {
+                None => vec![],
+                Some(p) => super::auth::load_keys(p).map_err(|e| ConfigError {
+                    flag: "api-keys-file",
+                    message: e.to_string(),
+                })?,
+            },
+            protected_mode: self.protected_mode == OnOff::On,
+            cors_allow_origins: self
+                .cors_allow_origins
+                .iter()
+                .map(|o| o.trim())
+                .filter(|o| !o.is_empty())
+                .map(|o| {
+                    axum::http::HeaderValue::from_str(o)
+                        .ok()
+                        .filter(|_| o.starts_with("http://") || o.starts_with("https://"))
+                        .ok_or_else(|| ConfigError {
+                            flag: "cors-allow-origins",
+                            message: format!("not an origin (scheme://host[:port]): {o}"),
+                        })
+                })
+                .collect::<Result<_, _>>()?,
             sse_keepalive: secs("sse-keepalive", self.sse_keepalive, 0.01, 3600.0)?,
             web_dir,
             log_format: self.log_format,
@@ -259,6 +361,12 @@ mod tests {
         assert_eq!(c.keep_jobs, 1000);
         assert_eq!(c.keep_for, Duration::from_secs(3600));
         assert_eq!(c.body_limit, 1 << 20);
+        assert_eq!(c.header_read_timeout, Duration::from_secs(10));
+        assert_eq!(c.body_read_timeout, Duration::from_secs(15));
+        assert_eq!(c.idle_timeout, Duration::from_secs(5));
+        assert_eq!(c.max_connections, 512);
+        assert_eq!(c.write_timeout, Duration::from_secs(20));
+        assert_eq!((c.sse_max_per_job, c.sse_max_streams), (16, 256));
         assert_eq!((c.http_threads, c.http_sched), (1, HttpSched::Adaptive));
         let d = Config::default();
         assert_eq!((d.queue, d.keep_jobs), (c.queue, c.keep_jobs));

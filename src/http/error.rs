@@ -16,6 +16,12 @@ pub enum ApiError {
     /// 400: a header or query parameter is invalid.
     #[error("{message}")]
     BadRequest { field: String, message: String },
+    /// 401: API keys are configured and the request has no valid one (`true`: one was sent).
+    #[error("{}", if *.0 { "the API key is not valid" } else { "an API key is required: send `Authorization: Bearer <token>`" })]
+    Unauthorized(bool),
+    /// 403: protected mode (no API keys configured) and the peer is not on loopback.
+    #[error("protected mode: no API keys are configured, so only loopback clients are served. Configure keys with --api-keys-file PATH (env UAVPLAN_API_KEYS_FILE; one `NAME TOKEN` per line, sent as `Authorization: Bearer TOKEN`), or, on a trusted network only, turn protection off with --protected-mode off (env UAVPLAN_PROTECTED_MODE=off)")]
+    ProtectedMode,
     /// 404: no such job.
     #[error("no job with id {0} (unknown, or evicted from the job store)")]
     JobNotFound(String),
@@ -31,6 +37,9 @@ pub enum ApiError {
     /// 409: the job ended without a trajectory to export (failed or cancelled).
     #[error("job {id} ended {status}: only a succeeded job has a trajectory to export")]
     NoTrajectory { id: String, status: &'static str },
+    /// 408: the request body did not arrive within the body read timeout.
+    #[error("the request body did not arrive within {} s", .0.as_secs_f64())]
+    BodyTimeout(Duration),
     /// 413: body over the limit.
     #[error("the request body exceeds the limit of {0} bytes")]
     PayloadTooLarge(usize),
@@ -52,6 +61,9 @@ pub enum ApiError {
     /// 429: workers and queue are full.
     #[error("the job queue is full; retry later")]
     QueueFull(Duration),
+    /// 429 (this job) or 503 (the server): too many open event streams.
+    #[error("{}", if *per_job { "too many event streams are open for this job; retry later" } else { "too many event streams are open on this server; retry later" })]
+    TooManyStreams { per_job: bool },
     /// 503: the server is shutting down.
     #[error("the server is shutting down and accepts no new jobs")]
     ShuttingDown,
@@ -74,17 +86,23 @@ impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
             Self::MalformedJson(_) | Self::BadRequest { .. } => StatusCode::BAD_REQUEST,
+            Self::Unauthorized(_) => StatusCode::UNAUTHORIZED,
+            Self::ProtectedMode => StatusCode::FORBIDDEN,
             Self::JobNotFound(_) | Self::RouteNotFound(_) => StatusCode::NOT_FOUND,
             Self::JobFinished { .. } | Self::JobNotFinished { .. } | Self::NoTrajectory { .. } => {
                 StatusCode::CONFLICT
             }
+            Self::BodyTimeout(_) => StatusCode::REQUEST_TIMEOUT,
             Self::PayloadTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             Self::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             Self::InvalidScenario(_)
             | Self::IdempotencyMismatch
             | Self::InvalidParameter { .. }
             | Self::ExportUnavailable(_) => StatusCode::UNPROCESSABLE_ENTITY,
-            Self::QueueFull(_) => StatusCode::TOO_MANY_REQUESTS,
+            Self::QueueFull(_) | Self::TooManyStreams { per_job: true } => {
+                StatusCode::TOO_MANY_REQUESTS
+            }
+            Self::TooManyStreams { per_job: false } => StatusCode::SERVICE_UNAVAILABLE,
             Self::ShuttingDown | Self::QueueTimeout(_) => StatusCode::SERVICE_UNAVAILABLE,
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
             Self::Other { status, .. } => *status,
@@ -96,6 +114,8 @@ impl ApiError {
         match self {
             Self::MalformedJson(_) => "malformed_json",
             Self::BadRequest { .. } => "bad_request",
+            Self::Unauthorized(_) => "unauthorized",
+            Self::ProtectedMode => "protected_mode",
             Self::JobNotFound(_) => "job_not_found",
             Self::RouteNotFound(_) => "route_not_found",
             Self::JobFinished { .. } => "job_finished",
@@ -103,11 +123,13 @@ impl ApiError {
             Self::NoTrajectory { .. } => "no_trajectory",
             Self::InvalidParameter { .. } => "invalid_parameter",
             Self::ExportUnavailable(_) => "export_unavailable",
+            Self::BodyTimeout(_) => "request_timeout",
             Self::PayloadTooLarge(_) => "payload_too_large",
             Self::UnsupportedMediaType(_) => "unsupported_media_type",
             Self::InvalidScenario(_) => "invalid_scenario",
             Self::IdempotencyMismatch => "idempotency_key_reused",
             Self::QueueFull(_) => "queue_full",
+            Self::TooManyStreams { .. } => "too_many_streams",
             Self::ShuttingDown => "shutting_down",
             Self::QueueTimeout(_) => "queue_timeout",
             Self::Internal(_) => "internal",
@@ -184,7 +206,7 @@ impl IntoResponse for ApiError {
         }
         let retry = match &self {
             Self::QueueFull(d) | Self::QueueTimeout(d) => Some(retry_secs(*d)),
-            Self::ShuttingDown => Some(5),
+            Self::ShuttingDown | Self::TooManyStreams { .. } => Some(5),
             _ => None,
         };
         if let Some(r) = retry {

@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use bytes::Bytes;
 use serde::Serialize;
 use serde_json::{json, Value};
 use tokio::sync::watch;
@@ -82,15 +83,38 @@ impl CancelCause {
 }
 
 /// One server-sent event of a job: `queued`, `started`, `progress`, `succeeded`, `failed`,
-/// `cancelled`. `data` is JSON text.
+/// `cancelled`. Kept as its bytes on the wire (`id: …\nevent: …\ndata: <JSON>\n\n`), made
+/// once and shared by every subscriber (a stalled one pins a reference, not a copy).
 #[derive(Clone, Debug)]
 pub struct JobEvent {
     pub id: u64,
     pub kind: &'static str,
-    pub data: String,
+    pub wire: Bytes,
+    /// Where the JSON data sits in `wire`.
+    data: std::ops::Range<usize>,
 }
 
 impl JobEvent {
+    fn new(id: u64, kind: &'static str, data: &str) -> Self {
+        // serde_json's compact output has no raw newline, so the data is one `data:` line.
+        debug_assert!(!data.contains('\n'));
+        let mut w = Vec::with_capacity(data.len() + kind.len() + 40);
+        w.extend_from_slice(format!("id: {id}\nevent: {kind}\ndata: ").as_bytes());
+        let start = w.len();
+        w.extend_from_slice(data.as_bytes());
+        let end = w.len();
+        w.extend_from_slice(b"\n\n");
+        Self {
+            id,
+            kind,
+            wire: Bytes::from(w),
+            data: start..end,
+        }
+    }
+    /// The event's JSON data.
+    pub fn data(&self) -> &str {
+        std::str::from_utf8(&self.wire[self.data.clone()]).unwrap_or("")
+    }
     pub fn is_final(&self) -> bool {
         matches!(self.kind, "succeeded" | "failed" | "cancelled")
     }
@@ -128,24 +152,11 @@ impl JobState {
     /// The serialized `result` (the bytes `serde_json::to_string(&result)` gives), once the
     /// job has ended with one: a slice of the final event (always the last), shared, not
     /// copied. The body of `/v1/solve`.
-    pub fn result_bytes(&self) -> Option<ResultBytes> {
+    pub fn result_bytes(&self) -> Option<Bytes> {
         let span = self.result_span.clone()?;
-        let event = self.events.last()?.clone();
-        event.data.get(span.clone())?;
-        Some(ResultBytes { event, span })
-    }
-}
-
-/// A job's serialized result, owned through its final event (see [`JobState::result_bytes`]).
-pub struct ResultBytes {
-    event: Arc<JobEvent>,
-    span: std::ops::Range<usize>,
-}
-
-impl AsRef<[u8]> for ResultBytes {
-    fn as_ref(&self) -> &[u8] {
-        // The span was checked against this event's data when the value was made.
-        &self.event.data.as_bytes()[self.span.clone()]
+        let event = self.events.last()?;
+        let (start, end) = (event.data.start + span.start, event.data.start + span.end);
+        (end <= event.data.end).then(|| event.wire.slice(start..end))
     }
 }
 
@@ -163,7 +174,11 @@ pub struct Job {
     pub idempotency_key: Option<String>,
     /// `true` for a synchronous `/v1/solve` job.
     pub sync: bool,
+    /// The API key (its NAME) that created the job; only it sees the job (`None`: no keys).
+    pub owner: Option<Arc<str>>,
     cancel: AtomicBool,
+    /// Open SSE streams of this job (capped by `--sse-max-per-job`).
+    pub(crate) subscribers: std::sync::atomic::AtomicUsize,
     state: Mutex<JobState>,
     events_tx: watch::Sender<u64>,
     /// Becomes `true` with the final event (waiters for the result need not wake per progress).
@@ -186,6 +201,7 @@ impl Job {
         fingerprint: u64,
         idempotency_key: Option<String>,
         sync: bool,
+        owner: Option<Arc<str>>,
     ) -> Arc<Self> {
         let job = Arc::new(Self {
             id: uuid::Uuid::new_v4().simple().to_string(),
@@ -196,7 +212,9 @@ impl Job {
             fingerprint,
             idempotency_key,
             sync,
+            owner,
             cancel: AtomicBool::new(false),
+            subscribers: Default::default(),
             state: Mutex::new(JobState {
                 status: JobStatus::Queued,
                 events: Vec::new(),
@@ -256,8 +274,9 @@ impl Job {
     fn push(&self, st: &mut JobState, kind: &'static str, data: String) {
         let id = st.next_event_id;
         st.next_event_id += 1;
-        st.history_bytes += data.len() + kind.len() + 8;
-        st.events.push(Arc::new(JobEvent { id, kind, data }));
+        let ev = JobEvent::new(id, kind, &data);
+        st.history_bytes += ev.wire.len();
+        st.events.push(Arc::new(ev));
         self.events_tx.send_replace(id);
         if st.status.is_final() {
             self.final_tx.send_replace(true);
@@ -352,12 +371,12 @@ impl Job {
         }
     }
 
-    /// Turn what the planner returned into the job's outcome.
+    /// Turn what the planner returned into the job's outcome, before the cancel cause is
+    /// applied (that happens in [`Job::finish`], under the lock that `raise_cancel` takes).
     pub(crate) fn outcome_of(
         &self,
         res: std::thread::Result<Result<PlanResult, ScenarioError>>,
     ) -> Outcome {
-        let cause = self.cancel_cause();
         let failed = |code, reason: String, result| Outcome {
             status: JobStatus::Failed,
             result,
@@ -398,46 +417,15 @@ impl Job {
                 rejected: None,
             },
             Ok(Ok(mut r)) => {
-                let prev = r.failure.take();
-                let (step, obstacle) = prev
-                    .as_ref()
-                    .map(|f| (f.continuation_step, f.obstacle))
-                    .unwrap_or((None, None));
-                let (status, failure) = match cause {
-                    Some(CancelCause::Timeout) => (
-                        JobStatus::Failed,
-                        Failure {
-                            code: FailureCode::Timeout,
-                            reason: format!(
-                                "timeout: the job exceeded its time limit of {} s",
-                                self.time_limit.as_secs_f64()
-                            ),
-                            continuation_step: step,
-                            obstacle,
-                        },
-                    ),
-                    Some(c) => (
-                        JobStatus::Cancelled,
-                        Failure {
-                            code: FailureCode::Cancelled,
-                            reason: c.reason(false).to_string(),
-                            continuation_step: step,
-                            obstacle,
-                        },
-                    ),
-                    None => (
-                        JobStatus::Failed,
-                        prev.unwrap_or(Failure {
-                            code: FailureCode::Internal,
-                            reason: "the planner failed without a reason".into(),
-                            continuation_step: None,
-                            obstacle: None,
-                        }),
-                    ),
-                };
+                let failure = r.failure.clone().unwrap_or(Failure {
+                    code: FailureCode::Internal,
+                    reason: "the planner failed without a reason".into(),
+                    continuation_step: None,
+                    obstacle: None,
+                });
                 r.failure = Some(failure.clone());
                 Outcome {
-                    status,
+                    status: JobStatus::Failed,
                     result: Some(r),
                     failure: Some(failure),
                     rejected: None,
@@ -446,12 +434,78 @@ impl Job {
         }
     }
 
-    /// End the job (no-op, returning false, if it already ended). Appends the final event.
-    pub(crate) fn finish(&self, o: Outcome) -> bool {
+    /// The final word on an outcome once the cancel flag was raised: a cancel (DELETE, a
+    /// `/v1/solve` client gone, shutdown) ends `cancelled`, an expired time limit `failed` /
+    /// `timeout`, whatever the planner returned; a succeeded result becomes a failed one with
+    /// its route as `best_so_far`. A crash stays a crash; a cancellation outcome stays as is.
+    fn settle(&self, o: Outcome, cause: Option<CancelCause>) -> Outcome {
+        let Some(cause) = cause else { return o };
+        let crashed = o
+            .failure
+            .as_ref()
+            .is_some_and(|f| f.code == FailureCode::Internal);
+        if o.status == JobStatus::Cancelled || crashed {
+            return o;
+        }
+        let mut result = o.result;
+        let prev = result
+            .as_ref()
+            .and_then(|r| r.failure.as_ref())
+            .or(o.failure.as_ref());
+        let (step, obstacle) = prev
+            .map(|f| (f.continuation_step, f.obstacle))
+            .unwrap_or((None, None));
+        let (status, code, reason) = match cause {
+            CancelCause::Timeout => (
+                JobStatus::Failed,
+                FailureCode::Timeout,
+                format!(
+                    "timeout: the job exceeded its time limit of {} s",
+                    self.time_limit.as_secs_f64()
+                ),
+            ),
+            c => (
+                JobStatus::Cancelled,
+                FailureCode::Cancelled,
+                c.reason(false).to_string(),
+            ),
+        };
+        let has_best = result
+            .as_ref()
+            .is_some_and(|r| r.status == PlanStatus::Succeeded || r.best_so_far.is_some());
+        let failure = Failure {
+            code,
+            reason: if has_best {
+                format!("{reason}; the best feasible route found until then is in best_so_far")
+            } else {
+                reason
+            },
+            continuation_step: step,
+            obstacle,
+        };
+        if let Some(r) = result.as_mut() {
+            r.stop_short(failure.clone());
+        }
+        Outcome {
+            status,
+            result,
+            failure: Some(failure),
+            rejected: o.rejected,
+        }
+    }
+
+    /// End the job (no-op, returning `None`, if it already ended): settle the outcome against
+    /// the cancel cause (see [`Job::settle`]) and append the final event. Returns the final
+    /// status and failure code.
+    pub(crate) fn finish(&self, o: Outcome) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut st = self.lock();
         if st.status.is_final() {
-            return false;
+            return None;
         }
+        // Under the job's lock: a cancel raised before this point (answered 202) is seen here;
+        // one after it finds the job final (answered 200 / 409).
+        let o = self.settle(o, st.cancel_cause);
+        let ended = (o.status, o.failure.as_ref().map(|f| f.code));
         let now = SystemTime::now();
         st.status = o.status;
         st.finished_at = Some(now);
@@ -498,7 +552,7 @@ impl Job {
         st.failure = o.failure;
         st.rejected = o.rejected;
         self.push(&mut st, o.status.as_str(), data);
-        true
+        Some(ended)
     }
 
     /// The JSON of `GET /v1/plans/{id}`.
@@ -515,7 +569,7 @@ impl Job {
                 "bvp_solves": st.progress_count,
                 "last": st.last_progress.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
             },
-            "links": links(&self.id),
+            "links": links(&self.id, st.status, self.scenario.origin.is_some()),
         });
         if let Some(name) = &self.scenario.name {
             v["name"] = json!(name);
@@ -526,22 +580,34 @@ impl Job {
         if let Some(f) = &st.failure {
             v["failure"] = json!(f);
         }
+        // A stopped search's route: beside the failure, never as `result`.
+        if let Some(b) = st.result.as_ref().and_then(|r| r.best_so_far.as_ref()) {
+            v["best_so_far"] = json!(b);
+        }
         v
     }
 }
 
-/// The `links` object of a job: itself, its events, and its downloads (available once it
-/// has finished; see [`super::exports`]).
-pub fn links(id: &str) -> Value {
+/// The `links` object of a job: itself, its events, and the downloads that exist for it now
+/// (see [`super::exports`]): the plot once it has finished; the trajectory exports once it
+/// has succeeded; the mission only with the scenario's `origin`.
+pub fn links(id: &str, status: JobStatus, has_origin: bool) -> Value {
     let base = format!("/v1/plans/{id}");
-    json!({
+    let mut v = json!({
         "self": base,
         "events": format!("{base}/events"),
-        "plot": format!("{base}/plot.svg"),
-        "trajectory_csv": format!("{base}/trajectory.csv"),
-        "trajectory_geojson": format!("{base}/trajectory.geojson"),
-        "mission_plan": format!("{base}/mission.plan"),
-    })
+    });
+    if status.is_final() {
+        v["plot"] = json!(format!("{base}/plot.svg"));
+    }
+    if status == JobStatus::Succeeded {
+        v["trajectory_csv"] = json!(format!("{base}/trajectory.csv"));
+        v["trajectory_geojson"] = json!(format!("{base}/trajectory.geojson"));
+        if has_origin {
+            v["mission_plan"] = json!(format!("{base}/mission.plan"));
+        }
+    }
+    v
 }
 
 /// A second-precision UTC RFC 3339 timestamp (with milliseconds).
@@ -672,12 +738,14 @@ impl JobStore {
 
     /// Finish a job with its outcome and make it evictable, atomically with respect to other
     /// store operations (a client that sees the final status also sees the eviction it caused).
-    /// `false` if the job had already finished.
-    pub(crate) fn finish_job(&self, job: &Job, o: Outcome) -> bool {
+    /// `None` if the job had already finished, else its final status and failure code.
+    pub(crate) fn finish_job(
+        &self,
+        job: &Job,
+        o: Outcome,
+    ) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut inner = self.lock();
-        if !job.finish(o) {
-            return false;
-        }
+        let ended = job.finish(o)?;
         if inner.jobs.contains_key(&job.id) {
             let bytes = job.lock().history_bytes;
             inner.finished_bytes += bytes;
@@ -686,7 +754,7 @@ impl JobStore {
                 .push_back((Instant::now(), job.id.clone(), bytes));
         }
         Self::evict_locked(&mut inner, &self.limits);
-        true
+        Some(ended)
     }
 
     /// Evict finished jobs past their time or count.
@@ -745,12 +813,19 @@ mod tests {
         for _ in 0..4 {
             let (job, _) = store
                 .insert_with::<()>(None, 0, || {
-                    Ok(Job::new(sc.clone(), Duration::from_secs(1), 0, None, false))
+                    Ok(Job::new(
+                        sc.clone(),
+                        Duration::from_secs(1),
+                        0,
+                        None,
+                        false,
+                        None,
+                    ))
                 })
                 .ok()
                 .unwrap();
             let o = job.cancelled_outcome(CancelCause::Client, true);
-            assert!(store.finish_job(&job, o));
+            assert!(store.finish_job(&job, o).is_some());
             ids.push(job.id.clone());
         }
         assert!(store.get(&ids[0]).is_none() && store.get(&ids[1]).is_none());

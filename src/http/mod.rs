@@ -7,6 +7,7 @@
 //!
 //! Routes are listed once, in [`ROUTES`]; the router is built from that table and
 //! `api/openapi.yaml` is checked against it by the tests.
+pub mod auth;
 pub mod config;
 pub mod error;
 pub mod events;
@@ -18,6 +19,7 @@ pub mod plans;
 pub mod pool;
 pub mod scenarios;
 pub mod sched;
+pub mod serve;
 pub mod solve;
 pub mod telemetry;
 
@@ -33,7 +35,7 @@ use axum::routing::{delete, get, post, MethodRouter};
 use axum::Router;
 use tokio::sync::watch;
 use tower_http::catch_panic::CatchPanicLayer;
-use tower_http::cors::{Any, CorsLayer};
+use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
@@ -166,25 +168,39 @@ pub fn app(state: AppState) -> Router {
         None => router.fallback(not_found),
     };
     let x_request_id = HeaderName::from_static("x-request-id");
-    let cors = CorsLayer::new()
-        .allow_origin(Any)
-        .allow_methods([Method::GET, Method::POST, Method::DELETE])
-        .allow_headers(Any)
-        .expose_headers([
-            header::LOCATION,
-            header::RETRY_AFTER,
-            x_request_id.clone(),
-            HeaderName::from_static("x-job-id"),
-            header::CONTENT_DISPOSITION,
-        ]);
+    // CORS only for the configured origins (off by default: the viewer is same-origin).
+    let cors = (!cfg.cors_allow_origins.is_empty()).then(|| {
+        CorsLayer::new()
+            .allow_origin(AllowOrigin::list(cfg.cors_allow_origins.clone()))
+            .allow_methods([Method::GET, Method::POST, Method::DELETE])
+            .allow_headers([
+                header::CONTENT_TYPE,
+                header::AUTHORIZATION,
+                HeaderName::from_static("idempotency-key"),
+                HeaderName::from_static("last-event-id"),
+            ])
+            .expose_headers([
+                header::LOCATION,
+                header::RETRY_AFTER,
+                x_request_id.clone(),
+                HeaderName::from_static("x-job-id"),
+                header::CONTENT_DISPOSITION,
+                HeaderName::from_static("x-plan-status"),
+                HeaderName::from_static("idempotent-replayed"),
+            ])
+    });
     router
         .layer(axum::extract::DefaultBodyLimit::disable())
         .layer(RequestBodyLimitLayer::new(cfg.body_limit))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
+            auth::authenticate,
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
             finish_response,
         ))
-        .layer(cors)
+        .layer(tower::util::option_layer(cors))
         .layer(CatchPanicLayer::custom(|_: Box<dyn std::any::Any + Send>| {
             ApiError::Internal("a request handler panicked".into()).into_response()
         }))
@@ -196,15 +212,45 @@ pub fn app(state: AppState) -> Router {
                     .get("x-request-id")
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("");
-                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %rid)
+                // `key`: the API key's NAME, recorded once authenticated (never the token).
+                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %rid, key = tracing::field::Empty)
             }),
         )
         .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))
+        .layer(axum::middleware::from_fn(reject_ambiguous_framing))
         .with_state(state)
 }
 
 async fn not_found(uri: axum::http::Uri) -> ApiError {
     ApiError::RouteNotFound(uri.path().to_string())
+}
+
+/// Refuse a request whose framing is ambiguous (RFC 9112 §6.3): `Content-Length` together with
+/// `Transfer-Encoding` (hyper keeps only one of them; the raw head is scanned by
+/// [`serve::ConnInfo`]). 400, and the connection closes.
+async fn reject_ambiguous_framing(req: Request, next: Next) -> Response {
+    let h = req.headers();
+    let both = h.contains_key(header::CONTENT_LENGTH) && h.contains_key(header::TRANSFER_ENCODING);
+    let scanned = req
+        .extensions()
+        .get::<Arc<serve::ConnInfo>>()
+        .is_some_and(|c| {
+            c.ambiguous_framing
+                .load(std::sync::atomic::Ordering::SeqCst)
+        });
+    if both || scanned {
+        let mut resp = ApiError::BadRequest {
+            field: "Transfer-Encoding".into(),
+            message: "a request must not carry both Content-Length and Transfer-Encoding (RFC 9112 section 6.3)".into(),
+        }
+        .into_response();
+        resp.headers_mut().insert(
+            header::CONNECTION,
+            axum::http::HeaderValue::from_static("close"),
+        );
+        return resp;
+    }
+    next.run(req).await
 }
 
 /// Count the request by route and status, and turn any non-JSON error response (from axum or
@@ -216,6 +262,7 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         .map(|m| m.as_str().to_string())
         .unwrap_or_else(|| "unmatched".into());
     let method = req.method().to_string();
+    let t0 = std::time::Instant::now();
     let mut resp = next.run(req).await;
     let status = resp.status();
     let is_json = resp
@@ -233,7 +280,7 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         resp = new;
     }
     st.metrics
-        .http_request(&route, &method, resp.status().as_u16());
+        .http_request(&route, &method, resp.status().as_u16(), t0.elapsed());
     resp
 }
 
@@ -253,21 +300,14 @@ impl Server {
         let state = AppState::new(config, planner);
         let router = app(state.clone());
         let st = state.clone();
+        let limits = serve::EdgeLimits {
+            header_read_timeout: st.config.header_read_timeout,
+            idle_timeout: st.config.idle_timeout,
+            max_connections: st.config.max_connections,
+            write_timeout: st.config.write_timeout,
+        };
+        let edge = serve::Edge::start(listener, router, limits);
         let task = tokio::spawn(async move {
-            let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-            // TCP_NODELAY: SSE events and small responses must not wait for Nagle's algorithm
-            // (with delayed ACKs that added ~40 ms to every streamed job).
-            let listener = axum::serve::ListenerExt::tap_io(listener, |tcp| {
-                let _ = tcp.set_nodelay(true);
-            });
-            let serve = axum::serve(listener, router).with_graceful_shutdown(async move {
-                let _ = stop_rx.await;
-            });
-            let http = tokio::spawn(async move {
-                if let Err(e) = serve.await {
-                    tracing::error!(error = %e, "the HTTP server failed");
-                }
-            });
             let sweeper = {
                 let store = st.store.clone();
                 tokio::spawn(async move {
@@ -279,16 +319,14 @@ impl Server {
                 })
             };
             st.shutdown.triggered().await;
+            // Everything, connections included, is over by grace + 1 s.
+            let t0 = tokio::time::Instant::now();
+            let hard = t0 + st.config.shutdown_grace + Duration::from_millis(700);
             drain(&st).await;
             sweeper.abort();
-            let _ = stop_tx.send(());
-            if tokio::time::timeout(Duration::from_secs(5), http)
-                .await
-                .is_err()
-            {
-                tracing::warn!("HTTP connections still open 5 s after the drain; closing");
-            }
-            tracing::info!("shut down");
+            let deadline = (tokio::time::Instant::now() + Duration::from_millis(500)).min(hard);
+            edge.close(deadline).await;
+            tracing::info!(elapsed_s = t0.elapsed().as_secs_f64(), "shut down");
         });
         tracing::info!(%addr, "listening");
         Ok(Self { addr, state, task })
@@ -330,7 +368,8 @@ async fn drain(st: &AppState) {
     if st.pool.busy() > 0 {
         let n = st.pool.cancel_running(jobs::CancelCause::Shutdown);
         tracing::warn!(jobs = n, "grace period over: cancelling running jobs");
-        wait_idle(Duration::from_secs(2)).await;
+        // A solve stops within a Newton iteration; one that does not is ended by `stop`.
+        wait_idle(Duration::from_millis(300)).await;
     }
     st.pool.stop();
 }

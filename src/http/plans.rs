@@ -6,12 +6,13 @@ use std::time::Duration;
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{Path, State};
+use axum::extract::{FromRequest, Path, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::json;
 
+use super::auth::Caller;
 use super::error::ApiError;
 use super::jobs::{links, CancelCause, Job, JobStatus};
 use super::pool::{CancelResult, SubmitError};
@@ -86,10 +87,16 @@ pub(crate) fn submit_job(
     fingerprint: u64,
     key: Option<String>,
     sync: bool,
+    caller: &Caller,
 ) -> Result<(Arc<Job>, bool), ApiError> {
+    // Idempotency keys are per API key: one client's key never meets another's.
+    let key = key.map(|k| match &caller.0 {
+        Some(name) => format!("{name}\u{0}{k}"),
+        None => k,
+    });
     let r = st
         .pool
-        .submit(scenario, limit, fingerprint, key, sync)
+        .submit(scenario, limit, fingerprint, key, sync, caller.0.clone())
         .map_err(submit_error)?;
     super::sched::adapt(st.config.http_sched, || st.pool.saturated());
     Ok(r)
@@ -170,27 +177,44 @@ pub(crate) fn submit_error(e: SubmitError) -> ApiError {
     }
 }
 
+/// Read the whole request body within `--body-read-timeout` (else 408): a body that never
+/// comes must not hold a connection (and its handler) open.
+pub(crate) async fn read_body(
+    st: &AppState,
+    req: Request,
+) -> Result<Result<Bytes, BytesRejection>, ApiError> {
+    tokio::time::timeout(st.config.body_read_timeout, Bytes::from_request(req, st))
+        .await
+        .map_err(|_| ApiError::BodyTimeout(st.config.body_read_timeout))
+}
+
 /// `POST /v1/plans`: accept a scenario, 202 with `{id, status, links}` and `Location`.
 pub async fn create(
     State(st): State<AppState>,
+    caller: Caller,
     headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
+    req: Request,
 ) -> Result<Response, ApiError> {
     if st.shutdown.is_triggered() {
         return Err(ApiError::ShuttingDown);
     }
+    let body = read_body(&st, req).await?;
     let scenario = parse_scenario(&st, &headers, body)?;
     let key = idempotency_key(&headers)?;
     // Only an idempotency key needs the fingerprint.
     let fp = key.as_ref().map_or(0, |_| fingerprint(&scenario));
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
-    let (job, new) = submit_job(&st, scenario, limit, fp, key, false)?;
+    let (job, new) = submit_job(&st, scenario, limit, fp, key, false, &caller)?;
     if new {
         tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }
     let mut resp = (
         StatusCode::ACCEPTED,
-        Json(json!({"id": job.id, "status": job.status().as_str(), "links": links(&job.id)})),
+        Json({
+            let status = job.status();
+            json!({"id": job.id, "status": status.as_str(),
+                   "links": links(&job.id, status, job.scenario.origin.is_some())})
+        }),
     )
         .into_response();
     let h = resp.headers_mut();
@@ -203,27 +227,31 @@ pub async fn create(
     Ok(resp)
 }
 
-fn find(st: &AppState, id: &str) -> Result<std::sync::Arc<Job>, ApiError> {
+/// The job `id` if this caller may see it: another key's job is a 404, as an unknown one.
+pub(crate) fn find(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
     st.store
         .get(id)
+        .filter(|j| j.owner == caller.0)
         .ok_or_else(|| ApiError::JobNotFound(id.to_string()))
 }
 
 /// `GET /v1/plans/{id}`.
 pub async fn get_one(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Json<serde_json::Value>, ApiError> {
-    Ok(Json(find(&st, &id)?.view()))
+    Ok(Json(find(&st, &id, &caller)?.view()))
 }
 
 /// `DELETE /v1/plans/{id}`: cancel a queued (200, now `cancelled`) or running job (202, ends
 /// `cancelled` within one Newton iteration). 409 if it already succeeded or failed.
 pub async fn cancel(
     State(st): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = find(&st, &id)?;
+    let job = find(&st, &id, &caller)?;
     let status = match st.pool.cancel(&job, CancelCause::Client) {
         CancelResult::Cancelled | CancelResult::AlreadyFinished(JobStatus::Cancelled) => {
             StatusCode::OK

@@ -191,6 +191,7 @@ impl Pool {
         fingerprint: u64,
         idempotency_key: Option<String>,
         sync: bool,
+        owner: Option<Arc<str>>,
     ) -> Result<(Arc<Job>, bool), SubmitError> {
         let s = &self.shared;
         let key = idempotency_key.clone();
@@ -202,7 +203,14 @@ impl Pool {
             if q.deque.len() + q.running >= s.workers + s.queue_capacity {
                 return Err(SubmitError::QueueFull(self.retry_after(q.deque.len())));
             }
-            let job = Job::new(scenario, time_limit, fingerprint, idempotency_key, sync);
+            let job = Job::new(
+                scenario,
+                time_limit,
+                fingerprint,
+                idempotency_key,
+                sync,
+                owner,
+            );
             q.deque.push_back(job.clone());
             s.queue_cv.notify_one();
             Ok(job)
@@ -260,7 +268,7 @@ impl Pool {
             }
         };
         if let Some(job) = removed {
-            finish(s, &job, job.cancelled_outcome(cause, true));
+            finish(s, &job, job.cancelled_outcome(cause, true), false);
             return CancelResult::Cancelled;
         }
         if job.raise_cancel(cause) {
@@ -280,7 +288,12 @@ impl Pool {
             q.deque.drain(..).collect()
         };
         for job in &drained {
-            finish(s, job, job.cancelled_outcome(CancelCause::Shutdown, true));
+            finish(
+                s,
+                job,
+                job.cancelled_outcome(CancelCause::Shutdown, true),
+                false,
+            );
         }
         drained.len()
     }
@@ -301,7 +314,12 @@ impl Pool {
     pub fn stop(&self) {
         let s = &self.shared;
         for job in s.store.active() {
-            finish(s, &job, job.cancelled_outcome(CancelCause::Shutdown, false));
+            finish(
+                s,
+                &job,
+                job.cancelled_outcome(CancelCause::Shutdown, false),
+                true,
+            );
         }
         lock(&s.queue).stopped = true;
         s.queue_cv.notify_all();
@@ -310,15 +328,22 @@ impl Pool {
     }
 }
 
-fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome) {
-    let status = o.status.as_str();
-    let code = o
-        .failure
-        .as_ref()
-        .map(|f| serde_json::to_value(f.code).ok())
-        .and_then(|v| v.and_then(|v| v.as_str().map(str::to_string)))
-        .unwrap_or_default();
-    if s.store.finish_job(job, o) {
+fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome, ran: bool) {
+    // The status and code as settled by the job (a raised cancel flag has the last word).
+    if let Some((status, code)) = s.store.finish_job(job, o) {
+        let status = status.as_str();
+        if ran {
+            let strategy = match job.scenario.solver.strategy {
+                crate::planner::Strategy::Simultaneous => "simultaneous",
+                crate::planner::Strategy::Sequential => "sequential",
+                crate::planner::Strategy::Global => "global",
+            };
+            s.metrics.solve_finished(strategy, status);
+        }
+        let code = code
+            .and_then(|c| serde_json::to_value(c).ok())
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
         s.metrics.job_finished(status, &code);
         tracing::info!(job_id = %job.id, status, code, "job finished");
     }
@@ -337,6 +362,7 @@ fn worker(s: Arc<Shared>, index: usize) {
                 }
                 if let Some(job) = q.deque.pop_front() {
                     if job.mark_running(index) {
+                        s.metrics.observe_queue_wait(job.created.elapsed());
                         q.running += 1;
                         s.solving.fetch_add(1, Ordering::Relaxed);
                         break job;
@@ -387,7 +413,7 @@ fn worker(s: Arc<Shared>, index: usize) {
         }
         let outcome = job.outcome_of(res);
         s.metrics.observe_solve(elapsed);
-        finish(&s, &job, outcome);
+        finish(&s, &job, outcome, true);
         drop(_enter);
         let mut q = lock(&s.queue);
         q.running -= 1;

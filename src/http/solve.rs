@@ -5,21 +5,20 @@
 //! counted, not kept as events (see [`super::jobs::Job::push_progress`]).
 //!
 //! Status: 200 with the result when the plan ran (`status` `succeeded` or `failed`, including
-//! `timeout`); 422 / 413 / 415 / 400 / 429 as `POST /v1/plans`; 503 when the server shuts
+//! `timeout`, and a running job cancelled at shutdown; `X-Plan-Status` is the job's status, and
+//! a route found before a stop is the result's `best_so_far`, never a success); 422 / 413 / 415 / 400 / 429 as `POST /v1/plans`; 503 when the server shuts
 //! down first; 500 when the solver crashed. If the client disconnects, the job is cancelled.
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
-use axum::extract::State;
+use axum::extract::{Request, State};
 use axum::http::header::CONTENT_TYPE;
 use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
-use super::plans::{parse_scenario, submit_job, time_limit};
+use super::plans::{parse_scenario, read_body, submit_job, time_limit};
 use super::pool::Pool;
 use super::AppState;
 
@@ -46,12 +45,14 @@ async fn wait_final(job: &Job) {
 /// `POST /v1/solve`.
 pub async fn solve(
     State(st): State<AppState>,
+    caller: super::auth::Caller,
     headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
+    req: Request,
 ) -> Result<Response, ApiError> {
     if st.shutdown.is_triggered() {
         return Err(ApiError::ShuttingDown);
     }
+    let body = read_body(&st, req).await?;
     let scenario = parse_scenario(&st, &headers, body)?;
     let cfg = &st.config;
     let limit = time_limit(
@@ -59,7 +60,7 @@ pub async fn solve(
         cfg.job_timeout.min(cfg.solve_timeout),
         cfg.max_job_timeout.min(cfg.solve_timeout),
     );
-    let (job, _) = submit_job(&st, scenario, limit, 0, None, true)?;
+    let (job, _) = submit_job(&st, scenario, limit, 0, None, true, &caller)?;
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),
@@ -75,7 +76,9 @@ pub async fn solve(
     let s = job.lock();
     let result = match (s.status, &s.result, &s.rejected) {
         (_, _, Some(e)) => Err(ApiError::InvalidScenario(e.clone())),
-        (JobStatus::Succeeded | JobStatus::Failed, Some(_), _) => match s.result_bytes() {
+        // Any job that ran to a result, also one cancelled at shutdown (`failed` result,
+        // code `cancelled`, `best_so_far` if a route was found; X-Plan-Status `cancelled`).
+        (_, Some(_), _) => match s.result_bytes() {
             Some(bytes) => Ok((
                 StatusCode::OK,
                 [
@@ -87,7 +90,7 @@ pub async fn solve(
                         HeaderValue::from_static(s.status.as_str()),
                     ),
                 ],
-                Bytes::from_owner(bytes),
+                bytes,
             )
                 .into_response()),
             None => Err(ApiError::Internal(format!(

@@ -83,6 +83,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         optimality_gap: Some(0.0324),
         geofences: None,
         alternatives: None,
+        best_so_far: None,
     }
 }
 
@@ -153,6 +154,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         optimality_gap: None,
         geofences: None,
         alternatives: None,
+        best_so_far: None,
     }
 }
 
@@ -177,6 +179,7 @@ pub fn failed_result() -> PlanResult {
         optimality_gap: None,
         geofences: None,
         alternatives: None,
+        best_so_far: None,
     }
 }
 
