@@ -794,6 +794,16 @@ components:
           oneOf:
             - $ref: '#/components/schemas/Geofences'
             - type: 'null'
+        frame:
+          type: string
+          enum: [local, wgs84]
+          default: local
+          description: >-
+            Frame of every position: local (any consistent unit) or wgs84 ([lon, lat] or
+            [lon, lat, alt_m] in GeoJSON order, semi-axes in metres, rotations counterclockwise
+            from east). With wgs84 the plan is made in the east-north-up frame at origin (default
+            the start) and positions come back in lon/lat, each with its local_position; every
+            position must lie within 100 km of the origin.
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -948,9 +958,10 @@ components:
       required: [t, position, yaw]
       properties:
         t: {type: number}
-        position: {type: array, items: {type: number}}
+        position: {type: array, items: {type: number}, description: 'In the request''s frame: local units, or [lon, lat(, alt_m)] with frame wgs84.'}
         yaw: {type: number}
         pitch: {type: number}
+        local_position: {type: array, items: {type: number}, description: 'With frame wgs84: the position in the local east-north-up frame at the origin, metres.'}
     ObstacleReport:
       type: object
       required: [N, k, clearance]

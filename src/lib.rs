@@ -36,3 +36,4 @@ pub mod model;
 pub mod planner;
 pub mod render;
 pub mod scenario;
+pub mod wgs84;

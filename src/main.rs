@@ -215,7 +215,10 @@ fn solve(
         }
     };
     if let Some(path) = svg {
-        if let Err(e) = std::fs::write(path, uavplan::render::svg::plot(&scenario, &result)) {
+        // Drawn in the planning frame: geofences as their fitted obstacles, WGS84 as local metres.
+        let drawn = scenario.expanded().map(|(s, _)| s.into_owned());
+        let drawn = drawn.as_ref().unwrap_or(&scenario);
+        if let Err(e) = std::fs::write(path, uavplan::render::svg::plot(drawn, &result)) {
             eprintln!("error: cannot write {}: {e}", path.display());
             return ExitCode::from(2);
         }

@@ -10,6 +10,7 @@ use std::borrow::Cow;
 use serde::{Deserialize, Serialize};
 
 use crate::geofence::{self, FeatureCollection, FittedGeofence};
+use crate::wgs84::{self, InputFrame};
 
 use crate::continuation::settings::Settings as SolverSettings;
 use crate::model::scenario::check_point;
@@ -52,6 +53,14 @@ pub struct Scenario {
     /// with an obstacle appended after `obstacles` (see [`crate::geofence`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub geofences: Option<FeatureCollection>,
+    /// Frame of the positions: `local` (default) or `wgs84` (`[lon, lat(, alt_m)]`, metres;
+    /// see [`crate::wgs84`]).
+    #[serde(default, skip_serializing_if = "is_local")]
+    pub frame: InputFrame,
+}
+
+fn is_local(f: &InputFrame) -> bool {
+    *f == InputFrame::Local
 }
 
 /// `null` for an optional field means the field is absent (its default), as it already did
@@ -118,6 +127,12 @@ impl Scenario {
     /// The scenario with its geofences fitted and appended to `obstacles` (itself when it has
     /// none), and how each geofence was fitted.
     pub fn expanded(&self) -> Result<(Cow<'_, Scenario>, Vec<FittedGeofence>), ScenarioError> {
+        if self.frame == InputFrame::Wgs84 {
+            self.check_origin()?;
+            let local = wgs84::to_local(self)?;
+            let (out, reports) = local.expanded()?;
+            return Ok((Cow::Owned(out.into_owned()), reports));
+        }
         let Some(fences) = &self.geofences else {
             return Ok((Cow::Borrowed(self), Vec::new()));
         };

@@ -195,3 +195,67 @@ fn either_winding_gives_the_same_fit() {
     }
     assert!((a.area_inflation - b.area_inflation).abs() < 1e-9);
 }
+
+/// The city scenario with every position in WGS84 (`"frame": "wgs84"`).
+fn city_in_wgs84() -> serde_json::Value {
+    let mut json: serde_json::Value = serde_json::from_str(CITY).unwrap();
+    let origin: GeoOrigin = serde_json::from_value(json["origin"].clone()).unwrap();
+    let lonlat = |p: &serde_json::Value| {
+        let g = enu_to_geodetic(
+            &origin,
+            [p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), 0.0],
+        );
+        serde_json::json!([g.lon, g.lat])
+    };
+    json["start"] = lonlat(&json["start"]);
+    json["goal"] = lonlat(&json["goal"]);
+    json["frame"] = "wgs84".into();
+    json
+}
+
+#[test]
+fn a_wgs84_scenario_plans_as_its_local_twin_and_answers_in_lon_lat() {
+    let json = city_in_wgs84();
+    let (polygons, _) = shapes(&json["geofences"]);
+    let sc = Scenario::from_json(&json.to_string()).unwrap();
+    let r = planner::plan(&sc, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+    let local = Scenario::from_json(CITY).unwrap();
+    let twin = planner::plan(&local, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(r.status, PlanStatus::Succeeded, "{:?}", r.failure);
+    let (t, t2) = (r.flight_time.unwrap(), twin.flight_time.unwrap());
+    assert!((t - t2).abs() <= 1e-6 * t2, "{t} vs {t2}");
+    let (first, last) = (&r.trajectory[0], r.trajectory.last().unwrap());
+    for (p, want) in [(first, &json["start"]), (last, &json["goal"])] {
+        for k in 0..2 {
+            assert!(
+                (p.position[k] - want[k].as_f64().unwrap()).abs() < 1e-9,
+                "{p:?}"
+            );
+        }
+        assert!(p.local_position.is_some());
+    }
+    // The returned lon/lat positions themselves are outside every polygon as sent.
+    for p in &r.trajectory {
+        let pt = geo::Point::new(p.position[0], p.position[1]);
+        assert!(polygons.iter().all(|poly| !poly.contains(&pt)), "{p:?}");
+    }
+}
+
+#[test]
+fn wgs84_positions_out_of_range_or_too_far_are_refused() {
+    let mut json = city_in_wgs84();
+    json["goal"][1] = 95.0.into();
+    let e = Scenario::from_json(&json.to_string())
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert_eq!(e.field, "goal[1]", "{e:?}");
+    let mut json = city_in_wgs84();
+    json["goal"][0] = (json["goal"][0].as_f64().unwrap() + 2.0).into();
+    let e = Scenario::from_json(&json.to_string())
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert_eq!(e.field, "goal", "{e:?}");
+    assert!(e.message.contains("100000"), "{e:?}");
+}

@@ -42,6 +42,17 @@ pub struct TrajectoryPoint {
     /// Pitch γ (rad, 3D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pitch: Option<f64>,
+    /// With `"frame": "wgs84"` (then `position` is `[lon, lat(, alt)]`): the position in the
+    /// local east-north-up frame at the origin, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local_position: Option<Vec<f64>>,
+}
+
+impl TrajectoryPoint {
+    /// The position in the planning (local) frame, whatever the request's frame.
+    pub fn local(&self) -> &[f64] {
+        self.local_position.as_deref().unwrap_or(&self.position)
+    }
 }
 
 /// Per-obstacle report, in input order.
@@ -311,6 +322,9 @@ fn plan_inner(
     want_path: bool,
 ) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
     let (expanded, geofences) = scenario.expanded()?;
+    let wgs84_origin = (scenario.frame == crate::wgs84::InputFrame::Wgs84)
+        .then_some(expanded.origin)
+        .flatten();
     let scenario = expanded.as_ref();
     scenario.validate()?;
     let started = Instant::now();
@@ -392,6 +406,9 @@ fn plan_inner(
     }
     if !geofences.is_empty() {
         result.geofences = Some(geofences);
+    }
+    if let Some(origin) = &wgs84_origin {
+        crate::wgs84::to_wgs84(origin, &mut result);
     }
     result.stats.wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
     let path = outcome
@@ -617,6 +634,7 @@ fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint
                 position: model.frame.to_world(&y[..d]),
                 yaw,
                 pitch,
+                local_position: None,
             }
         })
         .collect()

@@ -46,7 +46,7 @@ fn dimension(result: &PlanResult) -> usize {
         result
             .trajectory
             .first()
-            .map(|p| p.position.len())
+            .map(|p| p.local().len())
             .unwrap_or(2)
     }
 }
@@ -74,9 +74,9 @@ pub fn csv(result: &PlanResult) -> String {
     });
     let get = |p: &[f64], i: usize| p.get(i).copied().unwrap_or(f64::NAN);
     for p in &result.trajectory {
-        let mut row = vec![num(p.t), num(get(&p.position, 0)), num(get(&p.position, 1))];
+        let mut row = vec![num(p.t), num(get(p.local(), 0)), num(get(p.local(), 1))];
         if three {
-            row.push(num(get(&p.position, 2)));
+            row.push(num(get(p.local(), 2)));
         }
         row.push(num(p.yaw));
         if three {
@@ -166,7 +166,7 @@ fn trajectory_feature(
     let coords: Vec<Value> = result
         .trajectory
         .iter()
-        .map(|p| position(origin, &p.position, three))
+        .map(|p| position(origin, p.local(), three))
         .collect();
     let geometry = if coords.len() >= 2 {
         json!({"type": "LineString", "coordinates": coords})
@@ -473,7 +473,7 @@ fn mission_items(
         } else if k == last {
             &scenario.goal
         } else {
-            &traj[i].position
+            traj[i].local()
         };
         let (g, rel) = locate(p);
         items.push(json!({

@@ -29,6 +29,7 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         samples: None,
         origin,
         geofences: None,
+        frame: Default::default(),
     }
 }
 
@@ -46,6 +47,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
                 position: vec![x, y],
                 yaw: dy.atan2(1.0),
                 pitch: None,
+                local_position: None,
             }
         })
         .collect();
@@ -113,6 +115,7 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         samples: None,
         origin,
         geofences: None,
+        frame: Default::default(),
     }
 }
 
@@ -129,6 +132,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
                 position: vec![6.0 * s, 6.0 * s, z],
                 yaw: std::f64::consts::FRAC_PI_4,
                 pitch: Some(dz.atan2(6.0 * 2f64.sqrt())),
+                local_position: None,
             }
         })
         .collect();

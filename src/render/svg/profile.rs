@@ -41,9 +41,9 @@ fn arc_lengths(traj: &[TrajectoryPoint]) -> Vec<f64> {
         if i > 0 {
             let q = &traj[i - 1];
             acc += p
-                .position
+                .local()
                 .iter()
-                .zip(&q.position)
+                .zip(q.local())
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 .sqrt();
@@ -109,7 +109,7 @@ pub(super) fn profile(d: &mut Doc, scenario: &Scenario, result: &PlanResult, top
     let pts: Vec<(f64, f64)> = traj
         .iter()
         .zip(&s)
-        .map(|(p, si)| (xa.map(*si), ya.map(coord(&p.position, 2))))
+        .map(|(p, si)| (xa.map(*si), ya.map(coord(p.local(), 2))))
         .collect();
     if pts.len() >= 2 {
         d.polyline(&pts, r#"id="profile-path" class="trajectory""#);
@@ -125,8 +125,8 @@ fn passes(scenario: &Scenario, traj: &[TrajectoryPoint], s: &[f64]) -> Passes {
     let mut zlo = f64::INFINITY;
     let mut zhi = f64::NEG_INFINITY;
     for p in traj {
-        zlo = zlo.min(coord(&p.position, 2));
-        zhi = zhi.max(coord(&p.position, 2));
+        zlo = zlo.min(coord(p.local(), 2));
+        zhi = zhi.max(coord(p.local(), 2));
     }
     for v in [coord(&scenario.start, 2), coord(&scenario.goal, 2)] {
         zlo = zlo.min(v);
@@ -136,7 +136,7 @@ fn passes(scenario: &Scenario, traj: &[TrajectoryPoint], s: &[f64]) -> Passes {
     for (i, ob) in scenario.obstacles.iter().enumerate() {
         let q: Vec<f64> = traj
             .iter()
-            .map(|p| xy_q(ob, coord(&p.position, 0), coord(&p.position, 1)))
+            .map(|p| xy_q(ob, coord(p.local(), 0), coord(p.local(), 1)))
             .collect();
         let mut j = 0;
         while j < q.len() {

@@ -88,11 +88,11 @@ fn data_window(scenario: &Scenario, result: &PlanResult) -> Bounds {
     path_b.add(coord(&scenario.start, 0), coord(&scenario.start, 1));
     path_b.add(coord(&scenario.goal, 0), coord(&scenario.goal, 1));
     for p in &result.trajectory {
-        path_b.add(coord(&p.position, 0), coord(&p.position, 1));
+        path_b.add(coord(p.local(), 0), coord(p.local(), 1));
     }
     for alt in result.alternatives.iter().flatten() {
         for p in &alt.trajectory {
-            path_b.add(coord(&p.position, 0), coord(&p.position, 1));
+            path_b.add(coord(p.local(), 0), coord(p.local(), 1));
         }
     }
     let mut all = if path_b.valid() {
@@ -189,7 +189,7 @@ fn paths(d: &mut Doc, result: &PlanResult, xa: &Axis, ya: &Axis) -> bool {
         let pts: Vec<(f64, f64)> = alt
             .trajectory
             .iter()
-            .map(|p| (xa.map(coord(&p.position, 0)), ya.map(coord(&p.position, 1))))
+            .map(|p| (xa.map(coord(p.local(), 0)), ya.map(coord(p.local(), 1))))
             .collect();
         if pts.len() >= 2 {
             d.polyline(&pts, &format!(r#"class="alternative" data-index="{k}""#));
@@ -198,7 +198,7 @@ fn paths(d: &mut Doc, result: &PlanResult, xa: &Axis, ya: &Axis) -> bool {
     let pts: Vec<(f64, f64)> = result
         .trajectory
         .iter()
-        .map(|p| (xa.map(coord(&p.position, 0)), ya.map(coord(&p.position, 1))))
+        .map(|p| (xa.map(coord(p.local(), 0)), ya.map(coord(p.local(), 1))))
         .collect();
     if pts.len() >= 2 {
         d.polyline(&pts, r#"id="trajectory" class="trajectory""#);
