@@ -25,7 +25,7 @@ pub enum InputFrame {
 }
 
 /// Checks `p` as `[lon, lat(, alt)]` and gives its geodetic position (`alt` default `alt0`).
-fn geodetic(p: &[f64], field: &str, alt0: f64) -> Result<Geodetic, ScenarioError> {
+pub(crate) fn geodetic(p: &[f64], field: &str, alt0: f64) -> Result<Geodetic, ScenarioError> {
     if !(2..=3).contains(&p.len()) {
         return Err(ScenarioError::new(
             field,

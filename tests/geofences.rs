@@ -138,7 +138,7 @@ fn invalid_geofences_are_refused_naming_the_feature() {
                 [4.91, 52.37],
                 [4.9, 52.37]
             ])),
-            "geofences.features[1].geometry.coordinates[0][1]",
+            "geofences.features[1].geometry.coordinates[0][1][1]",
             "latitude",
         ),
         (

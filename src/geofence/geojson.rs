@@ -119,29 +119,8 @@ impl Feature {
 }
 
 fn position(p: &[f64], field: &str) -> Result<[f64; 2], ScenarioError> {
-    if !(2..=3).contains(&p.len()) {
-        return Err(ScenarioError::new(
-            field,
-            "a position is [lon, lat] or [lon, lat, alt]",
-        ));
-    }
-    let (lon, lat) = (p[0], p[1]);
-    if !(lon.is_finite() && (-180.0..=180.0).contains(&lon)) {
-        return Err(ScenarioError::new(
-            field,
-            format!("longitude {lon} is not in [-180, 180]"),
-        ));
-    }
-    if !(lat.is_finite() && (-90.0..=90.0).contains(&lat)) {
-        return Err(ScenarioError::new(
-            field,
-            format!("latitude {lat} is not in [-90, 90]"),
-        ));
-    }
-    if p.len() == 3 && !p[2].is_finite() {
-        return Err(ScenarioError::new(field, "altitude must be finite"));
-    }
-    Ok([lon, lat])
+    let g = crate::wgs84::geodetic(p, field, 0.0)?;
+    Ok([g.lon, g.lat])
 }
 
 fn polygon(rings: &[Vec<Vec<f64>>], field: &str, buffer: f64) -> Result<Shape, ScenarioError> {
