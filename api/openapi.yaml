@@ -859,9 +859,9 @@ components:
     SolverSettings:
       type: object
       additionalProperties: false
-      description: Every field optional; the defaults are the paper's values.
+      description: Every field optional; the defaults are the paper's values (except the strategy, `global`).
       properties:
-        strategy: {type: string, enum: [simultaneous, sequential, global], default: sequential}
+        strategy: {type: string, enum: [simultaneous, sequential, global], default: global, description: "`global` (default): exact-geometry seeds plus, when they do not reach the lower bound, the paper's strategies, the best feasible answer wins; `simultaneous` / `sequential`: the paper's first / second strategy."}
         tolerance: {type: number, minimum: 1.0e-10, maximum: 0.01, default: 1.0e-6}
         initial_k: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01}
         k_increment: {type: number, minimum: 0, maximum: 1, default: 0.0045}
@@ -1015,6 +1015,7 @@ components:
         geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
+        candidate: {$ref: '#/components/schemas/Candidate'}
     BestSoFar:
       type: object
       description: |
@@ -1028,6 +1029,17 @@ components:
         path_length: {type: number}
         trajectory: {type: array, items: {$ref: '#/components/schemas/TrajectoryPoint'}}
         obstacles: {type: array, items: {$ref: '#/components/schemas/ObstacleReport'}}
+    Candidate:
+      type: object
+      description: Which candidate the result is (with strategy `global`, the one that won). Present when a solution was assembled.
+      required: [source, index, sides]
+      properties:
+        source:
+          type: string
+          enum: [homotopy, roadmap, sequential, simultaneous]
+          description: "`homotopy`: seeded by the exact shortest path of a homotopy class (2D, cylinder-only 3D); `roadmap`: seeded by a route of the 3D roadmap (3D with ellipsoids); `sequential` / `simultaneous`: the paper's strategy (asked for, or run by `global` as a fallback)."
+        index: {type: integer, minimum: 0, description: "Rank of the seed among those of its source: homotopy class (0 = the class of the exact shortest path, then by increasing geometric length), roadmap route (0 = the shortest); 0 for the paper's strategies."}
+        sides: {type: array, items: {type: integer}, description: "Homotopy signature of the seed (source `homotopy`; empty otherwise): per obstacle +1 passes it on the left, −1 on the right, 0 not between start and goal."}
     QueuedEvent:
       type: object
       properties:

@@ -48,7 +48,7 @@ enum Command {
     Solve {
         /// Scenario JSON file.
         file: std::path::PathBuf,
-        /// Continuation strategy (overrides the file's `solver.strategy`).
+        /// Strategy (overrides the file's `solver.strategy`; default `global`).
         #[arg(long, value_enum)]
         strategy: Option<StrategyArg>,
         /// Print the JSON result instead of the summary.
@@ -244,6 +244,15 @@ fn summary(r: &PlanResult) -> String {
     let mut s = String::new();
     let name = r.name.as_deref().unwrap_or("scenario");
     let _ = writeln!(s, "{name}: {} ({})", status_word(r), r.strategy.as_str());
+    if let Some(c) = &r.candidate {
+        let source = serde_json::to_value(c.source).expect("serializes");
+        let _ = writeln!(
+            s,
+            "  candidate     {} {}",
+            source.as_str().unwrap_or_default(),
+            c.index
+        );
+    }
     if let Some(t) = r.flight_time {
         let _ = writeln!(s, "  flight time   {t:.6}");
     }

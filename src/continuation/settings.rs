@@ -10,10 +10,11 @@ use crate::model::scenario::ScenarioError;
 pub enum Strategy {
     /// The paper's first strategy: all obstacles grow together.
     Simultaneous,
-    /// The paper's second strategy: one obstacle at a time, largest first (the default).
-    #[default]
+    /// The paper's second strategy: one obstacle at a time, largest first.
     Sequential,
-    /// Seeded from exact geometric shortest paths (beyond the paper).
+    /// Seeded from exact geometric shortest paths (beyond the paper), never worse than the
+    /// paper's strategies (the default).
+    #[default]
     Global,
 }
 
@@ -28,11 +29,12 @@ impl Strategy {
     }
 }
 
-/// The `solver` object of a scenario. Every field optional; defaults are the paper's values.
+/// The `solver` object of a scenario. Every field optional; defaults are the paper's values
+/// (except the strategy: `global`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Settings {
-    /// `simultaneous`, `sequential` (default) or `global`.
+    /// `simultaneous`, `sequential` or `global` (default).
     pub strategy: Strategy,
     /// BVP tolerance. Default `1e-6`; valid `[1e-10, 1e-2]`.
     pub tolerance: f64,
@@ -78,7 +80,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            strategy: Strategy::Sequential,
+            strategy: Strategy::Global,
             tolerance: 1e-6,
             initial_k: 0.01,
             k_increment: 0.0045,

@@ -25,6 +25,8 @@ use crate::geometry::roadmap3d::{self, Obstacle3, Route3};
 use crate::geometry::{self, Ellipse, GeoPath};
 use crate::model::Model;
 
+use super::{CandidateInfo, CandidateSource};
+
 /// Seeds are computed around the obstacles inflated to these values of `g` (axes × `sqrt(1 + m)`),
 /// so that the guess lies strictly inside the penalty's domain. The tight margin keeps narrow
 /// gaps open; the wide one starts closer to where the penalty puts the path. Each homotopy class
@@ -77,8 +79,17 @@ pub fn shortest_length(model: &Model) -> Option<f64> {
 /// One local minimum found by `global`.
 pub struct Candidate {
     pub outcome: continuation::Outcome,
-    /// Homotopy signature of the seed (planar case), empty otherwise.
-    pub sides: Vec<i8>,
+    /// Where it comes from (its `sides`: homotopy signature of the seed in the planar case,
+    /// empty otherwise).
+    pub info: CandidateInfo,
+}
+
+fn info(source: CandidateSource, index: usize, sides: Vec<i8>) -> CandidateInfo {
+    CandidateInfo {
+        source,
+        index,
+        sides,
+    }
 }
 
 /// Run strategy `global`: candidates sorted by flight time (best first), empty if none
@@ -114,9 +125,13 @@ pub fn run(
             let o = continuation::run(model, &s, cancel, observer);
             if o.failure.is_none() {
                 if let Some(c) = refine(model, settings, o, cancel, observer) {
+                    let source = match strategy {
+                        Strategy::Simultaneous => CandidateSource::Simultaneous,
+                        _ => CandidateSource::Sequential,
+                    };
                     out.push(Candidate {
                         outcome: c,
-                        sides: Vec::new(),
+                        info: info(source, 0, Vec::new()),
                     });
                 }
             }
@@ -170,8 +185,8 @@ fn planar_candidates(
     }
     // Solve every class at the seed's k; keep the converged, feasible ones.
     let p = model.obstacles.len();
-    let mut solved: Vec<(continuation::Outcome, Vec<i8>)> = Vec::new();
-    'class: for (sides, seeds) in &classes {
+    let mut solved: Vec<(continuation::Outcome, CandidateInfo)> = Vec::new();
+    'class: for (index, (sides, seeds)) in classes.iter().enumerate() {
         for seed in seeds {
             for factor in SEED_K_FACTORS {
                 let params = Parameters {
@@ -187,7 +202,10 @@ fn planar_candidates(
                 if continuation::certified_clearance(model, &sol) < 0.0 {
                     continue;
                 }
-                solved.push((outcome(model, sol, params, last, totals), sides.clone()));
+                solved.push((
+                    outcome(model, sol, params, last, totals),
+                    info(CandidateSource::Homotopy, index, sides.clone()),
+                ));
                 continue 'class;
             }
         }
@@ -202,14 +220,14 @@ fn planar_candidates(
 fn refine_winners(
     model: &Model,
     settings: &Settings,
-    mut solved: Vec<(continuation::Outcome, Vec<i8>)>,
+    mut solved: Vec<(continuation::Outcome, CandidateInfo)>,
     cancel: &AtomicBool,
     observer: &mut dyn FnMut(&StepReport),
 ) -> Vec<Candidate> {
     solved.sort_by(|a, b| tf_of(&a.0).total_cmp(&tf_of(&b.0)));
     let mut out: Vec<Candidate> = Vec::new();
     let mut best: Option<(f64, f64)> = None; // (refined tf, gain)
-    for (o, sides) in solved {
+    for (o, info) in solved {
         let tf0 = tf_of(&o);
         let worth = best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain);
         let o = if worth {
@@ -222,7 +240,7 @@ fn refine_winners(
         } else {
             o
         };
-        out.push(Candidate { outcome: o, sides });
+        out.push(Candidate { outcome: o, info });
     }
     out
 }
@@ -384,9 +402,10 @@ fn roadmap_candidates(
         max_newton_iterations: settings.max_newton_iterations.min(20),
         ..settings.clone()
     };
-    let mut solved: Vec<continuation::Outcome> = tight
+    let mut solved: Vec<(continuation::Outcome, usize)> = tight
         .iter()
-        .filter_map(|r| attempt(r, 1.0, &cheap))
+        .enumerate()
+        .filter_map(|(j, r)| attempt(r, 1.0, &cheap).map(|o| (o, j)))
         .collect();
     if solved.is_empty() {
         let mut classes: Vec<(Vec<i8>, Vec<Route3>)> = Vec::new();
@@ -399,21 +418,24 @@ fn roadmap_candidates(
                 None => classes.push((r.passes.clone(), vec![r])),
             }
         }
-        'class: for (_, routes) in &classes {
+        'class: for (j, (_, routes)) in classes.iter().enumerate() {
             for route in routes {
                 for factor in SEED_K_FACTORS {
                     if let Some(o) = attempt(route, factor, settings) {
-                        solved.push(o);
+                        solved.push((o, j));
                         continue 'class;
                     }
                 }
             }
         }
     }
-    solved.sort_by(|a, b| tf_of(a).total_cmp(&tf_of(b)));
+    solved.sort_by(|a, b| tf_of(&a.0).total_cmp(&tf_of(&b.0)));
     // Several seeds may converge to one local minimum: keep it once.
-    solved.dedup_by(|b, a| (tf_of(b) - tf_of(a)).abs() <= 1e-7 * tf_of(a));
-    let solved = solved.into_iter().map(|o| (o, Vec::new())).collect();
+    solved.dedup_by(|b, a| (tf_of(&b.0) - tf_of(&a.0)).abs() <= 1e-7 * tf_of(&a.0));
+    let solved = solved
+        .into_iter()
+        .map(|(o, j)| (o, info(CandidateSource::Roadmap, j, Vec::new())))
+        .collect();
     refine_winners(model, settings, solved, cancel, observer)
 }
 

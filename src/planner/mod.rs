@@ -179,6 +179,10 @@ pub struct PlanResult {
     /// best feasible route found until then. The result itself is `failed`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub best_so_far: Option<Box<BestSoFar>>,
+    /// Which candidate the result is (with strategy `global`, the one that won); present when
+    /// a solution was assembled.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub candidate: Option<CandidateInfo>,
 }
 
 /// The best feasible route of a search that was stopped early: certified clear of every
@@ -212,6 +216,33 @@ impl PlanResult {
         self.status = PlanStatus::Failed;
         self.failure = Some(failure);
     }
+}
+
+/// Where a result's trajectory comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CandidateSource {
+    /// `global`, planar case: seeded by the shortest path of a homotopy class.
+    Homotopy,
+    /// `global`, 3D with ellipsoids: seeded by a route of the 3D roadmap.
+    Roadmap,
+    /// The paper's second strategy (run by `global` as a fallback, or asked for).
+    Sequential,
+    /// The paper's first strategy (run by `global` as a fallback, or asked for).
+    Simultaneous,
+}
+
+/// Which candidate a result is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CandidateInfo {
+    pub source: CandidateSource,
+    /// Rank of the seed among those of its source: homotopy class (0 = the class of the
+    /// exact shortest path, then by increasing geometric length), roadmap route (0 = the
+    /// shortest route); 0 for the paper's strategies.
+    pub index: usize,
+    /// Homotopy signature of the seed (source `homotopy`; empty otherwise): per obstacle +1
+    /// passes it on the left, −1 on the right, 0 not between start and goal.
+    pub sides: Vec<i8>,
 }
 
 /// A local minimum in another homotopy class.
@@ -338,12 +369,24 @@ fn plan_inner(
     );
     let mut observer = |r: &StepReport| progress(&progress_of(&model, r));
     let mut alternatives = Vec::new();
+    let source = match settings.strategy {
+        Strategy::Simultaneous => CandidateSource::Simultaneous,
+        _ => CandidateSource::Sequential,
+    };
+    let mut candidate = Some(CandidateInfo {
+        source,
+        index: 0,
+        sides: Vec::new(),
+    });
     let outcome = if settings.strategy == Strategy::Global {
         let (mut candidates, totals) = global::run(&model, settings, cancel, &mut observer);
         if candidates.is_empty() {
+            candidate = None;
             None
         } else {
-            let mut best = candidates.remove(0).outcome;
+            let won = candidates.remove(0);
+            candidate = Some(won.info);
+            let mut best = won.outcome;
             best.totals = totals;
             alternatives = candidates;
             Some(best)
@@ -360,6 +403,9 @@ fn plan_inner(
         Some(o) => assemble(scenario, &model, o),
         None => no_candidate(scenario, &model),
     };
+    if result.flight_time.is_some() {
+        result.candidate = candidate;
+    }
     if settings.alternatives && result.status == PlanStatus::Succeeded {
         result.alternatives = Some(
             alternatives
@@ -371,7 +417,7 @@ fn plan_inner(
                     Some(Alternative {
                         flight_time: model.frame.time_to_world(tf),
                         path_length: polyline_length(&trajectory),
-                        sides: c.sides.clone(),
+                        sides: c.info.sides.clone(),
                         trajectory,
                     })
                 })
@@ -553,6 +599,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        candidate: None,
     };
     if let Some(f) = &outcome.failure {
         result.failure = Some(failure_of(f));

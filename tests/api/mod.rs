@@ -214,6 +214,7 @@ fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanRes
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        candidate: None,
     }
 }
 

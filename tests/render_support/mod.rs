@@ -86,6 +86,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        candidate: None,
     }
 }
 
@@ -159,6 +160,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        candidate: None,
     }
 }
 
@@ -184,6 +186,7 @@ pub fn failed_result() -> PlanResult {
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        candidate: None,
     }
 }
 
