@@ -778,7 +778,8 @@ components:
         speed: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: Constant speed V.}
         obstacles:
           type: [array, 'null']
-          maxItems: 64
+          maxItems: 1024
+          description: "At most 1024. With strategy `global`, obstacles that no candidate route comes near are left out of the BVP's penalty (reported with k = 0) but their clearance is still certified; one that a solution approaches is put back and the solve repeated."
           items: {$ref: '#/components/schemas/Obstacle'}
         solver:
           oneOf:
@@ -967,7 +968,7 @@ components:
       required: [N, k, clearance]
       properties:
         N: {type: integer}
-        k: {type: number}
+        k: {type: number, description: "Final penalty weight; 0 when the obstacle was left out of the penalty (strategy `global`: no candidate route comes near it; its clearance is still certified)."}
         clearance: {type: [number, 'null'], description: '`min g` over a dense resampling of the solution (< 0 enters the obstacle); `null` when no solution was computed.'}
     WorkTotals:
       type: object

@@ -18,7 +18,7 @@ pub use crate::model::scenario::MAX_MAGNITUDE;
 pub use crate::model::scenario::{ObstacleSpec, ScenarioError};
 
 /// Largest number of obstacles a scenario may hold.
-pub const MAX_OBSTACLES: usize = 64;
+pub const MAX_OBSTACLES: usize = 1024;
 /// Largest number of trajectory samples a result may hold.
 pub const MAX_SAMPLES: usize = 100_000;
 /// Default number of trajectory samples.

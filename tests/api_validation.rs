@@ -20,7 +20,7 @@ fn with(f: impl FnOnce(&mut Value)) -> String {
 async fn bad_scenarios_get_422_with_the_field() {
     bounded(async {
         let app = spawn_fake(|_| {}).await;
-        let many: Vec<Value> = (0..65)
+        let many: Vec<Value> = (0..=uavplan::scenario::MAX_OBSTACLES)
             .map(|i| json!({"type": "ellipse", "center": [20 + i, -5], "semi_axes": [0.1, 0.1]}))
             .collect();
         let cases: Vec<(&str, String, &str)> = vec![

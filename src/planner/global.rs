@@ -23,6 +23,7 @@ use crate::bvp::{Guess, Solution, Statistics};
 use crate::continuation::{self, Parameters, Settings, StepReport, Strategy, Totals};
 use crate::geometry::roadmap3d::{self, Obstacle3, Route3};
 use crate::geometry::{self, Ellipse, GeoPath};
+use crate::model::clearance::PathPolynomials;
 use crate::model::Model;
 
 use super::{CandidateInfo, CandidateSource};
@@ -36,6 +37,16 @@ const SEED_MARGINS: [f64; 2] = [0.05, 0.25];
 const SEED_POINTS: usize = 81;
 /// Multiples of `initial_k` tried in turn for a seed that does not converge at `initial_k`.
 const SEED_K_FACTORS: [f64; 3] = [1.0, 4.0, 16.0];
+/// An obstacle whose `g` stays ≥ this on every seed path of a homotopy class (about one radius
+/// clear of its boundary) is left out of that class's penalty (planar case): its term would
+/// bend the path by less than the penalty's own bias, and costs an evaluation per mesh point.
+const G_PRUNE: f64 = 3.0;
+/// A pruned obstacle whose certified `min g` on a solution falls below this is put back into
+/// the penalty and the solve repeated (never only checked).
+const G_READD: f64 = 1.5;
+/// `global` also runs the paper's strategies when its best own candidate is further than this
+/// (relative) above the exact lower bound, or when it has none.
+const PAPER_FALLBACK_GAP: f64 = 1e-3;
 
 /// Whether the geometry module gives exact answers for this model (2D, or 3D with only
 /// vertical cylinders).
@@ -64,16 +75,85 @@ pub fn shortest_length(model: &Model) -> Option<f64> {
     if !planar(model) {
         return None;
     }
-    let path = geometry::shortest_path(
-        [model.x0[0], model.x0[1]],
-        [model.xf[0], model.xf[1]],
-        &ellipses(model, 0.0),
-    )?;
+    let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
+    let all = ellipses(model, 0.0);
+    let path = within_reach(start, goal, &all, 1.1 * dist(start, goal), |sub| {
+        let p = geometry::shortest_path(start, goal, sub)?;
+        let reach = p.length.max(p.polyline_length());
+        Some((vec![p], reach))
+    })?
+    .pop()?;
     Some(if model.d == 3 {
         geometry::path_length_3d_cylinders(path.length, model.xf[2] - model.x0[2])
     } else {
         path.length
     })
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Geometry on the obstacles within reach only, exactly: `solve(sub)` on the ellipses whose
+/// bounding circle meets the focal ellipse `|p − start| + |p − goal| ≤ reach` (no path of
+/// length ≤ `reach` can touch the others) returns paths and the largest length among them;
+/// if that is ≤ `reach`, every path lies in the focal ellipse, so avoids the left-out
+/// obstacles too, and the answer is the one on the whole set (shortest paths, best homotopy
+/// classes: a class of the whole set whose shortest path is within reach is one of the
+/// subset's). Otherwise `reach` grows and the subset with it, up to the whole set. The
+/// paths' `sides` are recomputed against the whole set. `None` when `solve` finds nothing on
+/// a subset (a relaxation: nothing on the whole set either).
+fn within_reach(
+    start: [f64; 2],
+    goal: [f64; 2],
+    all: &[Ellipse],
+    mut reach: f64,
+    mut solve: impl FnMut(&[Ellipse]) -> Option<(Vec<GeoPath>, f64)>,
+) -> Option<Vec<GeoPath>> {
+    loop {
+        let sub: Vec<Ellipse> = all
+            .iter()
+            .filter(|e| {
+                let r = e.semi_axes[0].max(e.semi_axes[1]);
+                dist(e.center, start) + dist(e.center, goal) - 2.0 * r <= reach
+            })
+            .cloned()
+            .collect();
+        if sub.len() == all.len() {
+            return solve(all).map(|(p, _)| p);
+        }
+        let (mut paths, longest) = solve(&sub)?;
+        if longest <= reach {
+            for p in &mut paths {
+                p.sides = geometry::polyline_sides(start, goal, all, &p.points);
+            }
+            return Some(paths);
+        }
+        reach = longest.max(1.5 * reach);
+    }
+}
+
+/// [`geometry::best_paths_by_homotopy`] on the obstacles within reach of the paths it returns
+/// (see [`within_reach`]): the same answer, at a fraction of the cost in a large field.
+fn best_paths(start: [f64; 2], goal: [f64; 2], all: &[Ellipse], k: usize) -> Vec<GeoPath> {
+    let reach = 1.1 * dist(start, goal);
+    within_reach(start, goal, all, reach, |sub| {
+        let paths = geometry::best_paths_by_homotopy(start, goal, sub, k);
+        if paths.is_empty() {
+            return None;
+        }
+        // Fewer than k classes may mean that the subset lacks some: grow it.
+        let longest = if paths.len() < k {
+            f64::INFINITY
+        } else {
+            paths
+                .iter()
+                .map(|p| p.length.max(p.polyline_length()))
+                .fold(0.0, f64::max)
+        };
+        Some((paths, longest))
+    })
+    .unwrap_or_default()
 }
 
 /// One local minimum found by `global`.
@@ -93,10 +173,17 @@ fn info(source: CandidateSource, index: usize, sides: Vec<i8>) -> CandidateInfo 
 }
 
 /// Run strategy `global`: candidates sorted by flight time (best first), empty if none
-/// converged to a feasible answer; and the work totals of every solve it made.
+/// converged to a feasible answer; and the work totals of every solve it made. `bound` is
+/// [`shortest_length`].
+///
+/// The paper's strategies (each k-refined) are candidates too whenever the own candidates do
+/// not come within [`PAPER_FALLBACK_GAP`] of the exact lower bound (or there is none, or the
+/// case is 3D with ellipsoids, which has no exact bound): the answer is never worse than
+/// theirs. The cancel flag is polled between candidates (and inside every solve).
 pub fn run(
     model: &Model,
     settings: &Settings,
+    bound: Option<f64>,
     cancel: &AtomicBool,
     observer: &mut dyn FnMut(&StepReport),
 ) -> (Vec<Candidate>, Totals) {
@@ -106,34 +193,40 @@ pub fn run(
         observer(r);
     };
     let observer: &mut dyn FnMut(&StepReport) = &mut counting;
-    let mut out = if planar(model) {
-        planar_candidates(model, settings, cancel, observer)
-    } else {
-        Vec::new()
+    let planar = planar(model);
+    let p = model.obstacles.len();
+    // Obstacles in the penalty of the paper's strategies: those near a seed (planar case).
+    let mut union = vec![!planar; p];
+    // The seeded solves penalise the obstacles as given: the paper's remedy for a centre on
+    // the straight line (moved and enlarged obstacles) is for growing them from points, and an
+    // enlarged obstacle could swallow a seed that hugs the original.
+    let own = Model {
+        obstacles: model.original.clone(),
+        adjustments: Vec::new(),
+        ..model.clone()
     };
-    if !planar(model) {
+    let mut out = if planar {
+        planar_candidates(&own, settings, cancel, observer, &mut union)
+    } else {
         // 3D with ellipsoids: seeds from the 3D roadmap, solved at full size and k-refined.
-        out = roadmap_candidates(model, settings, cancel, observer);
-    }
-    if out.is_empty() || !planar(model) {
-        // 3D with ellipsoids (or no planar seed worked): both paper strategies, k-refined.
+        roadmap_candidates(&own, settings, cancel, observer)
+    };
+    let best = out
+        .iter()
+        .map(|c| tf_of(&c.outcome))
+        .fold(f64::INFINITY, f64::min);
+    let close = bound.is_some_and(|b| best <= b * (1.0 + PAPER_FALLBACK_GAP));
+    if !close {
+        if out.is_empty() && planar {
+            // No seed worked: the paper's strategies see every obstacle.
+            union = vec![true; p];
+        }
         for strategy in [Strategy::Sequential, Strategy::Simultaneous] {
-            let s = Settings {
-                strategy,
-                ..settings.clone()
-            };
-            let o = continuation::run(model, &s, cancel, observer);
-            if o.failure.is_none() {
-                if let Some(c) = refine(model, settings, o, cancel, observer) {
-                    let source = match strategy {
-                        Strategy::Simultaneous => CandidateSource::Simultaneous,
-                        _ => CandidateSource::Sequential,
-                    };
-                    out.push(Candidate {
-                        outcome: c,
-                        info: info(source, 0, Vec::new()),
-                    });
-                }
+            if cancelled(cancel) {
+                break;
+            }
+            if let Some(c) = paper_candidate(model, settings, strategy, &union, cancel, observer) {
+                out.push(c);
             }
         }
     }
@@ -145,14 +238,169 @@ pub fn run(
             .is_some_and(|s| continuation::certified_clearance(model, s) >= 0.0)
     });
     out.sort_by(|a, b| tf_of(&a.outcome).total_cmp(&tf_of(&b.outcome)));
-    if !planar(model) {
+    if !planar {
         // Several seeds may converge to one local minimum: report it once.
         out.dedup_by(|b, a| {
             let (ta, tb) = (tf_of(&a.outcome), tf_of(&b.outcome));
             (tb - ta).abs() <= 1e-7 * ta
         });
     }
+    for c in &mut out {
+        // An obstacle left out of the penalty is reported with k = 0.
+        let params = &mut c.outcome.parameters;
+        for (k, s) in params.k.iter_mut().zip(&params.sigma) {
+            if s.is_none() {
+                *k = 0.0;
+            }
+        }
+    }
     (out, all)
+}
+
+fn cancelled(cancel: &AtomicBool) -> bool {
+    cancel.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// One of the paper's strategies as a candidate of `global`: run on the obstacles of `keep`
+/// (the others are left out of the penalty), k-refined; certified against every obstacle, and
+/// re-run with any left-out obstacle that the result approaches put back.
+fn paper_candidate(
+    model: &Model,
+    settings: &Settings,
+    strategy: Strategy,
+    keep: &[bool],
+    cancel: &AtomicBool,
+    observer: &mut dyn FnMut(&StepReport),
+) -> Option<Candidate> {
+    let source = match strategy {
+        Strategy::Simultaneous => CandidateSource::Simultaneous,
+        _ => CandidateSource::Sequential,
+    };
+    let s = Settings {
+        strategy,
+        ..settings.clone()
+    };
+    let mut keep = keep.to_vec();
+    loop {
+        if cancelled(cancel) {
+            return None;
+        }
+        let index: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+        let sub = sub_model(model, &index);
+        let o = continuation::run(&sub, &s, cancel, observer);
+        if o.failure.is_some() {
+            return None;
+        }
+        let o = refine(&sub, settings, o, cancel, observer)?;
+        let o = widen(model, &index, o);
+        let sol = o.solution.as_ref()?;
+        let near = approached(model, sol, &o.parameters);
+        if near.is_empty() {
+            if continuation::certified_clearance(model, sol) < 0.0 {
+                return None;
+            }
+            return Some(Candidate {
+                outcome: o,
+                info: info(source, 0, Vec::new()),
+            });
+        }
+        for i in near {
+            keep[i] = true;
+        }
+    }
+}
+
+/// The model restricted to the obstacles `index` (in that order).
+fn sub_model(model: &Model, index: &[usize]) -> Model {
+    if index.len() == model.obstacles.len() {
+        return model.clone();
+    }
+    Model {
+        obstacles: index.iter().map(|&i| model.obstacles[i].clone()).collect(),
+        original: index.iter().map(|&i| model.original[i].clone()).collect(),
+        adjustments: Vec::new(),
+        ..model.clone()
+    }
+}
+
+/// An outcome on `sub_model(model, index)` as one on `model`: the obstacles left out are absent
+/// (σ = None) with N = 0.
+fn widen(model: &Model, index: &[usize], o: continuation::Outcome) -> continuation::Outcome {
+    let p = model.obstacles.len();
+    if index.len() == p {
+        return o;
+    }
+    let mut sigma = vec![None; p];
+    let mut k = vec![0.0; p];
+    let mut n_steps = vec![0; p];
+    for (j, &i) in index.iter().enumerate() {
+        sigma[i] = o.parameters.sigma[j];
+        k[i] = o.parameters.k[j];
+        n_steps[i] = o.n_steps[j];
+    }
+    continuation::Outcome {
+        parameters: Parameters { sigma, k },
+        n_steps,
+        failure: o.failure.map(|mut f| {
+            f.obstacle = f.obstacle.map(|j| index[j]);
+            f
+        }),
+        ..o
+    }
+}
+
+/// The obstacles absent from `params` (left out of the penalty) that `sol` comes near:
+/// certified `min g < G_READD`.
+fn approached(model: &Model, sol: &Solution, params: &Parameters) -> Vec<usize> {
+    if params.sigma.iter().all(Option::is_some) {
+        return Vec::new();
+    }
+    let path = PathPolynomials::new(sol, model.d);
+    (0..model.obstacles.len())
+        .filter(|&i| {
+            params.sigma[i].is_none() && {
+                // NaN (a non-finite path) counts as near.
+                let g = model.obstacles[i].certified_clearance(&path).lower;
+                g.is_nan() || g < G_READD
+            }
+        })
+        .collect()
+}
+
+/// Per obstacle: whether some seed path comes within `g < G_PRUNE` of it (exact minimum of
+/// `q` over each segment of the polylines).
+fn near_seeds(model: &Model, seeds: &[GeoPath]) -> Vec<bool> {
+    let q_max = 1.0 + G_PRUNE;
+    model
+        .obstacles
+        .iter()
+        .map(|q| {
+            // Bounding circle of the region q < q_max (radius largest axis · sqrt(q_max)).
+            let r = q.semi_axes[0].max(q.semi_axes[1]) * q_max.sqrt();
+            let c = [q.center[0], q.center[1]];
+            seeds.iter().any(|seed| {
+                seed.points.windows(2).any(|w| {
+                    if segment_distance(c, w[0], w[1]) > r {
+                        return false;
+                    }
+                    let (a, b) = ([w[0][0], w[0][1], 0.0], [w[1][0], w[1][1], 0.0]);
+                    q.chord_min(&a[..q.dim], &b[..q.dim]).0 < q_max
+                })
+            })
+        })
+        .collect()
+}
+
+/// Euclidean distance from `c` to the segment `a → b`.
+fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (vx, vy) = (b[0] - a[0], b[1] - a[1]);
+    let vv = vx * vx + vy * vy;
+    let u = if vv > 0.0 {
+        (((c[0] - a[0]) * vx + (c[1] - a[1]) * vy) / vv).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + u * vx - c[0]).hypot(a[1] + u * vy - c[1])
 }
 
 fn tf_of(o: &continuation::Outcome) -> f64 {
@@ -166,11 +414,12 @@ fn planar_candidates(
     settings: &Settings,
     cancel: &AtomicBool,
     observer: &mut dyn FnMut(&StepReport),
+    union: &mut [bool],
 ) -> Vec<Candidate> {
     // Homotopy classes in order of first appearance, each with its seeds (tight margin first).
     let mut classes: Vec<(Vec<i8>, Vec<GeoPath>)> = Vec::new();
     for margin in SEED_MARGINS {
-        let seeds = geometry::best_paths_by_homotopy(
+        let seeds = best_paths(
             [model.x0[0], model.x0[1]],
             [model.xf[0], model.xf[1]],
             &ellipses(model, margin),
@@ -184,13 +433,43 @@ fn planar_candidates(
         }
     }
     // Solve every class at the seed's k; keep the converged, feasible ones.
-    let p = model.obstacles.len();
     let mut solved: Vec<(continuation::Outcome, CandidateInfo)> = Vec::new();
-    'class: for (index, (sides, seeds)) in classes.iter().enumerate() {
+    for (index, (sides, seeds)) in classes.iter().enumerate() {
+        if cancelled(cancel) {
+            break;
+        }
+        let mut mask = near_seeds(model, seeds);
+        if let Some(o) = solve_class(model, settings, seeds, &mut mask, cancel, observer) {
+            solved.push((o, info(CandidateSource::Homotopy, index, sides.clone())));
+        }
+        for (u, m) in union.iter_mut().zip(&mask) {
+            *u |= *m;
+        }
+    }
+    refine_winners(model, settings, solved, cancel, observer)
+}
+
+/// One homotopy class from its seeds (each from `k = initial_k`, then larger), with the
+/// obstacles of `mask` in the penalty: the first converged answer certified feasible against
+/// every obstacle. A left-out obstacle that it approaches joins `mask` and the class is
+/// solved again.
+fn solve_class(
+    model: &Model,
+    settings: &Settings,
+    seeds: &[GeoPath],
+    mask: &mut [bool],
+    cancel: &AtomicBool,
+    observer: &mut dyn FnMut(&StepReport),
+) -> Option<continuation::Outcome> {
+    let p = model.obstacles.len();
+    'again: loop {
         for seed in seeds {
             for factor in SEED_K_FACTORS {
+                if cancelled(cancel) {
+                    return None;
+                }
                 let params = Parameters {
-                    sigma: vec![Some(1.0); p],
+                    sigma: mask.iter().map(|&a| a.then_some(1.0)).collect(),
                     k: vec![settings.initial_k * factor; p],
                 };
                 let guess = seed_guess(model, seed, &params);
@@ -199,18 +478,21 @@ fn planar_candidates(
                 ) else {
                     continue;
                 };
+                let near = approached(model, &sol, &params);
+                if !near.is_empty() {
+                    for i in near {
+                        mask[i] = true;
+                    }
+                    continue 'again;
+                }
                 if continuation::certified_clearance(model, &sol) < 0.0 {
                     continue;
                 }
-                solved.push((
-                    outcome(model, sol, params, last, totals),
-                    info(CandidateSource::Homotopy, index, sides.clone()),
-                ));
-                continue 'class;
+                return Some(outcome(model, sol, params, last, totals));
             }
         }
+        return None;
     }
-    refine_winners(model, settings, solved, cancel, observer)
 }
 
 /// k-refine candidates in order of their unrefined flight time. Refinement lowers a flight
@@ -231,7 +513,7 @@ fn refine_winners(
         let tf0 = tf_of(&o);
         let worth = best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain);
         let o = if worth {
-            let r = refine_outcome(model, settings, o, cancel, observer);
+            let r = refine_checked(model, settings, o, cancel, observer);
             let tf = tf_of(&r);
             if best.is_none_or(|(b, _)| tf < b) {
                 best = Some((tf, tf0 - tf));
@@ -243,6 +525,58 @@ fn refine_winners(
         out.push(Candidate { outcome: o, info });
     }
     out
+}
+
+/// k-refinement of a converged outcome whose left-out obstacles it does not approach; should
+/// the refined path approach one, it joins the penalty (the unrefined path is clear of it, so
+/// it is a valid guess) and the refinement is repeated; if that fails, the unrefined outcome.
+fn refine_checked(
+    model: &Model,
+    settings: &Settings,
+    mut o: continuation::Outcome,
+    cancel: &AtomicBool,
+    observer: &mut dyn FnMut(&StepReport),
+) -> continuation::Outcome {
+    loop {
+        let r = refine_outcome(model, settings, o.clone(), cancel, observer);
+        let Some(sol) = r.solution.as_ref() else {
+            return o;
+        };
+        let near = approached(model, sol, &r.parameters);
+        if near.is_empty() {
+            return r;
+        }
+        let Some(base) = o.solution.as_ref() else {
+            return o;
+        };
+        let mut params = o.parameters.clone();
+        let k = params.k.iter().copied().fold(settings.initial_k, f64::max);
+        for i in near {
+            params.sigma[i] = Some(1.0);
+            params.k[i] = k;
+        }
+        let guess = Guess::from_solution(base);
+        let Some((sol, last, totals)) =
+            continuation::solve_from_guess(model, settings, guess, &params, cancel, observer)
+        else {
+            return o;
+        };
+        if continuation::certified_clearance(model, &sol) < 0.0 {
+            return o;
+        }
+        let mut next = outcome(model, sol, params, last, totals);
+        next.totals.merge(&o.totals);
+        if !approached(
+            model,
+            next.solution.as_ref().expect("set"),
+            &next.parameters,
+        )
+        .is_empty()
+        {
+            return o;
+        }
+        o = next;
+    }
 }
 
 fn outcome(
@@ -458,4 +792,94 @@ fn route_guess(model: &Model, route: &Route3, params: &Parameters) -> Guess {
         }
         y[2 * d] = route.length;
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn ex1() -> Model {
+        let text =
+            std::fs::read_to_string(format!("{}/scenarios/ex1.json", env!("CARGO_MANIFEST_DIR")))
+                .unwrap();
+        let sc = Scenario::from_json(&text).unwrap();
+        Model::new(&sc.start, &sc.goal, sc.speed, &sc.obstacles, 0.05)
+    }
+
+    /// Pruning is never a way to ignore an obstacle: started with every obstacle left out of
+    /// the penalty, a class is re-solved with each obstacle its solution approaches put back,
+    /// until the solution comes near none of those still left out.
+    #[test]
+    fn left_out_obstacles_that_the_path_approaches_are_put_back() {
+        let model = ex1();
+        let settings = Settings::default();
+        let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
+        let seeds = best_paths(start, goal, &ellipses(&model, SEED_MARGINS[0]), 1);
+        let near = near_seeds(&model, &seeds);
+        assert!(
+            near.iter().any(|&n| n),
+            "ex1's shortest path passes near obstacles"
+        );
+        let mut mask = vec![false; model.obstacles.len()];
+        let cancel = AtomicBool::new(false);
+        let o = solve_class(&model, &settings, &seeds, &mut mask, &cancel, &mut |_| {})
+            .expect("ex1's best class converges");
+        let sol = o.solution.as_ref().unwrap();
+        assert!(mask.iter().any(|&m| m), "some obstacle was put back");
+        for (i, &m) in mask.iter().enumerate() {
+            assert_eq!(o.parameters.sigma[i].is_some(), m, "obstacle {i}");
+        }
+        assert!(approached(&model, sol, &o.parameters).is_empty());
+        assert!(continuation::certified_clearance(&model, sol) >= 0.0);
+    }
+
+    /// The geometry on the obstacles within reach gives the same shortest path, and the same
+    /// homotopy classes with the same signatures, as on the whole set.
+    #[test]
+    fn geometry_within_reach_is_the_geometry_of_the_whole_set() {
+        let model = ex1();
+        let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
+        // ex1's obstacles plus far ones that no short path comes near.
+        let mut all = ellipses(&model, 0.0);
+        for j in 0..40 {
+            let t = j as f64 * 0.37;
+            all.push(Ellipse::new(
+                [3.0 + 0.1 * t.cos(), -2.0 - 0.05 * j as f64],
+                [0.02, 0.03],
+                t,
+            ));
+        }
+        let exact = geometry::best_paths_by_homotopy(start, goal, &all, 4);
+        let reach = best_paths(start, goal, &all, 4);
+        assert_eq!(exact.len(), reach.len());
+        for (a, b) in exact.iter().zip(&reach) {
+            assert!((a.length - b.length).abs() <= 1e-12 * a.length);
+            assert_eq!(a.sides, b.sides);
+        }
+    }
+
+    /// When the own candidates are not within the fallback gap of the bound (here: a bound
+    /// passed as half the true one), the paper's strategies run too, certified, and the best
+    /// of all comes first.
+    #[test]
+    fn the_paper_strategies_join_when_the_own_candidates_are_not_close() {
+        let model = ex1();
+        let settings = Settings::default();
+        let cancel = AtomicBool::new(false);
+        let bound = shortest_length(&model).unwrap();
+        let (close, _) = run(&model, &settings, Some(bound), &cancel, &mut |_| {});
+        assert!(close
+            .iter()
+            .all(|c| c.info.source == CandidateSource::Homotopy));
+        let (all, _) = run(&model, &settings, Some(0.5 * bound), &cancel, &mut |_| {});
+        for source in [CandidateSource::Sequential, CandidateSource::Simultaneous] {
+            let c = all.iter().find(|c| c.info.source == source).expect("ran");
+            let sol = c.outcome.solution.as_ref().unwrap();
+            assert!(continuation::certified_clearance(&model, sol) >= 0.0);
+        }
+        let tf: Vec<f64> = all.iter().map(|c| tf_of(&c.outcome)).collect();
+        assert!(tf.windows(2).all(|w| w[0] <= w[1]), "{tf:?}");
+        assert_eq!(tf[0], tf_of(&close[0].outcome));
+    }
 }

@@ -61,7 +61,8 @@ pub struct ObstacleReport {
     /// Final number of continuation steps `N_i`.
     #[serde(rename = "N")]
     pub n: u32,
-    /// Final penalty weight `k_i`.
+    /// Final penalty weight `k_i`; `0` when the obstacle was left out of the penalty (strategy
+    /// `global`: no candidate route comes near it; its clearance is still certified).
     pub k: f64,
     /// Certified lower bound of `min g_i` over the continuous trajectory (the dense output), within
     /// 1e-6 · max(1, |g|) of the true minimum; < 0 means the path may enter the obstacle (never a
@@ -378,8 +379,10 @@ fn plan_inner(
         index: 0,
         sides: Vec::new(),
     });
+    let shortest = global::shortest_length(&model);
     let outcome = if settings.strategy == Strategy::Global {
-        let (mut candidates, totals) = global::run(&model, settings, cancel, &mut observer);
+        let (mut candidates, totals) =
+            global::run(&model, settings, shortest, cancel, &mut observer);
         if candidates.is_empty() {
             candidate = None;
             None
@@ -441,7 +444,7 @@ fn plan_inner(
             }
         }
     }
-    if let Some(len) = global::shortest_length(&model) {
+    if let Some(len) = shortest {
         let bound = model.frame.time_to_world(len);
         result.lower_bound = Some(bound);
         result.optimality_gap = result
