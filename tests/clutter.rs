@@ -100,6 +100,7 @@ fn field(n: usize, d: usize, seed: u64) -> Scenario {
         solver: Default::default(),
         samples: Some(50),
         origin: None,
+        geofences: None,
     }
 }
 

@@ -135,8 +135,14 @@ fn within_reach(
 
 /// [`geometry::best_paths_by_homotopy`] on the obstacles within reach of the paths it returns
 /// (see [`within_reach`]): the same answer, at a fraction of the cost in a large field.
-fn best_paths(start: [f64; 2], goal: [f64; 2], all: &[Ellipse], k: usize) -> Vec<GeoPath> {
-    let reach = 1.1 * dist(start, goal);
+/// `reach` is the first guess of the longest length (grown as needed).
+fn best_paths(
+    start: [f64; 2],
+    goal: [f64; 2],
+    all: &[Ellipse],
+    k: usize,
+    reach: f64,
+) -> Vec<GeoPath> {
     within_reach(start, goal, all, reach, |sub| {
         let paths = geometry::best_paths_by_homotopy(start, goal, sub, k);
         if paths.is_empty() {
@@ -173,8 +179,8 @@ fn info(source: CandidateSource, index: usize, sides: Vec<i8>) -> CandidateInfo 
 }
 
 /// Run strategy `global`: candidates sorted by flight time (best first), empty if none
-/// converged to a feasible answer; and the work totals of every solve it made. `bound` is
-/// [`shortest_length`].
+/// converged to a feasible answer; the work totals of every solve it made; and
+/// [`shortest_length`] (computed on the way).
 ///
 /// The paper's strategies (each k-refined) are candidates too whenever the own candidates do
 /// not come within [`PAPER_FALLBACK_GAP`] of the exact lower bound (or there is none, or the
@@ -183,10 +189,20 @@ fn info(source: CandidateSource, index: usize, sides: Vec<i8>) -> CandidateInfo 
 pub fn run(
     model: &Model,
     settings: &Settings,
-    bound: Option<f64>,
     cancel: &AtomicBool,
     observer: &mut dyn FnMut(&StepReport),
-) -> (Vec<Candidate>, Totals) {
+) -> (Vec<Candidate>, Totals, Option<f64>) {
+    run_with(model, settings, PAPER_FALLBACK_GAP, cancel, observer)
+}
+
+/// [`run`] with the gap above which the paper's strategies join.
+fn run_with(
+    model: &Model,
+    settings: &Settings,
+    fallback_gap: f64,
+    cancel: &AtomicBool,
+    observer: &mut dyn FnMut(&StepReport),
+) -> (Vec<Candidate>, Totals, Option<f64>) {
     let mut all = Totals::default();
     let mut counting = |r: &StepReport| {
         all.add(r.stats);
@@ -205,17 +221,17 @@ pub fn run(
         adjustments: Vec::new(),
         ..model.clone()
     };
-    let mut out = if planar {
+    let (mut out, bound) = if planar {
         planar_candidates(&own, settings, cancel, observer, &mut union)
     } else {
         // 3D with ellipsoids: seeds from the 3D roadmap, solved at full size and k-refined.
-        roadmap_candidates(&own, settings, cancel, observer)
+        (roadmap_candidates(&own, settings, cancel, observer), None)
     };
     let best = out
         .iter()
         .map(|c| tf_of(&c.outcome))
         .fold(f64::INFINITY, f64::min);
-    let close = bound.is_some_and(|b| best <= b * (1.0 + PAPER_FALLBACK_GAP));
+    let close = bound.is_some_and(|b| best <= b * (1.0 + fallback_gap));
     if !close {
         if out.is_empty() && planar {
             // No seed worked: the paper's strategies see every obstacle.
@@ -254,7 +270,7 @@ pub fn run(
             }
         }
     }
-    (out, all)
+    (out, all, bound)
 }
 
 fn cancelled(cancel: &AtomicBool) -> bool {
@@ -415,38 +431,151 @@ fn planar_candidates(
     cancel: &AtomicBool,
     observer: &mut dyn FnMut(&StepReport),
     union: &mut [bool],
-) -> Vec<Candidate> {
-    // Homotopy classes in order of first appearance, each with its seeds (tight margin first).
+) -> (Vec<Candidate>, Option<f64>) {
+    // A lower bound per class: the exact shortest path of the class (around the obstacles as
+    // given), lifted to 3D for cylinders. A class missing from the `k` best has a shortest
+    // path at least as long as the `k`-th.
+    let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
+    let k = settings.candidates;
+    let exact = best_paths(
+        start,
+        goal,
+        &ellipses(model, 0.0),
+        k,
+        1.1 * dist(start, goal),
+    );
+    // Seeds around slightly inflated obstacles: a little longer than the exact paths.
+    let reach = |margin: f64| {
+        let longest = exact.iter().map(|p| p.length).fold(0.0, f64::max);
+        if exact.len() == k {
+            longest * (1.0 + margin)
+        } else {
+            1.1 * dist(start, goal)
+        }
+    };
+    let seeds_at =
+        |margin: f64| best_paths(start, goal, &ellipses(model, margin), k, reach(margin));
+    // Homotopy classes in order of first appearance at the tight margin, each with its seeds;
+    // the wide margin's seeds are computed when a class fails with its tight ones.
     let mut classes: Vec<(Vec<i8>, Vec<GeoPath>)> = Vec::new();
-    for margin in SEED_MARGINS {
-        let seeds = best_paths(
-            [model.x0[0], model.x0[1]],
-            [model.xf[0], model.xf[1]],
-            &ellipses(model, margin),
-            settings.candidates,
-        );
-        for seed in seeds {
-            match classes.iter_mut().find(|(s, _)| *s == seed.sides) {
-                Some((_, list)) => list.push(seed),
-                None => classes.push((seed.sides.clone(), vec![seed])),
-            }
+    for seed in seeds_at(SEED_MARGINS[0]) {
+        match classes.iter_mut().find(|(s, _)| *s == seed.sides) {
+            Some((_, list)) => list.push(seed),
+            None => classes.push((seed.sides.clone(), vec![seed])),
         }
     }
-    // Solve every class at the seed's k; keep the converged, feasible ones.
-    let mut solved: Vec<(continuation::Outcome, CandidateInfo)> = Vec::new();
-    for (index, (sides, seeds)) in classes.iter().enumerate() {
+    let mut wide: Option<Vec<GeoPath>> = None;
+    let lift = |l: f64| {
+        if model.d == 3 {
+            geometry::path_length_3d_cylinders(l, model.xf[2] - model.x0[2])
+        } else {
+            l
+        }
+    };
+    let beyond = if exact.len() == k {
+        exact.iter().map(|p| lift(p.length)).fold(0.0, f64::max)
+    } else {
+        0.0
+    };
+    let bound_of = |sides: &[i8]| {
+        exact
+            .iter()
+            .find(|p| p.sides == sides)
+            .map_or(beyond, |p| lift(p.length))
+    };
+    // Classes by increasing lower bound; each solved at the seed's k and k-refined unless it
+    // cannot win: its bound is at or above the best refined time (skipped unless the
+    // alternatives are asked for), or its unrefined time exceeds the best refined one by more
+    // than 1.5× the best one's own gain (kept unrefined, as an alternative; refinement lowers a
+    // flight time by about the same amount in every class).
+    let mut order: Vec<(usize, f64)> = classes
+        .iter()
+        .enumerate()
+        .map(|(j, (sides, _))| (j, bound_of(sides)))
+        .collect();
+    order.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut out: Vec<Candidate> = Vec::new();
+    let mut best: Option<(f64, f64)> = None; // (refined tf, gain)
+    for (index, bound) in order {
         if cancelled(cancel) {
             break;
         }
+        if !settings.alternatives && best.is_some_and(|(tf, _)| bound >= tf) {
+            break;
+        }
+        let (sides, seeds) = &classes[index];
         let mut mask = near_seeds(model, seeds);
-        if let Some(o) = solve_class(model, settings, seeds, &mut mask, cancel, observer) {
-            solved.push((o, info(CandidateSource::Homotopy, index, sides.clone())));
+        let mut solved = solve_class(model, settings, seeds, &mut mask, cancel, observer);
+        if solved.is_none() && !cancelled(cancel) {
+            let wide = wide.get_or_insert_with(|| {
+                SEED_MARGINS[1..]
+                    .iter()
+                    .flat_map(|&m| seeds_at(m))
+                    .collect()
+            });
+            let seeds: Vec<GeoPath> = wide.iter().filter(|p| p.sides == *sides).cloned().collect();
+            if !seeds.is_empty() {
+                for (m, n) in mask.iter_mut().zip(near_seeds(model, &seeds)) {
+                    *m |= n;
+                }
+                solved = solve_class(model, settings, &seeds, &mut mask, cancel, observer);
+            }
         }
         for (u, m) in union.iter_mut().zip(&mask) {
             *u |= *m;
         }
+        let Some(o) = solved else {
+            continue;
+        };
+        let tf0 = tf_of(&o);
+        let worth = best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain);
+        let o = if worth {
+            let r = refine_checked(model, settings, o, cancel, observer);
+            let tf = tf_of(&r);
+            if best.is_none_or(|(b, _)| tf < b) {
+                best = Some((tf, tf0 - tf));
+            }
+            r
+        } else {
+            o
+        };
+        out.push(Candidate {
+            outcome: o,
+            info: info(CandidateSource::Homotopy, index, sides.clone()),
+        });
     }
-    refine_winners(model, settings, solved, cancel, observer)
+    if out.is_empty() && !cancelled(cancel) {
+        // No class worked: the classes that only the wide margin has, each k-refined.
+        let wide = wide.unwrap_or_else(|| {
+            SEED_MARGINS[1..]
+                .iter()
+                .flat_map(|&m| seeds_at(m))
+                .collect()
+        });
+        let mut extra: Vec<(Vec<i8>, Vec<GeoPath>)> = Vec::new();
+        for seed in wide {
+            if classes.iter().any(|(s, _)| *s == seed.sides) {
+                continue;
+            }
+            match extra.iter_mut().find(|(s, _)| *s == seed.sides) {
+                Some((_, list)) => list.push(seed),
+                None => extra.push((seed.sides.clone(), vec![seed])),
+            }
+        }
+        let mut solved = Vec::new();
+        for (j, (sides, seeds)) in extra.into_iter().enumerate() {
+            let mut mask = near_seeds(model, &seeds);
+            if let Some(o) = solve_class(model, settings, &seeds, &mut mask, cancel, observer) {
+                let index = classes.len() + j;
+                solved.push((o, info(CandidateSource::Homotopy, index, sides)));
+            }
+            for (u, m) in union.iter_mut().zip(&mask) {
+                *u |= *m;
+            }
+        }
+        out = refine_winners(model, settings, solved, cancel, observer);
+    }
+    (out, exact.first().map(|p| lift(p.length)))
 }
 
 /// One homotopy class from its seeds (each from `k = initial_k`, then larger), with the
@@ -815,7 +944,8 @@ mod tests {
         let model = ex1();
         let settings = Settings::default();
         let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
-        let seeds = best_paths(start, goal, &ellipses(&model, SEED_MARGINS[0]), 1);
+        let reach = 1.1 * dist(start, goal);
+        let seeds = best_paths(start, goal, &ellipses(&model, SEED_MARGINS[0]), 1, reach);
         let near = near_seeds(&model, &seeds);
         assert!(
             near.iter().any(|&n| n),
@@ -851,7 +981,7 @@ mod tests {
             ));
         }
         let exact = geometry::best_paths_by_homotopy(start, goal, &all, 4);
-        let reach = best_paths(start, goal, &all, 4);
+        let reach = best_paths(start, goal, &all, 4, 1.1 * dist(start, goal));
         assert_eq!(exact.len(), reach.len());
         for (a, b) in exact.iter().zip(&reach) {
             assert!((a.length - b.length).abs() <= 1e-12 * a.length);
@@ -859,20 +989,20 @@ mod tests {
         }
     }
 
-    /// When the own candidates are not within the fallback gap of the bound (here: a bound
-    /// passed as half the true one), the paper's strategies run too, certified, and the best
-    /// of all comes first.
+    /// When the own candidates are not within the fallback gap of the bound (here: a gap of
+    /// −1, never met), the paper's strategies run too, certified, and the best of all comes
+    /// first.
     #[test]
     fn the_paper_strategies_join_when_the_own_candidates_are_not_close() {
         let model = ex1();
         let settings = Settings::default();
         let cancel = AtomicBool::new(false);
-        let bound = shortest_length(&model).unwrap();
-        let (close, _) = run(&model, &settings, Some(bound), &cancel, &mut |_| {});
+        let (close, _, bound) = run(&model, &settings, &cancel, &mut |_| {});
+        assert_eq!(bound, shortest_length(&model));
         assert!(close
             .iter()
             .all(|c| c.info.source == CandidateSource::Homotopy));
-        let (all, _) = run(&model, &settings, Some(0.5 * bound), &cancel, &mut |_| {});
+        let (all, _, _) = run_with(&model, &settings, -1.0, &cancel, &mut |_| {});
         for source in [CandidateSource::Sequential, CandidateSource::Simultaneous] {
             let c = all.iter().find(|c| c.info.source == source).expect("ran");
             let sol = c.outcome.solution.as_ref().unwrap();

@@ -236,6 +236,7 @@ pub enum CandidateSource {
 /// Which candidate a result is.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CandidateInfo {
+    /// Where the seed came from.
     pub source: CandidateSource,
     /// Rank of the seed among those of its source: homotopy class (0 = the class of the
     /// exact shortest path, then by increasing geometric length), roadmap route (0 = the
@@ -379,10 +380,10 @@ fn plan_inner(
         index: 0,
         sides: Vec::new(),
     });
-    let shortest = global::shortest_length(&model);
+    let shortest;
     let outcome = if settings.strategy == Strategy::Global {
-        let (mut candidates, totals) =
-            global::run(&model, settings, shortest, cancel, &mut observer);
+        let (mut candidates, totals, bound) = global::run(&model, settings, cancel, &mut observer);
+        shortest = bound;
         if candidates.is_empty() {
             candidate = None;
             None
@@ -395,6 +396,7 @@ fn plan_inner(
             Some(best)
         }
     } else {
+        shortest = global::shortest_length(&model);
         let o = continuation::run(&model, settings, cancel, &mut observer);
         Some(if o.failure.is_none() && settings.k_refinement_enabled() {
             global::refine_outcome(&model, settings, o, cancel, &mut observer)
