@@ -104,6 +104,44 @@ fn field(n: usize, d: usize, seed: u64) -> Scenario {
     }
 }
 
+/// A held-out-style 3D scenario: a leg of 6–12 units, 3–6 ellipsoids (semi-axes 0.5–2.5,
+/// the vertical one 0.5–4) centred within 1.5 of the straight line, start and goal clear.
+fn ellipsoids(seed: u64) -> Scenario {
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xE11);
+    let len = rng.uniform(6.0, 12.0);
+    let goal = [len, rng.uniform(-2.0, 2.0), rng.uniform(-1.0, 1.0)];
+    let count = 3 + (rng.next() % 4) as usize;
+    let mut obstacles = Vec::new();
+    while obstacles.len() < count {
+        let t = rng.uniform(0.15, 0.85);
+        let center = vec![
+            t * goal[0] + rng.uniform(-1.5, 1.5),
+            t * goal[1] + rng.uniform(-1.5, 1.5),
+            t * goal[2] + rng.uniform(-1.5, 1.5),
+        ];
+        let semi_axes = vec![
+            rng.uniform(0.5, 2.5),
+            rng.uniform(0.5, 2.5),
+            rng.uniform(0.5, 4.0),
+        ];
+        let ob = ObstacleSpec::Ellipsoid { center, semi_axes };
+        if ob.g(&[0.0, 0.0, 0.0]) > 0.3 && ob.g(&goal) > 0.3 {
+            obstacles.push(ob);
+        }
+    }
+    Scenario {
+        name: Some(format!("ellipsoids-{seed}")),
+        start: vec![0.0, 0.0, 0.0],
+        goal: goal.to_vec(),
+        speed: 1.0,
+        obstacles,
+        solver: Default::default(),
+        samples: Some(50),
+        origin: None,
+        geofences: None,
+    }
+}
+
 fn solve(sc: &Scenario, strategy: Strategy) -> PlanResult {
     let mut sc = sc.clone();
     sc.solver.strategy = strategy;
@@ -155,7 +193,9 @@ fn check_set(n: usize, d: usize, count: u64) {
 }
 
 /// Exploration aid: `CLUTTER_N=64 CLUTTER_D=2 CLUTTER_COUNT=20 cargo test --test clutter
-/// explore -- --ignored --nocapture`.
+/// explore -- --ignored --nocapture` (`CLUTTER_N=0`: held-out-style 3D ellipsoid scenarios;
+/// `CLUTTER_PAPER=1` also runs the paper's strategies; `CLUTTER_DUMP=dir` writes each
+/// scenario there, e.g. for `uavplan solve` or callgrind).
 #[test]
 #[ignore]
 fn explore() {
@@ -166,7 +206,11 @@ fn explore() {
         var("CLUTTER_COUNT", 20),
     );
     for seed in 0..count {
-        let sc = field(n, d, seed);
+        let sc = if n == 0 {
+            ellipsoids(seed)
+        } else {
+            field(n, d, seed)
+        };
         if let Ok(dir) = std::env::var("CLUTTER_DUMP") {
             let path = format!("{dir}/{}.json", sc.name.as_deref().unwrap());
             std::fs::write(path, serde_json::to_string(&sc).unwrap()).unwrap();
@@ -185,9 +229,12 @@ fn explore() {
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if r.status == PlanStatus::Succeeded {
                 row += &format!(
-                    " {} {:.4} % {ms:.0} ms {:?};",
+                    " {} {} {ms:.0} ms {:?};",
                     strategy.as_str(),
-                    100.0 * gap(&r),
+                    r.lower_bound
+                        .map_or(format!("t = {:.6}", r.flight_time.unwrap()), |_| {
+                            format!("{:.4} %", 100.0 * gap(&r))
+                        }),
                     r.candidate.as_ref().map(|c| (c.source, c.index))
                 );
             } else {
