@@ -314,3 +314,26 @@ fn global_is_never_worse_than_the_paper_in_clutter() {
         "only {compared} paper successes to compare with"
     );
 }
+
+/// A cancel raised during a `global` plan in a big field (here from the progress callback,
+/// after the first BVP solve) ends it promptly as cancelled: the flag is polled between
+/// candidates and inside every solve.
+#[test]
+fn a_cancel_stops_global_between_candidates() {
+    let sc = field(256, 2, 3);
+    let cancel = AtomicBool::new(false);
+    let mut solves = 0;
+    let r = planner::plan(
+        &sc,
+        &mut |_| {
+            solves += 1;
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+        },
+        &cancel,
+    )
+    .unwrap();
+    assert_eq!(r.status, PlanStatus::Failed);
+    let f = r.failure.unwrap();
+    assert_eq!(f.code, planner::FailureCode::Cancelled, "{}", f.reason);
+    assert_eq!(solves, 1, "BVP solves after the cancel");
+}

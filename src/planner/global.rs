@@ -432,6 +432,9 @@ fn planar_candidates(
     observer: &mut dyn FnMut(&StepReport),
     union: &mut [bool],
 ) -> (Vec<Candidate>, Option<f64>) {
+    if cancelled(cancel) {
+        return (Vec::new(), None);
+    }
     // A lower bound per class: the exact shortest path of the class (around the obstacles as
     // given), lifted to 3D for cylinders. A class missing from the `k` best has a shortest
     // path at least as long as the `k`-th.
@@ -831,7 +834,7 @@ fn roadmap_candidates(
     cancel: &AtomicBool,
     observer: &mut dyn FnMut(&StepReport),
 ) -> Vec<Candidate> {
-    if model.d != 3 {
+    if model.d != 3 || cancelled(cancel) {
         return Vec::new();
     }
     let p = model.obstacles.len();
