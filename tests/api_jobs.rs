@@ -433,7 +433,7 @@ async fn health_metrics_and_json_errors_for_unknown_routes() {
             "uavplan_http_requests_total{route=\"/v1/plans\",method=\"POST\",status=\"202\"} 1",
             "uavplan_http_requests_total{route=\"/v1/plans/{id}\",method=\"GET\",status=\"200\"}",
             "uavplan_build_info{version=\"0.1.0\"} 1",
-            "uavplan_solves_total{strategy=\"sequential\",outcome=\"succeeded\"} 1",
+            "uavplan_solves_total{strategy=\"global\",outcome=\"succeeded\"} 1",
             "uavplan_queue_wait_seconds_count 1",
             "uavplan_http_request_duration_seconds_count{route=\"/v1/plans\",method=\"POST\"} 1",
         ] {

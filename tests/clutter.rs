@@ -101,6 +101,7 @@ fn field(n: usize, d: usize, seed: u64) -> Scenario {
         samples: Some(50),
         origin: None,
         geofences: None,
+        frame: Default::default(),
     }
 }
 
@@ -139,6 +140,7 @@ fn ellipsoids(seed: u64) -> Scenario {
         samples: Some(50),
         origin: None,
         geofences: None,
+        frame: Default::default(),
     }
 }
 
