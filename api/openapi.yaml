@@ -778,7 +778,8 @@ components:
         speed: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: Constant speed V.}
         obstacles:
           type: [array, 'null']
-          maxItems: 64
+          maxItems: 1024
+          description: "At most 1024. With strategy `global`, obstacles that no candidate route comes near are left out of the BVP's penalty (reported with k = 0) but their clearance is still certified; one that a solution approaches is put back and the solve repeated."
           items: {$ref: '#/components/schemas/Obstacle'}
         solver:
           oneOf:
@@ -859,9 +860,9 @@ components:
     SolverSettings:
       type: object
       additionalProperties: false
-      description: Every field optional; the defaults are the paper's values.
+      description: Every field optional; the defaults are the paper's values (except the strategy, `global`).
       properties:
-        strategy: {type: string, enum: [simultaneous, sequential, global], default: sequential}
+        strategy: {type: string, enum: [simultaneous, sequential, global], default: global, description: "`global` (default): exact-geometry seeds plus, when they do not reach the lower bound, the paper's strategies, the best feasible answer wins; `simultaneous` / `sequential`: the paper's first / second strategy."}
         tolerance: {type: number, minimum: 1.0e-10, maximum: 0.01, default: 1.0e-6}
         initial_k: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01}
         k_increment: {type: number, minimum: 0, maximum: 1, default: 0.0045}
@@ -967,7 +968,7 @@ components:
       required: [N, k, clearance]
       properties:
         N: {type: integer}
-        k: {type: number}
+        k: {type: number, description: "Final penalty weight; 0 when the obstacle was left out of the penalty (strategy `global`: no candidate route comes near it; its clearance is still certified)."}
         clearance: {type: [number, 'null'], description: '`min g` over a dense resampling of the solution (< 0 enters the obstacle); `null` when no solution was computed.'}
     WorkTotals:
       type: object
@@ -1015,6 +1016,7 @@ components:
         geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
+        candidate: {$ref: '#/components/schemas/Candidate'}
     BestSoFar:
       type: object
       description: |
@@ -1028,6 +1030,17 @@ components:
         path_length: {type: number}
         trajectory: {type: array, items: {$ref: '#/components/schemas/TrajectoryPoint'}}
         obstacles: {type: array, items: {$ref: '#/components/schemas/ObstacleReport'}}
+    Candidate:
+      type: object
+      description: Which candidate the result is (with strategy `global`, the one that won). Present when a solution was assembled.
+      required: [source, index, sides]
+      properties:
+        source:
+          type: string
+          enum: [homotopy, roadmap, sequential, simultaneous]
+          description: "`homotopy`: seeded by the exact shortest path of a homotopy class (2D, cylinder-only 3D); `roadmap`: seeded by a route of the 3D roadmap (3D with ellipsoids); `sequential` / `simultaneous`: the paper's strategy (asked for, or run by `global` as a fallback)."
+        index: {type: integer, minimum: 0, description: "Rank of the seed among those of its source: homotopy class (0 = the class of the exact shortest path, then by increasing geometric length), roadmap route (0 = the shortest); 0 for the paper's strategies."}
+        sides: {type: array, items: {type: integer}, description: "Homotopy signature of the seed (source `homotopy`; empty otherwise): per obstacle +1 passes it on the left, −1 on the right, 0 not between start and goal."}
     QueuedEvent:
       type: object
       properties:
