@@ -107,6 +107,56 @@ paths:
         '422': {$ref: '#/components/responses/InvalidScenario'}
         '429': {$ref: '#/components/responses/QueueFull'}
         '503': {$ref: '#/components/responses/ShuttingDown'}
+    get:
+      tags: [plans]
+      operationId: listPlans
+      summary: The caller's jobs, newest first, a page at a time.
+      description: Jobs of the calling API key only (all jobs without keys), those still in the job store. Follow `next_cursor` for the next page; it is `null` on the last.
+      parameters:
+        - name: status
+          in: query
+          required: false
+          description: Only jobs with this status.
+          schema: {$ref: '#/components/schemas/JobStatus'}
+        - name: limit
+          in: query
+          required: false
+          description: Jobs per page.
+          schema: {type: integer, minimum: 1, maximum: 100, default: 20}
+        - name: cursor
+          in: query
+          required: false
+          description: The `next_cursor` of the previous page (opaque).
+          schema: {type: string}
+      responses:
+        '200':
+          description: A page of jobs.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [items, next_cursor]
+                properties:
+                  items:
+                    type: array
+                    items:
+                      type: object
+                      required: [id, status, created_at, links]
+                      properties:
+                        id: {type: string}
+                        name: {type: string}
+                        status: {$ref: '#/components/schemas/JobStatus'}
+                        created_at: {type: string, format: date-time}
+                        finished_at: {type: [string, 'null'], format: date-time}
+                        links: {$ref: '#/components/schemas/Links'}
+                  next_cursor: {type: [string, 'null']}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '422':
+          description: '`status`, `limit` or `cursor` is invalid (`invalid_parameter`, field the parameter).'
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Error'}
   /v1/plans/{id}:
     parameters:
       - $ref: '#/components/parameters/JobId'

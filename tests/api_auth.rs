@@ -253,3 +253,95 @@ async fn cors_serves_only_the_allowlisted_origins() {
     })
     .await
 }
+
+#[tokio::test]
+async fn listing_gives_the_callers_own_jobs_newest_first_in_pages() {
+    bounded(async {
+        let path = keys_file();
+        let p = path.clone();
+        let app = spawn_fake(move |a| a.api_keys_file = Some(p)).await;
+        let submit = |token: &'static str, body: String| {
+            let c = app.client.clone();
+            let url = app.at("/v1/plans");
+            async move {
+                let r = c
+                    .post(url)
+                    .bearer_auth(token)
+                    .header("content-type", "application/json")
+                    .body(body)
+                    .send()
+                    .await
+                    .unwrap();
+                assert_eq!(r.status(), 202);
+                r.json::<Value>().await.unwrap()["id"]
+                    .as_str()
+                    .unwrap()
+                    .to_string()
+            }
+        };
+        let mut mine = vec![];
+        for _ in 0..5 {
+            let id = submit(ALPHA, fake("fast")).await;
+            app.wait_status_with(&id, ALPHA, &["succeeded"]).await;
+            mine.push(id);
+        }
+        let theirs = submit(BETA, fake("fast")).await;
+        let running = submit(ALPHA, fake("slow")).await;
+        app.wait_status_with(&running, ALPHA, &["running"]).await;
+        mine.push(running.clone());
+        let list = |q: String| {
+            let c = app.client.clone();
+            let url = app.at(&format!("/v1/plans{q}"));
+            async move {
+                let r = c.get(url).bearer_auth(ALPHA).send().await.unwrap();
+                let code = r.status().as_u16();
+                (code, r.json::<Value>().await.unwrap())
+            }
+        };
+        // Pages of 2, newest first, every one of alpha's jobs exactly once, none of beta's.
+        let mut seen = vec![];
+        let mut q = "?limit=2".to_string();
+        loop {
+            let (code, page) = list(q.clone()).await;
+            assert_eq!(code, 200, "{page}");
+            let items = page["items"].as_array().unwrap();
+            assert!(items.len() <= 2);
+            seen.extend(items.iter().map(|j| j["id"].as_str().unwrap().to_string()));
+            match page["next_cursor"].as_str() {
+                Some(c) => q = format!("?limit=2&cursor={c}"),
+                None => break,
+            }
+        }
+        let newest_first: Vec<String> = mine.iter().rev().cloned().collect();
+        assert_eq!(seen, newest_first);
+        assert!(!seen.contains(&theirs));
+        // Filtered by status.
+        let (_, page) = list("?status=running".into()).await;
+        let ids: Vec<_> = page["items"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j["id"].clone())
+            .collect();
+        assert_eq!(ids, [Value::from(running.clone())]);
+        assert!(page["next_cursor"].is_null());
+        // Bad parameters: 422 naming them.
+        for (q, field) in [
+            ("?status=done", "status"),
+            ("?limit=0", "limit"),
+            ("?cursor=x", "cursor"),
+        ] {
+            let (code, e) = list(q.into()).await;
+            assert_eq!(code, 422, "{q}");
+            assert_eq!(e["error"]["field"], field);
+        }
+        app.client
+            .delete(app.at(&format!("/v1/plans/{running}")))
+            .bearer_auth(ALPHA)
+            .send()
+            .await
+            .unwrap();
+        let _ = std::fs::remove_file(path);
+    })
+    .await
+}

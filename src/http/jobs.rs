@@ -23,6 +23,9 @@ use tokio::sync::watch;
 use crate::planner::{Failure, FailureCode, PlanResult, PlanStatus, Progress};
 use crate::scenario::{Scenario, ScenarioError};
 
+/// The next job's [`Job::seq`].
+static NEXT_SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
 /// Most events kept per job; progress reports beyond it are counted but not kept.
 pub const MAX_EVENTS_PER_JOB: usize = 10_000;
 /// Most bytes of event data kept per job; progress reports beyond it are counted but not kept.
@@ -176,6 +179,8 @@ pub struct Job {
     pub sync: bool,
     /// The API key (its NAME) that created the job; only it sees the job (`None`: no keys).
     pub owner: Option<Arc<str>>,
+    /// Creation order, increasing over the process (the listing's order and cursor).
+    pub seq: u64,
     cancel: AtomicBool,
     /// Open SSE streams of this job (capped by `--sse-max-per-job`).
     pub(crate) subscribers: std::sync::atomic::AtomicUsize,
@@ -213,6 +218,7 @@ impl Job {
             idempotency_key,
             sync,
             owner,
+            seq: NEXT_SEQ.fetch_add(1, Ordering::Relaxed),
             cancel: AtomicBool::new(false),
             subscribers: Default::default(),
             state: Mutex::new(JobState {
@@ -555,6 +561,22 @@ impl Job {
         Some(ended)
     }
 
+    /// The job's line in `GET /v1/plans`.
+    pub fn summary(&self) -> Value {
+        let st = self.lock();
+        let mut v = json!({
+            "id": self.id,
+            "status": st.status.as_str(),
+            "created_at": rfc3339(self.created_at),
+            "finished_at": st.finished_at.map(rfc3339),
+            "links": links(&self.id, st.status, self.scenario.origin.is_some()),
+        });
+        if let Some(name) = &self.scenario.name {
+            v["name"] = json!(name);
+        }
+        v
+    }
+
     /// The JSON of `GET /v1/plans/{id}`.
     pub fn view(&self) -> Value {
         let st = self.lock();
@@ -696,6 +718,30 @@ impl JobStore {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// A page of `owner`'s jobs, newest first: those created before `before` (a
+    /// [`Job::seq`]), with this status if given, at most `limit`; and whether more follow.
+    pub fn list(
+        &self,
+        owner: &Option<Arc<str>>,
+        status: Option<JobStatus>,
+        before: Option<u64>,
+        limit: usize,
+    ) -> (Vec<Arc<Job>>, bool) {
+        let mut jobs: Vec<Arc<Job>> = self
+            .lock()
+            .jobs
+            .values()
+            .filter(|j| &j.owner == owner && before.is_none_or(|b| j.seq < b))
+            .cloned()
+            .collect();
+        // Status outside the store's lock (each job has its own).
+        jobs.retain(|j| status.is_none_or(|s| j.status() == s));
+        jobs.sort_unstable_by_key(|j| std::cmp::Reverse(j.seq));
+        let more = jobs.len() > limit;
+        jobs.truncate(limit);
+        (jobs, more)
     }
 
     /// Every job not yet finished.

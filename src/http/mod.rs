@@ -50,6 +50,7 @@ pub use telemetry::Metrics;
 /// Every route of the API: (method, path). The router is built from this table.
 pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/plans"),
+    ("GET", "/v1/plans"),
     ("GET", "/v1/plans/{id}"),
     ("DELETE", "/v1/plans/{id}"),
     ("GET", "/v1/plans/{id}/events"),
@@ -135,6 +136,7 @@ fn route_for(method: &str, path: &str, request_timeout: Duration) -> MethodRoute
     let timeout = || TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, request_timeout);
     match (method, path) {
         ("POST", "/v1/plans") => post(plans::create).layer(timeout()),
+        ("GET", "/v1/plans") => get(plans::list).layer(timeout()),
         ("GET", "/v1/plans/{id}") => get(plans::get_one).layer(timeout()),
         ("DELETE", "/v1/plans/{id}") => delete(plans::cancel).layer(timeout()),
         ("GET", "/v1/plans/{id}/events") => get(events::stream),

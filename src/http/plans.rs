@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{FromRequest, Path, Request, State};
+use axum::extract::{FromRequest, Path, Query, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -233,6 +233,67 @@ pub(crate) fn find(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>,
         .get(id)
         .filter(|j| j.owner == caller.0)
         .ok_or_else(|| ApiError::JobNotFound(id.to_string()))
+}
+
+/// Most jobs per page of `GET /v1/plans` (and the default page size, 20).
+pub const MAX_PAGE: usize = 100;
+
+/// `GET /v1/plans?status=&limit=&cursor=`: the caller's jobs, newest first, a page at a time;
+/// `next_cursor` (opaque) gives the next page, `null` on the last.
+pub async fn list(
+    State(st): State<AppState>,
+    caller: Caller,
+    Query(q): Query<std::collections::HashMap<String, String>>,
+) -> Result<Json<serde_json::Value>, ApiError> {
+    let bad = |field: &str, message: String| ApiError::InvalidParameter {
+        field: field.into(),
+        message,
+    };
+    let status = match q.get("status").map(String::as_str) {
+        None => None,
+        Some(s) => Some(match s {
+            "queued" => JobStatus::Queued,
+            "running" => JobStatus::Running,
+            "succeeded" => JobStatus::Succeeded,
+            "failed" => JobStatus::Failed,
+            "cancelled" => JobStatus::Cancelled,
+            other => return Err(bad(
+                "status",
+                format!(
+                    "must be one of queued, running, succeeded, failed, cancelled, got {other:?}"
+                ),
+            )),
+        }),
+    };
+    let limit = match q.get("limit") {
+        None => 20,
+        Some(l) => l
+            .parse::<usize>()
+            .ok()
+            .filter(|n| (1..=MAX_PAGE).contains(n))
+            .ok_or_else(|| {
+                bad(
+                    "limit",
+                    format!("must be an integer from 1 to {MAX_PAGE}, got {l:?}"),
+                )
+            })?,
+    };
+    let before = match q.get("cursor") {
+        None => None,
+        Some(c) => Some(
+            c.parse::<u64>()
+                .ok()
+                .ok_or_else(|| bad("cursor", "must be a next_cursor of an earlier page".into()))?,
+        ),
+    };
+    let (jobs, more) = st.store.list(&caller.0, status, before, limit);
+    let next = more
+        .then(|| jobs.last().map(|j| j.seq.to_string()))
+        .flatten();
+    Ok(Json(json!({
+        "items": jobs.iter().map(|j| j.summary()).collect::<Vec<_>>(),
+        "next_cursor": next,
+    })))
 }
 
 /// `GET /v1/plans/{id}`.

@@ -81,6 +81,22 @@ impl TestApp {
         r.json().await.unwrap()
     }
 
+    /// Poll GET (with an API key) until the job's status is one of `statuses`.
+    pub async fn wait_status_with(&self, id: &str, token: &str, statuses: &[&str]) -> Value {
+        let t0 = Instant::now();
+        loop {
+            let v = self.get_job_with(id, token).await;
+            if statuses.contains(&v["status"].as_str().unwrap_or("")) {
+                return v;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "job {id} stuck in {v}"
+            );
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+    }
+
     /// Poll GET until the job's status is one of `statuses`.
     pub async fn wait_status(&self, id: &str, statuses: &[&str]) -> Value {
         let t0 = Instant::now();
