@@ -45,6 +45,10 @@ info:
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
 
+    **Caching.** A finished job (`GET /v1/plans/{id}`) and its exports carry an `ETag` and
+    `Cache-Control: private, max-age=300`; a `GET` with a matching `If-None-Match` is a 304
+    without a body. A job still queued or running is `Cache-Control: no-cache`, without ETag.
+
     **Access control.** With API keys configured (`--api-keys-file PATH`,
     `UAVPLAN_API_KEYS_FILE`; one `NAME TOKEN` per line), every route but `/healthz` and
     `/readyz` needs `Authorization: Bearer TOKEN` (else 401 `unauthorized` with
@@ -165,6 +169,8 @@ paths:
       operationId: getPlan
       summary: A job's status, progress so far, result or failure.
       responses:
+        '304':
+          description: Not modified (finished job, `If-None-Match` matched its `ETag`).
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
         '200':

@@ -648,3 +648,61 @@ async fn a_burst_is_either_accepted_and_finished_or_refused_with_429() {
     })
     .await
 }
+
+#[tokio::test]
+async fn finished_jobs_and_exports_revalidate_with_etag_and_304() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let running = app.submit(&fake("slow")).await;
+        app.wait_status(&running, &["running"]).await;
+        let r = app
+            .client
+            .get(app.at(&format!("/v1/plans/{running}")))
+            .send()
+            .await
+            .unwrap();
+        assert!(r.headers().get("etag").is_none(), "a running job changes");
+        assert_eq!(r.headers()["cache-control"], "no-cache");
+        let id = app.submit(&fake("fast")).await;
+        app.wait_status(&id, &["succeeded"]).await;
+        for path in [
+            format!("/v1/plans/{id}"),
+            format!("/v1/plans/{id}/plot.svg"),
+        ] {
+            let r = app.client.get(app.at(&path)).send().await.unwrap();
+            assert_eq!(r.status(), 200);
+            let tag = r.headers()["etag"].to_str().unwrap().to_string();
+            assert!(r.headers()["cache-control"]
+                .to_str()
+                .unwrap()
+                .contains("max-age"));
+            let body = r.bytes().await.unwrap();
+            let again = |inm: String| {
+                let c = app.client.clone();
+                let url = app.at(&path);
+                async move {
+                    c.get(url)
+                        .header("if-none-match", inm)
+                        .send()
+                        .await
+                        .unwrap()
+                }
+            };
+            let r = again(tag.clone()).await;
+            assert_eq!(r.status(), 304, "{path}");
+            assert_eq!(r.headers()["etag"], tag.as_str());
+            assert!(r.bytes().await.unwrap().is_empty());
+            let r = again(format!("\"other\", W/{tag}")).await;
+            assert_eq!(r.status(), 304, "in a list, weak form");
+            let r = again("\"other\"".into()).await;
+            assert_eq!(r.status(), 200);
+            assert_eq!(r.bytes().await.unwrap(), body, "the same representation");
+        }
+        app.client
+            .delete(app.at(&format!("/v1/plans/{running}")))
+            .send()
+            .await
+            .unwrap();
+    })
+    .await
+}

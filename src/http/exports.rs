@@ -110,10 +110,18 @@ fn file_response(
         if inline { "inline" } else { "attachment" },
         filename(job, ext)
     );
+    // A finished job's exports do not change: cacheable, revalidated by ETag (304).
+    let etag = super::etag(body.as_bytes());
     let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
+    let h = resp.headers_mut();
     if let Ok(v) = HeaderValue::from_str(&disposition) {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
+        h.insert(header::CONTENT_DISPOSITION, v);
     }
+    h.insert(header::ETAG, etag);
+    h.insert(
+        header::CACHE_CONTROL,
+        HeaderValue::from_static(super::CACHE_FINISHED),
+    );
     resp
 }
 

@@ -189,6 +189,7 @@ pub fn app(state: AppState) -> Router {
                 header::CONTENT_DISPOSITION,
                 HeaderName::from_static("x-plan-status"),
                 HeaderName::from_static("idempotent-replayed"),
+                header::ETAG,
             ])
     });
     router
@@ -225,6 +226,28 @@ pub fn app(state: AppState) -> Router {
 
 async fn not_found(uri: axum::http::Uri) -> ApiError {
     ApiError::RouteNotFound(uri.path().to_string())
+}
+
+/// `Cache-Control` of a finished job's view and exports (they no longer change; private: they
+/// may be a key's own).
+pub const CACHE_FINISHED: &str = "private, max-age=300";
+
+/// A strong ETag of a response body.
+pub fn etag(body: &[u8]) -> axum::http::HeaderValue {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    body.hash(&mut h);
+    axum::http::HeaderValue::from_str(&format!("\"{:016x}-{:x}\"", h.finish(), body.len()))
+        .expect("an ETag is ASCII")
+}
+
+/// Whether `If-None-Match` (a list, `*`, weak or strong tags) matches `tag` (weak comparison).
+fn none_match(if_none_match: &str, tag: &str) -> bool {
+    let tag = tag.trim_start_matches("W/");
+    if_none_match
+        .split(',')
+        .map(|t| t.trim())
+        .any(|t| t == "*" || t.trim_start_matches("W/") == tag)
 }
 
 /// Refuse a request whose framing is ambiguous (RFC 9112 §6.3): `Content-Length` together with
@@ -264,8 +287,28 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         .map(|m| m.as_str().to_string())
         .unwrap_or_else(|| "unmatched".into());
     let method = req.method().to_string();
+    let if_none_match = req
+        .headers()
+        .get(header::IF_NONE_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string);
     let t0 = std::time::Instant::now();
     let mut resp = next.run(req).await;
+    // A GET whose ETag the client already has: 304, no body.
+    if let (Some(inm), Some(tag)) = (&if_none_match, resp.headers().get(header::ETAG)) {
+        if method == "GET"
+            && resp.status() == StatusCode::OK
+            && tag.to_str().is_ok_and(|t| none_match(inm, t))
+        {
+            let mut not_modified = StatusCode::NOT_MODIFIED.into_response();
+            for h in [header::ETAG, header::CACHE_CONTROL] {
+                if let Some(v) = resp.headers().get(&h) {
+                    not_modified.headers_mut().insert(h, v.clone());
+                }
+            }
+            resp = not_modified;
+        }
+    }
     let status = resp.status();
     let is_json = resp
         .headers()

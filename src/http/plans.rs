@@ -257,12 +257,14 @@ pub async fn list(
             "succeeded" => JobStatus::Succeeded,
             "failed" => JobStatus::Failed,
             "cancelled" => JobStatus::Cancelled,
-            other => return Err(bad(
-                "status",
-                format!(
+            other => {
+                return Err(bad(
+                    "status",
+                    format!(
                     "must be one of queued, running, succeeded, failed, cancelled, got {other:?}"
                 ),
-            )),
+                ))
+            }
         }),
     };
     let limit = match q.get("limit") {
@@ -301,8 +303,24 @@ pub async fn get_one(
     State(st): State<AppState>,
     caller: Caller,
     Path(id): Path<String>,
-) -> Result<Json<serde_json::Value>, ApiError> {
-    Ok(Json(find(&st, &id, &caller)?.view()))
+) -> Result<Response, ApiError> {
+    let job = find(&st, &id, &caller)?;
+    let view = job.view();
+    let finished = job.status().is_final() && view["finished_at"].is_string();
+    let body = serde_json::to_vec(&view).unwrap_or_default();
+    let mut resp = ([(header::CONTENT_TYPE, "application/json")], body.clone()).into_response();
+    let h = resp.headers_mut();
+    if finished {
+        // Final: the view no longer changes (until evicted).
+        h.insert(header::ETAG, super::etag(&body));
+        h.insert(
+            header::CACHE_CONTROL,
+            HeaderValue::from_static(super::CACHE_FINISHED),
+        );
+    } else {
+        h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    }
+    Ok(resp)
 }
 
 /// `DELETE /v1/plans/{id}`: cancel a queued (200, now `cancelled`) or running job (202, ends
