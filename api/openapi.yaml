@@ -152,6 +152,7 @@ paths:
                         status: {$ref: '#/components/schemas/JobStatus'}
                         created_at: {type: string, format: date-time}
                         finished_at: {type: [string, 'null'], format: date-time}
+                        metadata: {type: object}
                         links: {$ref: '#/components/schemas/Links'}
                   next_cursor: {type: [string, 'null']}
         '401': {$ref: '#/components/responses/Unauthorized'}
@@ -840,12 +841,12 @@ components:
           oneOf:
             - $ref: '#/components/schemas/SolverSettings'
             - type: 'null'
-
         samples: {type: [integer, 'null'], minimum: 2, maximum: 100000, default: 200, description: 'Trajectory samples, uniform in time.'}
         origin:
           oneOf:
             - $ref: '#/components/schemas/GeoOrigin'
             - type: 'null'
+        metadata: {type: [object, 'null'], description: 'The client''s own JSON object (a vehicle, a mission id), at most 4096 bytes as compact JSON (else 422 on `metadata`); not used by the planner, echoed in the job, its listing and its final event.'}
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -964,6 +965,7 @@ components:
                 - type: 'null'
         result: {$ref: '#/components/schemas/PlanResult', description: When succeeded.}
         failure: {$ref: '#/components/schemas/Failure', description: When failed or cancelled.}
+        metadata: {type: object, description: 'The request''s `metadata`, when it had one.'}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'When the job was stopped (cancelled, over its time limit, shut down, its /v1/solve client gone) after a feasible route was found.'}
         links: {$ref: '#/components/schemas/Links'}
     Progress:
@@ -1091,4 +1093,5 @@ components:
         finished_at: {type: string, format: date-time}
         result: {$ref: '#/components/schemas/PlanResult', description: 'With succeeded; with failed when the solver returned a (partial) result.'}
         failure: {$ref: '#/components/schemas/Failure', description: With failed / cancelled.}
+        metadata: {type: object, description: 'The request''s `metadata`, when it had one.'}
         progress_dropped: {type: integer, description: "Progress reports not kept: over the per-job event limit, or every step of a `/v1/solve` job."}

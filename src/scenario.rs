@@ -44,7 +44,14 @@ pub struct Scenario {
     /// Optional geodetic origin of the local east-north-up frame (for GeoJSON / QGC exports).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<GeoOrigin>,
+    /// The client's own JSON object (a vehicle, a mission id…), at most [`MAX_METADATA_BYTES`]
+    /// serialized; not used by the planner, echoed with the job.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metadata: Option<serde_json::Map<String, serde_json::Value>>,
 }
+
+/// Largest `metadata`, bytes of compact JSON.
+pub const MAX_METADATA_BYTES: usize = 4096;
 
 /// `null` for an optional field means the field is absent (its default), as it already did
 /// for `name`, `samples` and `origin`.
@@ -238,6 +245,17 @@ impl Scenario {
                 return Err(ScenarioError::new(
                     "samples",
                     format!("must be between 2 and {MAX_SAMPLES}, got {n}"),
+                ));
+            }
+        }
+        if let Some(m) = &self.metadata {
+            let n = serde_json::to_string(m)
+                .map(|t| t.len())
+                .unwrap_or(usize::MAX);
+            if n > MAX_METADATA_BYTES {
+                return Err(ScenarioError::new(
+                    "metadata",
+                    format!("must be at most {MAX_METADATA_BYTES} bytes of JSON, got {n}"),
                 ));
             }
         }

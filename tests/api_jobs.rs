@@ -706,3 +706,38 @@ async fn finished_jobs_and_exports_revalidate_with_etag_and_304() {
     })
     .await
 }
+
+#[tokio::test]
+async fn metadata_is_echoed_and_bounded() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let body = r#"{"name":"fast","start":[0,0],"goal":[10,10],"speed":1,"metadata":{"vehicle":"uav-7","mission":{"id":42,"tags":["survey"]}}}"#;
+        let id = app.submit(body).await;
+        let fin = app.events(&id, None).await.until_final().await.pop().unwrap();
+        let want: Value = serde_json::from_str::<Value>(body).unwrap()["metadata"].clone();
+        assert_eq!(fin.json()["metadata"], want, "in the final event");
+        assert_eq!(app.get_job(&id).await["metadata"], want, "in the job");
+        let list: Value = app
+            .client
+            .get(app.at("/v1/plans"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert_eq!(list["items"][0]["metadata"], want, "in the listing");
+        // Over 4 KiB, or not an object: 422 on `metadata`.
+        let big = format!(
+            r#"{{"start":[0,0],"goal":[10,10],"speed":1,"metadata":{{"x":"{}"}}}}"#,
+            "a".repeat(4100)
+        );
+        for b in [big.as_str(), r#"{"start":[0,0],"goal":[10,10],"speed":1,"metadata":[1]}"#] {
+            let r = app.post_json("/v1/plans", b).await;
+            assert_eq!(r.status(), 422);
+            let e: Value = r.json().await.unwrap();
+            assert_eq!(e["error"]["field"], "metadata", "{e}");
+        }
+    })
+    .await
+}

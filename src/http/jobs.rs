@@ -533,6 +533,8 @@ impl Job {
             #[serde(skip_serializing_if = "Option::is_none")]
             failure: Option<&'a Failure>,
             #[serde(skip_serializing_if = "Option::is_none")]
+            metadata: Option<&'a serde_json::Map<String, Value>>,
+            #[serde(skip_serializing_if = "Option::is_none")]
             progress_dropped: Option<usize>,
         }
         let head = FinalEvent {
@@ -544,6 +546,7 @@ impl Job {
                 .as_ref()
                 .filter(|_| o.status != JobStatus::Succeeded),
             progress_dropped: (st.progress_dropped > 0).then_some(st.progress_dropped),
+            metadata: self.scenario.metadata.as_ref(),
         };
         let mut data = serde_json::to_string(&head).expect("the final event serializes");
         if let Some(r) = result_json {
@@ -574,6 +577,9 @@ impl Job {
         if let Some(name) = &self.scenario.name {
             v["name"] = json!(name);
         }
+        if let Some(m) = &self.scenario.metadata {
+            v["metadata"] = json!(m);
+        }
         v
     }
 
@@ -595,6 +601,9 @@ impl Job {
         });
         if let Some(name) = &self.scenario.name {
             v["name"] = json!(name);
+        }
+        if let Some(m) = &self.scenario.metadata {
+            v["metadata"] = json!(m);
         }
         if st.status == JobStatus::Succeeded {
             v["result"] = json!(st.result);

@@ -28,6 +28,7 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         solver: SolverSettings::default(),
         samples: None,
         origin,
+        metadata: None,
     }
 }
 
@@ -110,6 +111,7 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         solver: SolverSettings::default(),
         samples: None,
         origin,
+        metadata: None,
     }
 }
 
