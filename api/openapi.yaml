@@ -593,7 +593,7 @@ paths:
         (histogram), `uavplan_solves_total{strategy,outcome}`, `uavplan_queue_wait_seconds`
         (histogram), `uavplan_http_requests_total{route,method,status}`,
         `uavplan_http_request_duration_seconds{route,method}` (histogram, to the response
-        head), `uavplan_build_info{version}`. Labels are bounded: `route` is a path of the
+        head), `uavplan_build_info{version}`, `uavplan_requests_by_key_total{key}` (the API key's NAME). Labels are bounded: `route` is a path of the
         route table (or `unmatched`), `method` is `GET`, `POST`, `DELETE` or `other`.
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}

@@ -130,6 +130,20 @@ async fn with_keys_every_route_but_health_needs_one_and_jobs_belong_to_their_key
             a_id,
             "alpha's replay"
         );
+        // The key's NAME labels a metric (never the token).
+        let m = with_key(&app, M::GET, "/metrics", Some(BETA), None)
+            .await
+            .text()
+            .await
+            .unwrap();
+        assert!(
+            m.contains("uavplan_requests_by_key_total{key=\"alpha\"}"),
+            "{m}"
+        );
+        assert!(
+            !m.contains(ALPHA) && !m.contains(BETA),
+            "a token in the metrics"
+        );
         let _ = std::fs::remove_file(path);
     })
     .await

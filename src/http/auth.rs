@@ -162,8 +162,12 @@ pub async fn authenticate(State(st): State<AppState>, mut req: Request, next: Ne
         return resp;
     };
     tracing::Span::current().record("key", &*key.name);
-    req.extensions_mut().insert(Caller(Some(key.name.clone())));
-    next.run(req).await
+    let caller = Caller(Some(key.name.clone()));
+    req.extensions_mut().insert(caller.clone());
+    let mut resp = next.run(req).await;
+    // For the outer middleware's per-key request count.
+    resp.extensions_mut().insert(caller);
+    resp
 }
 
 #[cfg(test)]

@@ -326,6 +326,9 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
     }
     st.metrics
         .http_request(&route, &method, resp.status().as_u16(), t0.elapsed());
+    if let Some(auth::Caller(Some(key))) = resp.extensions().get::<auth::Caller>() {
+        st.metrics.key_request(key);
+    }
     resp
 }
 

@@ -96,6 +96,8 @@ pub struct Metrics {
     http_duration: Mutex<BTreeMap<(String, &'static str), Latency>>,
     queue_wait: Mutex<Latency>,
     solves: Mutex<BTreeMap<(&'static str, &'static str), u64>>,
+    /// Requests by API key NAME (bounded by the keys file).
+    by_key: Mutex<BTreeMap<String, u64>>,
     pub(crate) sse_streams: AtomicU64,
 }
 
@@ -148,6 +150,16 @@ impl Metrics {
             .entry((route.to_string(), method))
             .or_default()
             .observe(took.as_secs_f64());
+    }
+    /// An authenticated request of this API key (its NAME).
+    pub fn key_request(&self, key: &str) {
+        let mut m = self.by_key.lock().unwrap();
+        match m.get_mut(key) {
+            Some(n) => *n += 1,
+            None => {
+                m.insert(key.to_string(), 1);
+            }
+        }
     }
     /// Time a job waited in the queue before a worker took it.
     pub fn observe_queue_wait(&self, d: Duration) {
@@ -271,6 +283,10 @@ impl Metrics {
                 "uavplan_http_request_duration_seconds",
                 &format!("route=\"{}\",method=\"{m}\"", esc(r)),
             );
+        }
+        let _ = writeln!(o, "# HELP uavplan_requests_by_key_total Authenticated requests, by API key name.\n# TYPE uavplan_requests_by_key_total counter");
+        for (k, n) in self.by_key.lock().unwrap().iter() {
+            let _ = writeln!(o, "uavplan_requests_by_key_total{{key=\"{}\"}} {n}", esc(k));
         }
         let _ = writeln!(o, "# HELP uavplan_http_requests_total HTTP requests, by route, method and status.\n# TYPE uavplan_http_requests_total counter");
         for ((r, m, s), n) in self.http.lock().unwrap().iter() {
