@@ -369,10 +369,11 @@ impl Server {
             st.shutdown.triggered().await;
             // Everything, connections included, is over by grace + 1 s.
             let t0 = tokio::time::Instant::now();
-            let hard = t0 + st.config.shutdown_grace + Duration::from_millis(700);
+            // (Margin left for the runtime's own stop, 0.2 s, within the 1 s.)
+            let hard = t0 + st.config.shutdown_grace + Duration::from_millis(500);
             drain(&st).await;
             sweeper.abort();
-            let deadline = (tokio::time::Instant::now() + Duration::from_millis(500)).min(hard);
+            let deadline = (tokio::time::Instant::now() + Duration::from_millis(300)).min(hard);
             edge.close(deadline).await;
             tracing::info!(elapsed_s = t0.elapsed().as_secs_f64(), "shut down");
         });
