@@ -45,7 +45,10 @@ info:
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
 
-    **Caching.** A finished job (`GET /v1/plans/{id}`) and its exports carry an `ETag` and
+    **Compression.** Responses are gzip or br compressed when the request's `Accept-Encoding`
+    asks for it, except event streams, images and bodies under 32 bytes.
+
+    **Caching.** A finished job (`GET /v1/plans/{id}`) and its exports carry a weak `ETag` and
     `Cache-Control: private, max-age=300`; a `GET` with a matching `If-None-Match` is a 304
     without a body. A job still queued or running is `Cache-Control: no-cache`, without ETag.
 

@@ -692,8 +692,9 @@ async fn finished_jobs_and_exports_revalidate_with_etag_and_304() {
             assert_eq!(r.status(), 304, "{path}");
             assert_eq!(r.headers()["etag"], tag.as_str());
             assert!(r.bytes().await.unwrap().is_empty());
-            let r = again(format!("\"other\", W/{tag}")).await;
-            assert_eq!(r.status(), 304, "in a list, weak form");
+            let strong = tag.trim_start_matches("W/").to_string();
+            let r = again(format!("\"other\", {strong}")).await;
+            assert_eq!(r.status(), 304, "in a list, strong form");
             let r = again("\"other\"".into()).await;
             assert_eq!(r.status(), 200);
             assert_eq!(r.bytes().await.unwrap(), body, "the same representation");
@@ -738,6 +739,48 @@ async fn metadata_is_echoed_and_bounded() {
             let e: Value = r.json().await.unwrap();
             assert_eq!(e["error"]["field"], "metadata", "{e}");
         }
+    })
+    .await
+}
+
+#[tokio::test]
+async fn responses_are_compressed_when_asked_but_not_event_streams() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let id = app.submit(&fake("fast")).await;
+        app.wait_status(&id, &["succeeded"]).await;
+        for enc in ["gzip", "br"] {
+            let r = app
+                .client
+                .get(app.at("/openapi.yaml"))
+                .header("accept-encoding", enc)
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.headers()["content-encoding"], enc);
+            let packed = r.bytes().await.unwrap().len();
+            let plain = app
+                .client
+                .get(app.at("/openapi.yaml"))
+                .send()
+                .await
+                .unwrap();
+            assert!(plain.headers().get("content-encoding").is_none());
+            let plain = plain.bytes().await.unwrap().len();
+            assert!(packed * 2 < plain, "{enc}: {packed} of {plain} bytes");
+        }
+        let r = app
+            .client
+            .get(app.at(&format!("/v1/plans/{id}/events")))
+            .header("accept-encoding", "gzip")
+            .send()
+            .await
+            .unwrap();
+        assert!(
+            r.headers().get("content-encoding").is_none(),
+            "SSE is sent as is"
+        );
+        assert!(r.text().await.unwrap().contains("event: succeeded"));
     })
     .await
 }

@@ -35,6 +35,7 @@ use axum::routing::{delete, get, post, MethodRouter};
 use axum::Router;
 use tokio::sync::watch;
 use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
@@ -203,6 +204,14 @@ pub fn app(state: AppState) -> Router {
             state.clone(),
             finish_response,
         ))
+        // gzip / br when the client asks; not for SSE (it would buffer the stream), images or
+        // tiny bodies (the default predicate). Fastest level: one async thread compresses.
+        .layer(
+            CompressionLayer::new()
+                .gzip(true)
+                .br(true)
+                .quality(tower_http::CompressionLevel::Fastest),
+        )
         .layer(tower::util::option_layer(cors))
         .layer(CatchPanicLayer::custom(|_: Box<dyn std::any::Any + Send>| {
             ApiError::Internal("a request handler panicked".into()).into_response()
@@ -232,12 +241,12 @@ async fn not_found(uri: axum::http::Uri) -> ApiError {
 /// may be a key's own).
 pub const CACHE_FINISHED: &str = "private, max-age=300";
 
-/// A strong ETag of a response body.
+/// A weak ETag of a response body (weak: the compressed and identity forms share it).
 pub fn etag(body: &[u8]) -> axum::http::HeaderValue {
     use std::hash::{Hash, Hasher};
     let mut h = std::hash::DefaultHasher::new();
     body.hash(&mut h);
-    axum::http::HeaderValue::from_str(&format!("\"{:016x}-{:x}\"", h.finish(), body.len()))
+    axum::http::HeaderValue::from_str(&format!("W/\"{:016x}-{:x}\"", h.finish(), body.len()))
         .expect("an ETag is ASCII")
 }
 
