@@ -849,6 +849,20 @@ components:
           oneOf:
             - $ref: '#/components/schemas/GeoOrigin'
             - type: 'null'
+        geofences:
+          oneOf:
+            - $ref: '#/components/schemas/Geofences'
+            - type: 'null'
+        frame:
+          type: string
+          enum: [local, wgs84]
+          default: local
+          description: >-
+            Frame of every position: local (any consistent unit) or wgs84 ([lon, lat] or
+            [lon, lat, alt_m] in GeoJSON order, semi-axes in metres, rotations counterclockwise
+            from east). With wgs84 the plan is made in the east-north-up frame at origin (default
+            the start) and positions come back in lon/lat, each with its local_position; every
+            position must lie within 100 km of the origin.
         metadata: {type: [object, 'null'], description: 'The client''s own JSON object (a vehicle, a mission id), at most 4096 bytes as compact JSON (else 422 on `metadata`); not used by the planner, echoed in the job, its listing and its final event.'}
     Point:
       type: array
@@ -1005,9 +1019,10 @@ components:
       required: [t, position, yaw]
       properties:
         t: {type: number}
-        position: {type: array, items: {type: number}}
+        position: {type: array, items: {type: number}, description: 'In the request''s frame: local units, or [lon, lat(, alt_m)] with frame wgs84.'}
         yaw: {type: number}
         pitch: {type: number}
+        local_position: {type: array, items: {type: number}, description: 'With frame wgs84: the position in the local east-north-up frame at the origin, metres.'}
     ObstacleReport:
       type: object
       required: [N, k, clearance]
@@ -1057,7 +1072,8 @@ components:
         stats: {$ref: '#/components/schemas/PlanStats'}
         failure: {$ref: '#/components/schemas/Failure'}
         lower_bound: {type: number}
-        optimality_gap: {type: number}
+        optimality_gap: {type: number, minimum: 0}
+        geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
     BestSoFar:
@@ -1098,3 +1114,46 @@ components:
         failure: {$ref: '#/components/schemas/Failure', description: With failed / cancelled.}
         metadata: {type: object, description: 'The request''s `metadata`, when it had one.'}
         progress_dropped: {type: integer, description: "Progress reports not kept: over the per-job event limit, or every step of a `/v1/solve` job."}
+    Geofences:
+      type: object
+      description: >-
+        Keep-out areas as a GeoJSON FeatureCollection (RFC 7946, positions [lon, lat] in degrees;
+        either ring winding). Needs the scenario's origin. Each Polygon becomes the minimum-area
+        ellipse of its outer ring's convex hull (holes are covered), each polygon of a
+        MultiPolygon one ellipse, each Point with properties.radius_m a circle; properties.buffer_m
+        (metres, at least 0) grows the shape first. In 3D each becomes a vertical cylinder. The
+        obstacles are appended after the scenario's own obstacles; every vertex must lie within
+        100 km of the origin.
+      required: [type, features]
+      properties:
+        type: {const: FeatureCollection}
+        features:
+          type: array
+          items:
+            type: object
+            required: [type, geometry]
+            properties:
+              type: {const: Feature}
+              geometry:
+                type: object
+                required: [type, coordinates]
+                properties:
+                  type: {type: string, enum: [Polygon, MultiPolygon, Point]}
+                  coordinates: {type: array}
+              properties:
+                type: object
+                properties:
+                  radius_m: {type: number, exclusiveMinimum: 0, description: Circle radius in metres (required for a Point).}
+                  buffer_m: {type: number, minimum: 0, description: Margin in metres added around the shape.}
+    FittedGeofence:
+      type: object
+      description: How one geofence (one polygon of a MultiPolygon) was turned into an obstacle.
+      required: [feature, part, obstacle, center, semi_axes, rotation, area_inflation]
+      properties:
+        feature: {type: integer, description: Index of the feature in the collection.}
+        part: {type: integer, description: Index of the polygon within a MultiPolygon (0 otherwise).}
+        obstacle: {type: integer, description: Index of its obstacle in the result's obstacles.}
+        center: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: 'Ellipse centre, [lon, lat] in degrees.'}
+        semi_axes: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: Semi-axes in metres (the first along rotation).}
+        rotation: {type: number, description: Counterclockwise angle of the first axis from east (radians).}
+        area_inflation: {type: number, minimum: 1, description: Ellipse area divided by the feature's own area (how conservative the fit is).}

@@ -8,7 +8,7 @@
 //! Layers (each depends only on the ones below it):
 //!
 //! ```text
-//! http ──► planner ──► continuation ──► model ──► bvp ──► nalgebra
+//! http ──► planner ──► continuation ──► model ──► bvp
 //!   │         └──────► geometry (exact shortest paths, lower bounds)
 //!   └────────► render (SVG plots, CSV / GeoJSON / QGroundControl exports)
 //! ```
@@ -20,12 +20,20 @@
 //!   and the 3D analogue of section 4) as a [`bvp::Problem`].
 //! * [`continuation`] — the paper's continuation (section 3.3), both strategies.
 //! * [`planner`] — scenario in, [`planner::PlanResult`] out.
-//! * [`http`] — the axum service (the only module that sees axum or tokio).
+//! * `http` — the axum service (the only module that sees axum or tokio); built with the
+//!   default `service` feature. Without it (`--no-default-features`) the crate is the planner
+//!   alone, with no async runtime, HTTP stack or allocator.
 pub mod bvp;
 pub mod continuation;
+pub mod geodesy;
+pub mod geofence;
 pub mod geometry;
+#[cfg(feature = "service")]
+// Not yet documented item by item: the module is being reworked in parallel (issue 11).
+#[allow(missing_docs)]
 pub mod http;
 pub mod model;
 pub mod planner;
 pub mod render;
 pub mod scenario;
+pub mod wgs84;

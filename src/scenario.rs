@@ -5,7 +5,12 @@
 //!  "obstacles": [{"type": "ellipse", "center": [2.2,1.8], "semi_axes": [1,1], "rotation": 0}],
 //!  "solver": {"strategy": "sequential"}, "samples": 200}
 //! ```
+use std::borrow::Cow;
+
 use serde::{Deserialize, Serialize};
+
+use crate::geofence::{self, FeatureCollection, FittedGeofence};
+use crate::wgs84::{self, InputFrame};
 
 use crate::continuation::settings::Settings as SolverSettings;
 use crate::model::scenario::check_point;
@@ -48,6 +53,18 @@ pub struct Scenario {
     /// serialized; not used by the planner, echoed with the job.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metadata: Option<serde_json::Map<String, serde_json::Value>>,
+    /// Keep-out areas as a GeoJSON FeatureCollection (lon/lat; needs `origin`), each fitted
+    /// with an obstacle appended after `obstacles` (see [`crate::geofence`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geofences: Option<FeatureCollection>,
+    /// Frame of the positions: `local` (default) or `wgs84` (`[lon, lat(, alt_m)]`, metres;
+    /// see [`crate::wgs84`]).
+    #[serde(default, skip_serializing_if = "is_local")]
+    pub frame: InputFrame,
+}
+
+fn is_local(f: &InputFrame) -> bool {
+    *f == InputFrame::Local
 }
 
 /// Largest `metadata`, bytes of compact JSON.
@@ -67,8 +84,11 @@ where
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GeoOrigin {
+    /// Latitude, degrees, in [-90, 90].
     pub lat: f64,
+    /// Longitude, degrees, in [-180, 180].
     pub lon: f64,
+    /// Ellipsoidal height, metres (default 0).
     #[serde(default)]
     pub alt: f64,
 }
@@ -108,6 +128,40 @@ impl Scenario {
 
     /// Check everything that can be checked before solving. The first violation is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.expanded()?.0.validate_obstacles()
+    }
+
+    /// The scenario with its geofences fitted and appended to `obstacles` (itself when it has
+    /// none), and how each geofence was fitted.
+    pub fn expanded(&self) -> Result<(Cow<'_, Scenario>, Vec<FittedGeofence>), ScenarioError> {
+        if self.frame == InputFrame::Wgs84 {
+            self.check_origin()?;
+            let local = wgs84::to_local(self)?;
+            let (out, reports) = local.expanded()?;
+            return Ok((Cow::Owned(out.into_owned()), reports));
+        }
+        let Some(fences) = &self.geofences else {
+            return Ok((Cow::Borrowed(self), Vec::new()));
+        };
+        fences.validate()?;
+        let Some(origin) = &self.origin else {
+            return Err(ScenarioError::new(
+                "geofences",
+                "geofences are in lon/lat: the scenario needs an origin ({lat, lon, alt}) for \
+                 its local east-north-up frame",
+            ));
+        };
+        self.check_origin()?;
+        let dim = self.start.len().clamp(2, 3);
+        let (extra, reports) = geofence::obstacles(fences, origin, dim, self.obstacles.len())?;
+        let mut out = self.clone();
+        out.geofences = None;
+        out.obstacles.extend(extra);
+        Ok((Cow::Owned(out), reports))
+    }
+
+    /// [`Scenario::validate`] of a scenario whose geofences are already obstacles.
+    fn validate_obstacles(&self) -> Result<(), ScenarioError> {
         let d = self.start.len();
         if d != 2 && d != 3 {
             return Err(ScenarioError::new(
@@ -151,6 +205,17 @@ impl Scenario {
             return Err(ScenarioError::new(
                 "goal",
                 "must differ from start (start == goal: nothing to plan)",
+            ));
+        }
+        // Every time in the result is a multiple of dist / speed: it must be a finite number.
+        let time_scale = dist / self.speed;
+        if !self.speed.is_normal() || !time_scale.is_finite() || time_scale > MAX_MAGNITUDE {
+            return Err(ScenarioError::new(
+                "speed",
+                format!(
+                    "too small for this leg: the straight-line flight time |goal − start| / speed \
+                     = {time_scale:e} must be a finite number ≤ {MAX_MAGNITUDE:e}"
+                ),
             ));
         }
         if self.obstacles.len() > MAX_OBSTACLES {
@@ -259,6 +324,13 @@ impl Scenario {
                 ));
             }
         }
+        self.check_origin()?;
+        self.solver.validate()
+    }
+}
+
+impl Scenario {
+    fn check_origin(&self) -> Result<(), ScenarioError> {
         if let Some(o) = &self.origin {
             if !o.lat.is_finite() || o.lat.abs() > 90.0 {
                 return Err(ScenarioError::new(
@@ -276,7 +348,7 @@ impl Scenario {
                 return Err(ScenarioError::new("origin.alt", "must be finite"));
             }
         }
-        self.solver.validate()
+        Ok(())
     }
 }
 
@@ -294,5 +366,18 @@ mod tests {
             assert_eq!(e.field, "", "{bad}: {e:?}");
             assert!(e.message.contains("trailing"), "{bad}: {e:?}");
         }
+    }
+
+    #[test]
+    fn a_speed_that_makes_the_flight_time_non_finite_is_refused() {
+        for speed in ["2e-313", "1e-300", "1e-8"] {
+            let text = format!(r#"{{"start":[0,0],"goal":[10000,0],"speed":{speed}}}"#);
+            let e = Scenario::from_json(&text)
+                .and_then(|s| s.validate().map(|_| s))
+                .expect_err(speed);
+            assert_eq!(e.field, "speed", "{speed}: {e:?}");
+        }
+        let ok = r#"{"start":[0,0],"goal":[10000,0],"speed":1e-3}"#;
+        assert!(Scenario::from_json(ok).unwrap().validate().is_ok());
     }
 }

@@ -135,7 +135,12 @@ impl Default for Settings {
 pub enum SettingsError {
     /// A setting outside its valid range.
     #[error("setting `{field}` is invalid: {reason}")]
-    Setting { field: &'static str, reason: String },
+    Setting {
+        /// The setting's name.
+        field: &'static str,
+        /// Why its value is refused.
+        reason: String,
+    },
     /// The initial guess does not fit the problem.
     #[error("initial guess is invalid: {0}")]
     Guess(String),
@@ -258,11 +263,31 @@ impl Solution {
     }
 }
 
+impl Solution {
+    /// Monomial coefficients in `t ∈ [0, 1]` of the dense output of the first `k` components on
+    /// mesh interval `j` (`s = mesh[j] + t (mesh[j+1] − mesh[j])`), into `out[..k]`.
+    pub fn interval_coefficients(&self, j: usize, k: usize, out: &mut [[f64; 6]]) {
+        mesh::interval_coefficients(
+            &self.mesh,
+            &self.values,
+            &self.derivatives,
+            &self.midpoint_values,
+            self.n,
+            k.min(self.n),
+            j,
+            out,
+        );
+    }
+}
+
 /// Result of [`solve`]: a status, the last iterate (meaningful when converged), statistics.
 #[derive(Clone, Debug)]
 pub struct Outcome {
+    /// How the solve ended.
     pub status: Status,
+    /// The last iterate with its dense output: the solution when `status` is `Converged`.
     pub solution: Solution,
+    /// Work counts of the solve.
     pub stats: Statistics,
 }
 

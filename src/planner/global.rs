@@ -122,6 +122,13 @@ pub fn run(
             }
         }
     }
+    // Only certified-feasible candidates compete: an infeasible one must not hide a feasible one.
+    out.retain(|c| {
+        c.outcome
+            .solution
+            .as_ref()
+            .is_some_and(|s| continuation::certified_clearance(model, s) >= 0.0)
+    });
     out.sort_by(|a, b| tf_of(&a.outcome).total_cmp(&tf_of(&b.outcome)));
     if !planar(model) {
         // Several seeds may converge to one local minimum: report it once.
@@ -177,7 +184,7 @@ fn planar_candidates(
                 ) else {
                     continue;
                 };
-                if continuation::dense_clearance(model, &sol, 2000) < 0.0 {
+                if continuation::certified_clearance(model, &sol) < 0.0 {
                     continue;
                 }
                 solved.push((outcome(model, sol, params, last, totals), sides.clone()));
@@ -358,7 +365,7 @@ fn roadmap_candidates(
         let guess = route_guess(model, route, &params);
         let (sol, last, totals) =
             continuation::solve_from_guess(model, s, guess, &params, cancel, observer)?;
-        if continuation::dense_clearance(model, &sol, 2000) < 0.0 {
+        if continuation::certified_clearance(model, &sol) < 0.0 {
             return None;
         }
         Some(outcome(model, sol, params, last, totals))

@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::bvp::Solution;
 use crate::continuation::{self, FailureKind, StepReport};
+use crate::geofence::FittedGeofence;
+use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
 mod global;
@@ -22,7 +24,9 @@ pub use crate::continuation::settings::{Settings as SolverSettings, Strategy};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PlanStatus {
+    /// A feasible trajectory was found.
     Succeeded,
+    /// No feasible trajectory; see `failure`.
     Failed,
 }
 
@@ -38,6 +42,17 @@ pub struct TrajectoryPoint {
     /// Pitch γ (rad, 3D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pitch: Option<f64>,
+    /// With `"frame": "wgs84"` (then `position` is `[lon, lat(, alt)]`): the position in the
+    /// local east-north-up frame at the origin, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local_position: Option<Vec<f64>>,
+}
+
+impl TrajectoryPoint {
+    /// The position in the planning (local) frame, whatever the request's frame.
+    pub fn local(&self) -> &[f64] {
+        self.local_position.as_deref().unwrap_or(&self.position)
+    }
 }
 
 /// Per-obstacle report, in input order.
@@ -48,19 +63,26 @@ pub struct ObstacleReport {
     pub n: u32,
     /// Final penalty weight `k_i`.
     pub k: f64,
-    /// `min g_i` over a dense resampling (≥ 2000 points) of the continuous solution; < 0 means the
-    /// path enters the obstacle. `null` when no solution was computed.
+    /// Certified lower bound of `min g_i` over the continuous trajectory (the dense output), within
+    /// 1e-6 · max(1, |g|) of the true minimum; < 0 means the path may enter the obstacle (never a
+    /// success). `null` when no solution was computed.
     pub clearance: Option<f64>,
 }
 
 /// Work totals over the whole continuation.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WorkTotals {
+    /// Right-hand side evaluations (per point).
     pub ode_evals: usize,
+    /// Jacobian evaluations (per point).
     pub jacobian_evals: usize,
+    /// Boundary-condition evaluations.
     pub bc_evals: usize,
+    /// Newton iterations.
     pub newton_iterations: usize,
+    /// Factorisations of the Newton matrix.
     pub factorizations: usize,
+    /// Mesh refinements and coarsenings.
     pub mesh_changes: usize,
 }
 
@@ -106,6 +128,7 @@ pub enum FailureCode {
 /// Why and where a plan failed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Failure {
+    /// What kind of failure.
     pub code: FailureCode,
     /// Human-readable reason.
     pub reason: String,
@@ -118,26 +141,37 @@ pub struct Failure {
 /// The result of a plan (the CLI's `--json` output and the API's result).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanResult {
+    /// The scenario's `name`, echoed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// Whether a feasible trajectory was found.
     pub status: PlanStatus,
     /// Minimum flight time found (scenario time unit); present when a BVP converged.
     pub flight_time: Option<f64>,
     /// Length of the path (scenario length unit).
     pub path_length: Option<f64>,
+    /// The strategy used.
     pub strategy: Strategy,
+    /// Space dimension, 2 or 3.
     pub dimension: usize,
+    /// `samples` points uniform in time (empty on failure).
     pub trajectory: Vec<TrajectoryPoint>,
+    /// Per obstacle, in input order: `N_i`, `k_i`, clearance.
     pub obstacles: Vec<ObstacleReport>,
+    /// Solver statistics.
     pub stats: PlanStats,
+    /// Why and where it failed (status `failed` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<Failure>,
     /// Shortest obstacle-free path length / speed (2D and cylinder-only 3D).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound: Option<f64>,
-    /// `flight_time / lower_bound − 1`.
+    /// `max(0, flight_time / lower_bound − 1)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimality_gap: Option<f64>,
+    /// How each geofence of the request was fitted (its obstacle index, shape, inflation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geofences: Option<Vec<FittedGeofence>>,
     /// Other local minima found by `global` (one per homotopy class), on request.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alternatives: Option<Vec<Alternative>>,
@@ -147,13 +181,17 @@ pub struct PlanResult {
     pub best_so_far: Option<Box<BestSoFar>>,
 }
 
-/// The best feasible route of a search that was stopped early: obstacle-free on the dense
-/// check, but not the search's answer (a completed search may find a faster one).
+/// The best feasible route of a search that was stopped early: certified clear of every
+/// obstacle, but not the search's answer (a completed search may find a faster one).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BestSoFar {
+    /// Its flight time (scenario units).
     pub flight_time: f64,
+    /// Its path length (scenario units).
     pub path_length: f64,
+    /// Its samples, as a result's trajectory.
     pub trajectory: Vec<TrajectoryPoint>,
+    /// Per obstacle, as a result's (certified clearances).
     pub obstacles: Vec<ObstacleReport>,
 }
 
@@ -179,16 +217,20 @@ impl PlanResult {
 /// A local minimum in another homotopy class.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Alternative {
+    /// Flight time (scenario time unit).
     pub flight_time: f64,
+    /// Path length (scenario length unit).
     pub path_length: f64,
     /// Per obstacle: +1 passes it on the left, −1 on the right (seen from start to goal).
     pub sides: Vec<i8>,
+    /// The trajectory, as in [`PlanResult::trajectory`].
     pub trajectory: Vec<TrajectoryPoint>,
 }
 
 /// Reported after every BVP solve of the continuation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Progress {
+    /// Strategy of the continuation.
     pub strategy: Strategy,
     /// Index (input order) of the obstacle being grown (sequential), `None` for simultaneous.
     pub obstacle: Option<usize>,
@@ -205,12 +247,15 @@ pub struct Progress {
     pub bvp_solve: usize,
     /// Whether this BVP converged.
     pub converged: bool,
+    /// Points of this solve's final mesh.
     pub mesh_points: usize,
+    /// Newton iterations of this solve.
     pub newton_iterations: usize,
     /// `min_i min_j g_i` of the current (partially grown) obstacles on the mesh of this solve.
     pub min_clearance: f64,
     /// Flight time of this solve (scenario units).
     pub flight_time: f64,
+    /// Milliseconds since this continuation run started (`StepReport::elapsed_s`).
     pub elapsed_ms: f64,
     /// A coarse picture of the current path (≤ 64 points, scenario units).
     pub path: Vec<Vec<f64>>,
@@ -224,6 +269,63 @@ pub fn plan(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<PlanResult, ScenarioError> {
+    plan_inner(scenario, progress, cancel, false).map(|(r, _)| r)
+}
+
+/// The continuous trajectory behind a result: the dense output of the BVP solution whose
+/// samples the result lists (what its certified clearances are about).
+#[derive(Clone, Debug)]
+pub struct ContinuousPath {
+    model: Model,
+    solution: Solution,
+}
+
+impl ContinuousPath {
+    /// Flight time, scenario units.
+    pub fn flight_time(&self) -> f64 {
+        let sol = &self.solution;
+        self.model.frame.time_to_world(sol.values[sol.n - 1])
+    }
+
+    /// Certified bracket of `min g` of each obstacle as given (input order) over this path.
+    pub fn clearances(&self) -> Vec<Clearance> {
+        let path = PathPolynomials::new(&self.solution, self.model.d);
+        self.model
+            .original
+            .iter()
+            .map(|q| q.certified_clearance(&path))
+            .collect()
+    }
+
+    /// Position (scenario units) at the fraction `s ∈ [0, 1]` of the flight time.
+    pub fn position(&self, s: f64) -> [f64; 3] {
+        let mut x = [0.0; 3];
+        self.solution.eval_first(s, self.model.d, &mut x);
+        self.model.frame.to_world_point(&x)
+    }
+}
+
+/// [`plan`], also returning the continuous trajectory when a BVP solution was assembled into
+/// the result (succeeded, or failed on its clearance or sign of `tf`).
+pub fn plan_continuous(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
+    plan_inner(scenario, progress, cancel, true)
+}
+
+fn plan_inner(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+    want_path: bool,
+) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
+    let (expanded, geofences) = scenario.expanded()?;
+    let wgs84_origin = (scenario.frame == crate::wgs84::InputFrame::Wgs84)
+        .then_some(expanded.origin)
+        .flatten();
+    let scenario = expanded.as_ref();
     scenario.validate()?;
     let started = Instant::now();
     let settings = &scenario.solver;
@@ -299,10 +401,21 @@ pub fn plan(
         result.optimality_gap = result
             .flight_time
             .filter(|_| result.status == PlanStatus::Succeeded)
-            .map(|t| t / bound - 1.0);
+            // The bound is exact to rounding: a flight time a hair below it is a gap of zero.
+            .map(|t| (t / bound - 1.0).max(0.0));
+    }
+    if !geofences.is_empty() {
+        result.geofences = Some(geofences);
+    }
+    if let Some(origin) = &wgs84_origin {
+        crate::wgs84::to_wgs84(origin, &mut result);
     }
     result.stats.wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
-    Ok(result)
+    let path = outcome
+        .and_then(|o| o.solution)
+        .filter(|_| want_path && result.flight_time.is_some())
+        .map(|solution| ContinuousPath { model, solution });
+    Ok((result, path))
 }
 
 fn polyline_length(t: &[TrajectoryPoint]) -> f64 {
@@ -342,7 +455,7 @@ fn no_candidate(scenario: &Scenario, model: &Model) -> PlanResult {
     r
 }
 
-/// Number of points of the dense feasibility check.
+/// Number of points of the dense resampling that measures the path length.
 pub const DENSE_CHECK_POINTS: usize = 4000;
 
 fn progress_of(model: &Model, r: &StepReport) -> Progress {
@@ -437,6 +550,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         failure: None,
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
         best_so_far: None,
     };
@@ -454,19 +568,17 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         return result;
     };
     let tf = sol.values[sol.n - 1];
-    // Dense feasibility check against the obstacles as given.
-    let dense = dense_positions(model, sol, DENSE_CHECK_POINTS.max(20 * sol.mesh.len()));
+    // Certified clearance of the continuous dense output against the obstacles as given.
+    let path = PathPolynomials::new(sol, d);
     let mut worst: Option<(usize, f64)> = None;
     for (i, q) in model.original.iter().enumerate() {
-        let c = dense
-            .iter()
-            .map(|p| q.g(&p[..d]))
-            .fold(f64::INFINITY, f64::min);
+        let c = q.certified_clearance(&path).lower;
         result.obstacles[i].clearance = Some(c);
-        if c < 0.0 && worst.is_none_or(|(_, w)| c < w) {
+        if (c.is_nan() || c < 0.0) && worst.is_none_or(|(_, w)| c < w) {
             worst = Some((i, c));
         }
     }
+    let dense = dense_positions(model, sol, DENSE_CHECK_POINTS.max(20 * sol.mesh.len()));
     let length: f64 = dense
         .windows(2)
         .map(|w| {
@@ -495,8 +607,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         result.failure = Some(Failure {
             code: FailureCode::Infeasible,
             reason: format!(
-                "the converged path enters obstacle {i} (min g = {c:.3e} on a dense check of {} points)",
-                dense.len()
+                "the converged path enters obstacle {i} (certified min g ≥ {c:.3e} is below 0 on the continuous path)"
             ),
             continuation_step: None,
             obstacle: Some(i),
@@ -523,6 +634,7 @@ fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint
                 position: model.frame.to_world(&y[..d]),
                 yaw,
                 pitch,
+                local_position: None,
             }
         })
         .collect()

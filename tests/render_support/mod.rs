@@ -29,6 +29,8 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         samples: None,
         origin,
         metadata: None,
+        geofences: None,
+        frame: Default::default(),
     }
 }
 
@@ -46,6 +48,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
                 position: vec![x, y],
                 yaw: dy.atan2(1.0),
                 pitch: None,
+                local_position: None,
             }
         })
         .collect();
@@ -81,6 +84,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         failure: None,
         lower_bound: Some(6.9),
         optimality_gap: Some(0.0324),
+        geofences: None,
         alternatives: None,
         best_so_far: None,
     }
@@ -112,6 +116,8 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         samples: None,
         origin,
         metadata: None,
+        geofences: None,
+        frame: Default::default(),
     }
 }
 
@@ -128,6 +134,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
                 position: vec![6.0 * s, 6.0 * s, z],
                 yaw: std::f64::consts::FRAC_PI_4,
                 pitch: Some(dz.atan2(6.0 * 2f64.sqrt())),
+                local_position: None,
             }
         })
         .collect();
@@ -151,6 +158,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         failure: None,
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
         best_so_far: None,
     }
@@ -175,6 +183,7 @@ pub fn failed_result() -> PlanResult {
         }),
         lower_bound: None,
         optimality_gap: None,
+        geofences: None,
         alternatives: None,
         best_so_far: None,
     }
