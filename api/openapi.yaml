@@ -45,6 +45,13 @@ info:
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
 
+    **Compression.** Responses are gzip or br compressed when the request's `Accept-Encoding`
+    asks for it, except event streams, images and bodies under 32 bytes.
+
+    **Caching.** A finished job (`GET /v1/plans/{id}`) and its exports carry a weak `ETag` and
+    `Cache-Control: private, max-age=300`; a `GET` with a matching `If-None-Match` is a 304
+    without a body. A job still queued or running is `Cache-Control: no-cache`, without ETag.
+
     **Access control.** With API keys configured (`--api-keys-file PATH`,
     `UAVPLAN_API_KEYS_FILE`; one `NAME TOKEN` per line), every route but `/healthz` and
     `/readyz` needs `Authorization: Bearer TOKEN` (else 401 `unauthorized` with
@@ -107,6 +114,57 @@ paths:
         '422': {$ref: '#/components/responses/InvalidScenario'}
         '429': {$ref: '#/components/responses/QueueFull'}
         '503': {$ref: '#/components/responses/ShuttingDown'}
+    get:
+      tags: [plans]
+      operationId: listPlans
+      summary: The caller's jobs, newest first, a page at a time.
+      description: Jobs of the calling API key only (all jobs without keys), those still in the job store. Follow `next_cursor` for the next page; it is `null` on the last.
+      parameters:
+        - name: status
+          in: query
+          required: false
+          description: Only jobs with this status.
+          schema: {$ref: '#/components/schemas/JobStatus'}
+        - name: limit
+          in: query
+          required: false
+          description: Jobs per page.
+          schema: {type: integer, minimum: 1, maximum: 100, default: 20}
+        - name: cursor
+          in: query
+          required: false
+          description: The `next_cursor` of the previous page (opaque).
+          schema: {type: string}
+      responses:
+        '200':
+          description: A page of jobs.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [items, next_cursor]
+                properties:
+                  items:
+                    type: array
+                    items:
+                      type: object
+                      required: [id, status, created_at, links]
+                      properties:
+                        id: {type: string}
+                        name: {type: string}
+                        status: {$ref: '#/components/schemas/JobStatus'}
+                        created_at: {type: string, format: date-time}
+                        finished_at: {type: [string, 'null'], format: date-time}
+                        metadata: {type: object}
+                        links: {$ref: '#/components/schemas/Links'}
+                  next_cursor: {type: [string, 'null']}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '422':
+          description: '`status`, `limit` or `cursor` is invalid (`invalid_parameter`, field the parameter).'
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Error'}
   /v1/plans/{id}:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -115,6 +173,8 @@ paths:
       operationId: getPlan
       summary: A job's status, progress so far, result or failure.
       responses:
+        '304':
+          description: Not modified (finished job, `If-None-Match` matched its `ETag`).
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
         '200':
@@ -536,7 +596,7 @@ paths:
         (histogram), `uavplan_solves_total{strategy,outcome}`, `uavplan_queue_wait_seconds`
         (histogram), `uavplan_http_requests_total{route,method,status}`,
         `uavplan_http_request_duration_seconds{route,method}` (histogram, to the response
-        head), `uavplan_build_info{version}`. Labels are bounded: `route` is a path of the
+        head), `uavplan_build_info{version}`, `uavplan_requests_by_key_total{key}` (the API key's NAME). Labels are bounded: `route` is a path of the
         route table (or `unmatched`), `method` is `GET`, `POST`, `DELETE` or `other`.
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
@@ -785,7 +845,6 @@ components:
           oneOf:
             - $ref: '#/components/schemas/SolverSettings'
             - type: 'null'
-
         samples: {type: [integer, 'null'], minimum: 2, maximum: 100000, default: 200, description: 'Trajectory samples, uniform in time.'}
         origin:
           oneOf:
@@ -805,6 +864,7 @@ components:
             from east). With wgs84 the plan is made in the east-north-up frame at origin (default
             the start) and positions come back in lon/lat, each with its local_position; every
             position must lie within 100 km of the origin.
+        metadata: {type: [object, 'null'], description: 'The client''s own JSON object (a vehicle, a mission id), at most 4096 bytes as compact JSON (else 422 on `metadata`); not used by the planner, echoed in the job, its listing and its final event.'}
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -923,6 +983,7 @@ components:
                 - type: 'null'
         result: {$ref: '#/components/schemas/PlanResult', description: When succeeded.}
         failure: {$ref: '#/components/schemas/Failure', description: When failed or cancelled.}
+        metadata: {type: object, description: 'The request''s `metadata`, when it had one.'}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'When the job was stopped (cancelled, over its time limit, shut down, its /v1/solve client gone) after a feasible route was found.'}
         links: {$ref: '#/components/schemas/Links'}
     Progress:
@@ -1064,6 +1125,7 @@ components:
         finished_at: {type: string, format: date-time}
         result: {$ref: '#/components/schemas/PlanResult', description: 'With succeeded; with failed when the solver returned a (partial) result.'}
         failure: {$ref: '#/components/schemas/Failure', description: With failed / cancelled.}
+        metadata: {type: object, description: 'The request''s `metadata`, when it had one.'}
         progress_dropped: {type: integer, description: "Progress reports not kept: over the per-job event limit, or every step of a `/v1/solve` job."}
     Geofences:
       type: object

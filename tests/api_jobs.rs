@@ -648,3 +648,139 @@ async fn a_burst_is_either_accepted_and_finished_or_refused_with_429() {
     })
     .await
 }
+
+#[tokio::test]
+async fn finished_jobs_and_exports_revalidate_with_etag_and_304() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let running = app.submit(&fake("slow")).await;
+        app.wait_status(&running, &["running"]).await;
+        let r = app
+            .client
+            .get(app.at(&format!("/v1/plans/{running}")))
+            .send()
+            .await
+            .unwrap();
+        assert!(r.headers().get("etag").is_none(), "a running job changes");
+        assert_eq!(r.headers()["cache-control"], "no-cache");
+        let id = app.submit(&fake("fast")).await;
+        app.wait_status(&id, &["succeeded"]).await;
+        for path in [
+            format!("/v1/plans/{id}"),
+            format!("/v1/plans/{id}/plot.svg"),
+        ] {
+            let r = app.client.get(app.at(&path)).send().await.unwrap();
+            assert_eq!(r.status(), 200);
+            let tag = r.headers()["etag"].to_str().unwrap().to_string();
+            assert!(r.headers()["cache-control"]
+                .to_str()
+                .unwrap()
+                .contains("max-age"));
+            let body = r.bytes().await.unwrap();
+            let again = |inm: String| {
+                let c = app.client.clone();
+                let url = app.at(&path);
+                async move {
+                    c.get(url)
+                        .header("if-none-match", inm)
+                        .send()
+                        .await
+                        .unwrap()
+                }
+            };
+            let r = again(tag.clone()).await;
+            assert_eq!(r.status(), 304, "{path}");
+            assert_eq!(r.headers()["etag"], tag.as_str());
+            assert!(r.bytes().await.unwrap().is_empty());
+            let strong = tag.trim_start_matches("W/").to_string();
+            let r = again(format!("\"other\", {strong}")).await;
+            assert_eq!(r.status(), 304, "in a list, strong form");
+            let r = again("\"other\"".into()).await;
+            assert_eq!(r.status(), 200);
+            assert_eq!(r.bytes().await.unwrap(), body, "the same representation");
+        }
+        app.client
+            .delete(app.at(&format!("/v1/plans/{running}")))
+            .send()
+            .await
+            .unwrap();
+    })
+    .await
+}
+
+#[tokio::test]
+async fn metadata_is_echoed_and_bounded() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let body = r#"{"name":"fast","start":[0,0],"goal":[10,10],"speed":1,"metadata":{"vehicle":"uav-7","mission":{"id":42,"tags":["survey"]}}}"#;
+        let id = app.submit(body).await;
+        let fin = app.events(&id, None).await.until_final().await.pop().unwrap();
+        let want: Value = serde_json::from_str::<Value>(body).unwrap()["metadata"].clone();
+        assert_eq!(fin.json()["metadata"], want, "in the final event");
+        assert_eq!(app.get_job(&id).await["metadata"], want, "in the job");
+        let list: Value = app
+            .client
+            .get(app.at("/v1/plans"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert_eq!(list["items"][0]["metadata"], want, "in the listing");
+        // Over 4 KiB, or not an object: 422 on `metadata`.
+        let big = format!(
+            r#"{{"start":[0,0],"goal":[10,10],"speed":1,"metadata":{{"x":"{}"}}}}"#,
+            "a".repeat(4100)
+        );
+        for b in [big.as_str(), r#"{"start":[0,0],"goal":[10,10],"speed":1,"metadata":[1]}"#] {
+            let r = app.post_json("/v1/plans", b).await;
+            assert_eq!(r.status(), 422);
+            let e: Value = r.json().await.unwrap();
+            assert_eq!(e["error"]["field"], "metadata", "{e}");
+        }
+    })
+    .await
+}
+
+#[tokio::test]
+async fn responses_are_compressed_when_asked_but_not_event_streams() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let id = app.submit(&fake("fast")).await;
+        app.wait_status(&id, &["succeeded"]).await;
+        for enc in ["gzip", "br"] {
+            let r = app
+                .client
+                .get(app.at("/openapi.yaml"))
+                .header("accept-encoding", enc)
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.headers()["content-encoding"], enc);
+            let packed = r.bytes().await.unwrap().len();
+            let plain = app
+                .client
+                .get(app.at("/openapi.yaml"))
+                .send()
+                .await
+                .unwrap();
+            assert!(plain.headers().get("content-encoding").is_none());
+            let plain = plain.bytes().await.unwrap().len();
+            assert!(packed * 2 < plain, "{enc}: {packed} of {plain} bytes");
+        }
+        let r = app
+            .client
+            .get(app.at(&format!("/v1/plans/{id}/events")))
+            .header("accept-encoding", "gzip")
+            .send()
+            .await
+            .unwrap();
+        assert!(
+            r.headers().get("content-encoding").is_none(),
+            "SSE is sent as is"
+        );
+        assert!(r.text().await.unwrap().contains("event: succeeded"));
+    })
+    .await
+}

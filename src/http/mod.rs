@@ -35,6 +35,7 @@ use axum::routing::{delete, get, post, MethodRouter};
 use axum::Router;
 use tokio::sync::watch;
 use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
@@ -50,6 +51,7 @@ pub use telemetry::Metrics;
 /// Every route of the API: (method, path). The router is built from this table.
 pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/plans"),
+    ("GET", "/v1/plans"),
     ("GET", "/v1/plans/{id}"),
     ("DELETE", "/v1/plans/{id}"),
     ("GET", "/v1/plans/{id}/events"),
@@ -135,6 +137,7 @@ fn route_for(method: &str, path: &str, request_timeout: Duration) -> MethodRoute
     let timeout = || TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, request_timeout);
     match (method, path) {
         ("POST", "/v1/plans") => post(plans::create).layer(timeout()),
+        ("GET", "/v1/plans") => get(plans::list).layer(timeout()),
         ("GET", "/v1/plans/{id}") => get(plans::get_one).layer(timeout()),
         ("DELETE", "/v1/plans/{id}") => delete(plans::cancel).layer(timeout()),
         ("GET", "/v1/plans/{id}/events") => get(events::stream),
@@ -187,6 +190,7 @@ pub fn app(state: AppState) -> Router {
                 header::CONTENT_DISPOSITION,
                 HeaderName::from_static("x-plan-status"),
                 HeaderName::from_static("idempotent-replayed"),
+                header::ETAG,
             ])
     });
     router
@@ -200,6 +204,14 @@ pub fn app(state: AppState) -> Router {
             state.clone(),
             finish_response,
         ))
+        // gzip / br when the client asks; not for SSE (it would buffer the stream), images or
+        // tiny bodies (the default predicate). Fastest level: one async thread compresses.
+        .layer(
+            CompressionLayer::new()
+                .gzip(true)
+                .br(true)
+                .quality(tower_http::CompressionLevel::Fastest),
+        )
         .layer(tower::util::option_layer(cors))
         .layer(CatchPanicLayer::custom(|_: Box<dyn std::any::Any + Send>| {
             ApiError::Internal("a request handler panicked".into()).into_response()
@@ -223,6 +235,28 @@ pub fn app(state: AppState) -> Router {
 
 async fn not_found(uri: axum::http::Uri) -> ApiError {
     ApiError::RouteNotFound(uri.path().to_string())
+}
+
+/// `Cache-Control` of a finished job's view and exports (they no longer change; private: they
+/// may be a key's own).
+pub const CACHE_FINISHED: &str = "private, max-age=300";
+
+/// A weak ETag of a response body (weak: the compressed and identity forms share it).
+pub fn etag(body: &[u8]) -> axum::http::HeaderValue {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    body.hash(&mut h);
+    axum::http::HeaderValue::from_str(&format!("W/\"{:016x}-{:x}\"", h.finish(), body.len()))
+        .expect("an ETag is ASCII")
+}
+
+/// Whether `If-None-Match` (a list, `*`, weak or strong tags) matches `tag` (weak comparison).
+fn none_match(if_none_match: &str, tag: &str) -> bool {
+    let tag = tag.trim_start_matches("W/");
+    if_none_match
+        .split(',')
+        .map(|t| t.trim())
+        .any(|t| t == "*" || t.trim_start_matches("W/") == tag)
 }
 
 /// Refuse a request whose framing is ambiguous (RFC 9112 §6.3): `Content-Length` together with
@@ -262,8 +296,28 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         .map(|m| m.as_str().to_string())
         .unwrap_or_else(|| "unmatched".into());
     let method = req.method().to_string();
+    let if_none_match = req
+        .headers()
+        .get(header::IF_NONE_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string);
     let t0 = std::time::Instant::now();
     let mut resp = next.run(req).await;
+    // A GET whose ETag the client already has: 304, no body.
+    if let (Some(inm), Some(tag)) = (&if_none_match, resp.headers().get(header::ETAG)) {
+        if method == "GET"
+            && resp.status() == StatusCode::OK
+            && tag.to_str().is_ok_and(|t| none_match(inm, t))
+        {
+            let mut not_modified = StatusCode::NOT_MODIFIED.into_response();
+            for h in [header::ETAG, header::CACHE_CONTROL] {
+                if let Some(v) = resp.headers().get(&h) {
+                    not_modified.headers_mut().insert(h, v.clone());
+                }
+            }
+            resp = not_modified;
+        }
+    }
     let status = resp.status();
     let is_json = resp
         .headers()
@@ -281,6 +335,9 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
     }
     st.metrics
         .http_request(&route, &method, resp.status().as_u16(), t0.elapsed());
+    if let Some(auth::Caller(Some(key))) = resp.extensions().get::<auth::Caller>() {
+        st.metrics.key_request(key);
+    }
     resp
 }
 
@@ -321,10 +378,11 @@ impl Server {
             st.shutdown.triggered().await;
             // Everything, connections included, is over by grace + 1 s.
             let t0 = tokio::time::Instant::now();
-            let hard = t0 + st.config.shutdown_grace + Duration::from_millis(700);
+            // (Margin left for the runtime's own stop, 0.2 s, within the 1 s.)
+            let hard = t0 + st.config.shutdown_grace + Duration::from_millis(500);
             drain(&st).await;
             sweeper.abort();
-            let deadline = (tokio::time::Instant::now() + Duration::from_millis(500)).min(hard);
+            let deadline = (tokio::time::Instant::now() + Duration::from_millis(300)).min(hard);
             edge.close(deadline).await;
             tracing::info!(elapsed_s = t0.elapsed().as_secs_f64(), "shut down");
         });

@@ -28,6 +28,7 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         solver: SolverSettings::default(),
         samples: None,
         origin,
+        metadata: None,
         geofences: None,
         frame: Default::default(),
     }
@@ -115,6 +116,7 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         solver: SolverSettings::default(),
         samples: None,
         origin,
+        metadata: None,
         geofences: None,
         frame: Default::default(),
     }
