@@ -1076,6 +1076,7 @@ components:
         optimality_gap: {type: number, minimum: 0}
         geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
+        metadata: {type: object, description: 'The request''s metadata, echoed.'}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
         candidate: {$ref: '#/components/schemas/Candidate'}
     BestSoFar:

@@ -69,6 +69,7 @@ fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), Ap
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        metadata: None,
         candidate: None,
     });
     Ok((s.status, result, drawable))

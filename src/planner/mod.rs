@@ -180,6 +180,9 @@ pub struct PlanResult {
     /// best feasible route found until then. The result itself is `failed`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub best_so_far: Option<Box<BestSoFar>>,
+    /// The request's `metadata`, echoed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metadata: Option<serde_json::Map<String, serde_json::Value>>,
     /// Which candidate the result is (with strategy `global`, the one that won); present when
     /// a solution was assembled.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -458,6 +461,7 @@ fn plan_inner(
     if !geofences.is_empty() {
         result.geofences = Some(geofences);
     }
+    result.metadata = scenario.metadata.clone();
     if let Some(origin) = &wgs84_origin {
         crate::wgs84::to_wgs84(origin, &mut result);
     }
@@ -604,6 +608,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        metadata: None,
         candidate: None,
     };
     if let Some(f) = &outcome.failure {
@@ -719,5 +724,19 @@ fn failure_of(f: &continuation::Failure) -> Failure {
         reason,
         continuation_step: Some(f.step),
         obstacle: f.obstacle,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_request_metadata_is_echoed_in_the_result() {
+        let text = r#"{"start":[0,0],"goal":[10,0],"speed":1,"metadata":{"vehicle":"uav-7"}}"#;
+        let sc = Scenario::from_json(text).unwrap();
+        let r = plan(&sc, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+        assert_eq!(r.status, PlanStatus::Succeeded);
+        assert_eq!(r.metadata.as_ref().unwrap()["vehicle"], "uav-7");
     }
 }

@@ -230,6 +230,7 @@ fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanRes
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        metadata: None,
         candidate: None,
     }
 }

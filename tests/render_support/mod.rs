@@ -87,6 +87,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        metadata: None,
         candidate: None,
     }
 }
@@ -162,6 +163,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        metadata: None,
         candidate: None,
     }
 }
@@ -188,6 +190,7 @@ pub fn failed_result() -> PlanResult {
         geofences: None,
         alternatives: None,
         best_so_far: None,
+        metadata: None,
         candidate: None,
     }
 }
