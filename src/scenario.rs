@@ -128,7 +128,7 @@ impl Scenario {
 
     /// Check everything that can be checked before solving. The first violation is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        self.expanded()?.0.validate_obstacles()
+        self.expanded()?.0.validate_expanded()
     }
 
     /// The scenario with its geofences fitted and appended to `obstacles` (itself when it has
@@ -161,7 +161,27 @@ impl Scenario {
     }
 
     /// [`Scenario::validate`] of a scenario whose geofences are already obstacles.
-    fn validate_obstacles(&self) -> Result<(), ScenarioError> {
+    fn validate_expanded(&self) -> Result<(), ScenarioError> {
+        let dist = self.check_leg()?;
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(ScenarioError::new(
+                "obstacles",
+                format!(
+                    "at most {MAX_OBSTACLES} obstacles are accepted, got {}",
+                    self.obstacles.len()
+                ),
+            ));
+        }
+        for (i, ob) in self.obstacles.iter().enumerate() {
+            self.check_obstacle(i, ob, dist)?;
+        }
+        self.check_extras()?;
+        self.check_origin()?;
+        self.solver.validate()
+    }
+
+    /// Start, goal and speed; returns the start–goal distance.
+    fn check_leg(&self) -> Result<f64, ScenarioError> {
         let d = self.start.len();
         if d != 2 && d != 3 {
             return Err(ScenarioError::new(
@@ -218,93 +238,92 @@ impl Scenario {
                 ),
             ));
         }
-        if self.obstacles.len() > MAX_OBSTACLES {
+        Ok(dist)
+    }
+
+    /// Obstacle `i`: its dimension, centre, semi-axes (≥ 1e-9 of `dist`), rotation, and that
+    /// neither start nor goal is inside it.
+    fn check_obstacle(&self, i: usize, ob: &ObstacleSpec, dist: f64) -> Result<(), ScenarioError> {
+        let d = self.start.len();
+        let f = |s: &str| format!("obstacles[{i}].{s}");
+        let od = ob.dimension();
+        if od != d {
             return Err(ScenarioError::new(
-                "obstacles",
+                format!("obstacles[{i}].type"),
                 format!(
-                    "at most {MAX_OBSTACLES} obstacles are accepted, got {}",
-                    self.obstacles.len()
+                    "a {} is a {od}D obstacle but the scenario is {d}D{}",
+                    ob.kind(),
+                    if d == 2 {
+                        " (use \"ellipse\")"
+                    } else {
+                        " (use \"cylinder\" or \"ellipsoid\")"
+                    }
                 ),
             ));
         }
-        for (i, ob) in self.obstacles.iter().enumerate() {
-            let f = |s: &str| format!("obstacles[{i}].{s}");
-            let od = ob.dimension();
-            if od != d {
+        let (nc, na) = match ob {
+            ObstacleSpec::Ellipse { .. } | ObstacleSpec::Cylinder { .. } => (2, 2),
+            ObstacleSpec::Ellipsoid { .. } => (3, 3),
+        };
+        if ob.center().len() != nc {
+            return Err(ScenarioError::new(
+                f("center"),
+                format!(
+                    "a {} needs {nc} centre coordinates, got {}",
+                    ob.kind(),
+                    ob.center().len()
+                ),
+            ));
+        }
+        check_point(&f("center"), ob.center())?;
+        if ob.semi_axes().len() != na {
+            return Err(ScenarioError::new(
+                f("semi_axes"),
+                format!(
+                    "a {} needs {na} semi-axes, got {}",
+                    ob.kind(),
+                    ob.semi_axes().len()
+                ),
+            ));
+        }
+        for (k, &a) in ob.semi_axes().iter().enumerate() {
+            if !a.is_finite() || a <= 0.0 || a > MAX_MAGNITUDE {
                 return Err(ScenarioError::new(
-                    format!("obstacles[{i}].type"),
-                    format!(
-                        "a {} is a {od}D obstacle but the scenario is {d}D{}",
-                        ob.kind(),
-                        if d == 2 {
-                            " (use \"ellipse\")"
-                        } else {
-                            " (use \"cylinder\" or \"ellipsoid\")"
-                        }
-                    ),
+                    format!("obstacles[{i}].semi_axes[{k}]"),
+                    format!("must be a finite number > 0 and ≤ {MAX_MAGNITUDE:e}, got {a}"),
                 ));
             }
-            let (nc, na) = match ob {
-                ObstacleSpec::Ellipse { .. } | ObstacleSpec::Cylinder { .. } => (2, 2),
-                ObstacleSpec::Ellipsoid { .. } => (3, 3),
-            };
-            if ob.center().len() != nc {
+            if a < 1e-9 * dist {
                 return Err(ScenarioError::new(
-                    f("center"),
-                    format!(
-                        "a {} needs {nc} centre coordinates, got {}",
-                        ob.kind(),
-                        ob.center().len()
-                    ),
-                ));
-            }
-            check_point(&f("center"), ob.center())?;
-            if ob.semi_axes().len() != na {
-                return Err(ScenarioError::new(
-                    f("semi_axes"),
-                    format!(
-                        "a {} needs {na} semi-axes, got {}",
-                        ob.kind(),
-                        ob.semi_axes().len()
-                    ),
-                ));
-            }
-            for (k, &a) in ob.semi_axes().iter().enumerate() {
-                if !a.is_finite() || a <= 0.0 || a > MAX_MAGNITUDE {
-                    return Err(ScenarioError::new(
-                        format!("obstacles[{i}].semi_axes[{k}]"),
-                        format!("must be a finite number > 0 and ≤ {MAX_MAGNITUDE:e}, got {a}"),
-                    ));
-                }
-                if a < 1e-9 * dist {
-                    return Err(ScenarioError::new(
-                        format!("obstacles[{i}].semi_axes[{k}]"),
-                        format!(
-                            "is degenerate: {a} is below 1e-9 of the start–goal distance {dist}"
-                        ),
-                    ));
-                }
-            }
-            let rot = ob.rotation();
-            if !rot.is_finite() {
-                return Err(ScenarioError::new(
-                    f("rotation"),
-                    format!("must be finite, got {rot}"),
-                ));
-            }
-            if ob.g(&self.start) <= 0.0 {
-                return Err(ScenarioError::new(
-                    "start",
-                    format!("lies inside or on obstacle {i} ({})", ob.kind()),
-                ));
-            }
-            if ob.g(&self.goal) <= 0.0 {
-                return Err(ScenarioError::new(
-                    "goal",
-                    format!("lies inside or on obstacle {i} ({})", ob.kind()),
+                    format!("obstacles[{i}].semi_axes[{k}]"),
+                    format!("is degenerate: {a} is below 1e-9 of the start–goal distance {dist}"),
                 ));
             }
         }
+        let rot = ob.rotation();
+        if !rot.is_finite() {
+            return Err(ScenarioError::new(
+                f("rotation"),
+                format!("must be finite, got {rot}"),
+            ));
+        }
+        if ob.g(&self.start) <= 0.0 {
+            return Err(ScenarioError::new(
+                "start",
+                format!("lies inside or on obstacle {i} ({})", ob.kind()),
+            ));
+        }
+        if ob.g(&self.goal) <= 0.0 {
+            return Err(ScenarioError::new(
+                "goal",
+                format!("lies inside or on obstacle {i} ({})", ob.kind()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `samples` and `metadata`.
+    fn check_extras(&self) -> Result<(), ScenarioError> {
         if let Some(n) = self.samples {
             if !(2..=MAX_SAMPLES).contains(&n) {
                 return Err(ScenarioError::new(
@@ -324,8 +343,7 @@ impl Scenario {
                 ));
             }
         }
-        self.check_origin()?;
-        self.solver.validate()
+        Ok(())
     }
 }
 
