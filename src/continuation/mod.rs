@@ -348,7 +348,7 @@ impl<'a> Runner<'a> {
             .fold(f64::INFINITY, f64::min);
         let mut status = outcome.status;
         // The mirror solution (x, −λ, −tf) solves the same equations: never accept tf ≤ 0.
-        if status == Status::Converged && sol.values[sol.n - 1] <= 0.0 {
+        if status == Status::Converged && Model::tf(sol) <= 0.0 {
             status = Status::NewtonFailure;
         }
         (self.observer)(&StepReport {

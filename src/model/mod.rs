@@ -13,7 +13,7 @@ pub mod ocp;
 pub mod resolution;
 pub mod scenario;
 
-use crate::bvp::Guess;
+use crate::bvp::{Guess, Solution};
 use frame::Frame;
 use obstacle::Quadric;
 use scenario::ObstacleSpec;
@@ -88,6 +88,11 @@ impl Model {
             original,
             adjustments,
         }
+    }
+
+    /// The final time `tf` of a solution of this model's BVP: its last (constant) component.
+    pub fn tf(sol: &Solution) -> f64 {
+        sol.values[sol.n - 1]
     }
 
     /// Dimension of the BVP, `2d + 1`.

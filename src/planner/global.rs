@@ -422,7 +422,7 @@ fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 fn tf_of(o: &continuation::Outcome) -> f64 {
     o.solution
         .as_ref()
-        .map_or(f64::INFINITY, |s| s.values[s.n - 1])
+        .map_or(f64::INFINITY, Model::tf)
 }
 
 fn planar_candidates(

@@ -320,7 +320,7 @@ impl ContinuousPath {
     /// Flight time, scenario units.
     pub fn flight_time(&self) -> f64 {
         let sol = &self.solution;
-        self.model.frame.time_to_world(sol.values[sol.n - 1])
+        self.model.frame.time_to_world(Model::tf(sol))
     }
 
     /// Certified bracket of `min g` of each obstacle as given (input order) over this path.
@@ -420,7 +420,7 @@ fn plan_inner(
                 .iter()
                 .filter_map(|c| {
                     let sol = c.outcome.solution.as_ref()?;
-                    let tf = sol.values[sol.n - 1];
+                    let tf = Model::tf(sol);
                     let trajectory = trajectory_of(&model, sol, scenario.sample_count());
                     Some(Alternative {
                         flight_time: model.frame.time_to_world(tf),
@@ -540,7 +540,7 @@ fn progress_of(model: &Model, r: &StepReport) -> Progress {
         mesh_points: r.stats.mesh_points,
         newton_iterations: r.stats.newton_iterations,
         min_clearance: r.min_clearance,
-        flight_time: model.frame.time_to_world(sol.values[sol.n - 1]),
+        flight_time: model.frame.time_to_world(Model::tf(sol)),
         elapsed_ms: r.elapsed_s * 1e3,
         path,
     }
@@ -624,7 +624,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
         });
         return result;
     };
-    let tf = sol.values[sol.n - 1];
+    let tf = Model::tf(sol);
     // Certified clearance of the continuous dense output against the obstacles as given.
     let path = PathPolynomials::new(sol, d);
     let mut worst: Option<(usize, f64)> = None;
@@ -679,7 +679,7 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
 /// `m` samples uniform in time of a solution, in scenario units, with the controls.
 fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint> {
     let d = model.d;
-    let tf = sol.values[sol.n - 1];
+    let tf = Model::tf(sol);
     let mut y = vec![0.0; sol.n];
     (0..m)
         .map(|j| {
