@@ -420,9 +420,7 @@ fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 fn tf_of(o: &continuation::Outcome) -> f64 {
-    o.solution
-        .as_ref()
-        .map_or(f64::INFINITY, Model::tf)
+    o.solution.as_ref().map_or(f64::INFINITY, Model::tf)
 }
 
 fn planar_candidates(
