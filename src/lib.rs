@@ -29,8 +29,6 @@ pub mod geodesy;
 pub mod geofence;
 pub mod geometry;
 #[cfg(feature = "service")]
-// Not yet documented item by item: the module is being reworked in parallel (issue 11).
-#[allow(missing_docs)]
 pub mod http;
 pub mod model;
 pub mod planner;

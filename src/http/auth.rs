@@ -39,6 +39,7 @@ impl<S: Send + Sync> FromRequestParts<S> for Caller {
 /// One API key.
 #[derive(Clone)]
 pub struct ApiKey {
+    /// The key's NAME: identifies the caller in the logs and owns its jobs.
     pub name: Arc<str>,
     token: Vec<u8>,
 }
@@ -56,14 +57,19 @@ pub const MIN_TOKEN_LEN: usize = 16;
 /// Why a keys file was refused (the line, never the token).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum KeysFileError {
+    /// The file cannot be read: its path and the I/O error.
     #[error("cannot read {0}: {1}")]
     Read(String, String),
+    /// The line (1-based) is not two whitespace-separated words.
     #[error("line {0}: expected `NAME TOKEN`")]
     Syntax(usize),
+    /// The line's token is shorter than [`MIN_TOKEN_LEN`].
     #[error("line {0}: the token is shorter than {MIN_TOKEN_LEN} characters")]
     ShortToken(usize),
+    /// The line repeats the name or the token of an earlier line.
     #[error("line {0}: the name or the token is used twice")]
     Duplicate(usize),
+    /// The file has no key, only blank lines and comments.
     #[error("no key in the file")]
     Empty,
 }

@@ -9,8 +9,10 @@ pub use super::sched::HttpSched;
 /// A switch.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum OnOff {
+    /// Enabled (default).
     #[default]
     On,
+    /// Disabled.
     Off,
 }
 
@@ -167,34 +169,73 @@ impl Default for ServeArgs {
 /// Validated settings.
 #[derive(Clone, Debug)]
 pub struct Config {
+    /// Address the server listens on (`--addr`, default `127.0.0.1:8080`).
     pub addr: SocketAddr,
+    /// Solver threads, one solve each at a time (`--workers`, default: available cores).
     pub workers: usize,
+    /// Jobs that may wait for a worker beyond those running; more get 429 (`--queue`, default 64).
     pub queue: usize,
+    /// Time limit of a job whose request sets none (`--job-timeout`, default 60 s or
+    /// `max_job_timeout` if smaller).
     pub job_timeout: Duration,
+    /// Largest time limit a request may ask for (`--max-job-timeout`, default 600 s).
     pub max_job_timeout: Duration,
+    /// Largest time limit of a synchronous `POST /v1/solve` (`--solve-timeout`, default 60 s).
     pub solve_timeout: Duration,
+    /// Largest request body, in bytes (`--body-limit`, default 1 MiB).
     pub body_limit: usize,
+    /// Finished jobs kept in memory, oldest evicted first (`--keep-jobs`, default 1000).
     pub keep_jobs: usize,
+    /// How long a finished job is kept (`--keep-secs`, default 3600 s).
     pub keep_for: Duration,
+    /// Bytes of event history kept over all finished jobs (`--keep-bytes`, default 256 MiB).
     pub keep_bytes: usize,
+    /// How long running jobs may go on after SIGTERM / Ctrl-C before they are cancelled
+    /// (`--shutdown-grace`, default 10 s).
     pub shutdown_grace: Duration,
+    /// Time limit of a non-streaming request, all but SSE and `/v1/solve`
+    /// (`--request-timeout`, default 30 s).
     pub request_timeout: Duration,
+    /// Time a client has to send a complete request head (`--header-read-timeout`, default
+    /// 10 s).
     pub header_read_timeout: Duration,
+    /// Time a client has to send a whole request body, else 408 (`--body-read-timeout`,
+    /// default 15 s).
     pub body_read_timeout: Duration,
+    /// Time a keep-alive connection may stay open with no request in flight and no traffic
+    /// (`--idle-timeout`, default 5 s).
     pub idle_timeout: Duration,
+    /// Most open client connections; beyond it a new one gets 503 (`--max-connections`,
+    /// default 512).
     pub max_connections: usize,
+    /// Time a connection may make no progress writing to a client before it is dropped
+    /// (`--write-timeout`, default 20 s).
     pub write_timeout: Duration,
+    /// Most open event streams of one job; more get 429 (`--sse-max-per-job`, default 16).
     pub sse_max_per_job: usize,
+    /// Most open event streams in all; more get 503 (`--sse-max-streams`, default 256).
     pub sse_max_streams: usize,
     /// Empty: no keys (protected mode decides).
     pub api_keys: Vec<super::auth::ApiKey>,
+    /// Whether, with no API keys, only loopback clients are served (`--protected-mode`,
+    /// default on).
     pub protected_mode: bool,
+    /// Origins allowed to call the API from a browser (`--cors-allow-origins`; empty, the
+    /// default, turns CORS off).
     pub cors_allow_origins: Vec<axum::http::HeaderValue>,
+    /// Interval between SSE keep-alive comments (`--sse-keepalive`, default 15 s).
     pub sse_keepalive: Duration,
+    /// Folder of static files served at `/` (`--web-dir`, default `web`); `None` when it is
+    /// not a directory.
     pub web_dir: Option<PathBuf>,
+    /// Format of the logs (`--log-format`, default text).
     pub log_format: LogFormat,
+    /// Threads of the async (HTTP) runtime (`--http-threads`, default 1).
     pub http_threads: usize,
+    /// Scheduling class of the async threads (`--http-sched`, default adaptive).
     pub http_sched: HttpSched,
+    /// How long a solver thread that finds the queue empty polls before it sleeps
+    /// (`--worker-spin-us`, default 300 µs).
     pub worker_spin: Duration,
 }
 
@@ -202,7 +243,9 @@ pub struct Config {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("--{flag}: {message}")]
 pub struct ConfigError {
+    /// The flag's name, without the leading `--`.
     pub flag: &'static str,
+    /// Why the value is refused.
     pub message: String,
 }
 

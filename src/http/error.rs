@@ -8,6 +8,8 @@ use serde_json::json;
 
 use crate::scenario::ScenarioError;
 
+/// An error response of the API: its status, machine-readable code, message and, for some,
+/// the offending field.
 #[derive(Debug, thiserror::Error)]
 pub enum ApiError {
     /// 400: the body is not JSON (syntax) or not UTF-8.
@@ -15,7 +17,12 @@ pub enum ApiError {
     MalformedJson(String),
     /// 400: a header or query parameter is invalid.
     #[error("{message}")]
-    BadRequest { field: String, message: String },
+    BadRequest {
+        /// The header or query parameter, reported as the error's `field`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
     /// 401: API keys are configured and the request has no valid one (`true`: one was sent).
     #[error("{}", if *.0 { "the API key is not valid" } else { "an API key is required: send `Authorization: Bearer <token>`" })]
     Unauthorized(bool),
@@ -30,13 +37,29 @@ pub enum ApiError {
     RouteNotFound(String),
     /// 409: the job already ended.
     #[error("job {id} already ended ({status})")]
-    JobFinished { id: String, status: &'static str },
+    JobFinished {
+        /// The job's id.
+        id: String,
+        /// The job's final status.
+        status: &'static str,
+    },
     /// 409: the job is still queued or running (an export needs its final state).
     #[error("job {id} is {status}: its exports exist once it has finished")]
-    JobNotFinished { id: String, status: &'static str },
+    JobNotFinished {
+        /// The job's id.
+        id: String,
+        /// The job's current status (`queued` or `running`).
+        status: &'static str,
+    },
     /// 409: the job ended without a trajectory to export (failed or cancelled).
     #[error("job {id} ended {status}: only a succeeded job has a trajectory to export")]
-    NoTrajectory { id: String, status: &'static str },
+    NoTrajectory {
+        /// The job's id.
+        id: String,
+        /// The job's final status: `failed` or `cancelled` (`succeeded` only with an empty
+        /// trajectory).
+        status: &'static str,
+    },
     /// 408: the request body did not arrive within the body read timeout.
     #[error("the request body did not arrive within {} s", .0.as_secs_f64())]
     BodyTimeout(Duration),
@@ -51,7 +74,12 @@ pub enum ApiError {
     InvalidScenario(ScenarioError),
     /// 422: a query parameter is out of range (field: the parameter).
     #[error("{message}")]
-    InvalidParameter { field: String, message: String },
+    InvalidParameter {
+        /// The query parameter, reported as the error's `field`.
+        field: String,
+        /// Why its value is refused.
+        message: String,
+    },
     /// 422: the export cannot be produced from this scenario (e.g. `.plan` without `origin`).
     #[error("{0}")]
     ExportUnavailable(crate::render::export::ExportError),
@@ -63,7 +91,10 @@ pub enum ApiError {
     QueueFull(Duration),
     /// 429 (this job) or 503 (the server): too many open event streams.
     #[error("{}", if *per_job { "too many event streams are open for this job; retry later" } else { "too many event streams are open on this server; retry later" })]
-    TooManyStreams { per_job: bool },
+    TooManyStreams {
+        /// `true`: this job's limit (429); `false`: the server's (503).
+        per_job: bool,
+    },
     /// 503: the server is shutting down.
     #[error("the server is shutting down and accepts no new jobs")]
     ShuttingDown,
@@ -76,13 +107,17 @@ pub enum ApiError {
     /// Any other status (generic errors produced by middleware).
     #[error("{message}")]
     Other {
+        /// The response's status.
         status: StatusCode,
+        /// The machine-readable code.
         code: &'static str,
+        /// The human-readable message.
         message: String,
     },
 }
 
 impl ApiError {
+    /// The HTTP status of the response.
     pub fn status(&self) -> StatusCode {
         match self {
             Self::MalformedJson(_) | Self::BadRequest { .. } => StatusCode::BAD_REQUEST,

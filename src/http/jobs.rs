@@ -35,14 +35,20 @@ pub const MAX_HISTORY_BYTES_PER_JOB: usize = 16 << 20;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JobStatus {
+    /// Accepted and waiting for a worker.
     Queued,
+    /// Being solved by a worker.
     Running,
+    /// Ended with a plan (`result`).
     Succeeded,
+    /// Ended without a plan: the planner failed, the time limit expired, or it crashed.
     Failed,
+    /// Ended by a cancellation (client, `/v1/solve` client gone, or shutdown).
     Cancelled,
 }
 
 impl JobStatus {
+    /// The status's name in the API (`"queued"`, `"running"`, …).
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Queued => "queued",
@@ -52,6 +58,7 @@ impl JobStatus {
             Self::Cancelled => "cancelled",
         }
     }
+    /// Whether the status is an end state (`succeeded`, `failed` or `cancelled`).
     pub fn is_final(self) -> bool {
         matches!(self, Self::Succeeded | Self::Failed | Self::Cancelled)
     }
@@ -90,8 +97,11 @@ impl CancelCause {
 /// once and shared by every subscriber (a stalled one pins a reference, not a copy).
 #[derive(Clone, Debug)]
 pub struct JobEvent {
+    /// The event's id within its job (1, 2, …), sent as the SSE `id:`.
     pub id: u64,
+    /// The event's type, sent as the SSE `event:` (`queued`, `started`, `progress`, …).
     pub kind: &'static str,
+    /// The whole event as sent on the wire, blank line included.
     pub wire: Bytes,
     /// Where the JSON data sits in `wire`.
     data: std::ops::Range<usize>,
@@ -118,6 +128,7 @@ impl JobEvent {
     pub fn data(&self) -> &str {
         std::str::from_utf8(&self.wire[self.data.clone()]).unwrap_or("")
     }
+    /// Whether this is the job's final event (`succeeded`, `failed` or `cancelled`).
     pub fn is_final(&self) -> bool {
         matches!(self.kind, "succeeded" | "failed" | "cancelled")
     }
@@ -126,28 +137,40 @@ impl JobEvent {
 /// Mutable part of a job.
 #[derive(Debug)]
 pub struct JobState {
+    /// Where the job is in its life.
     pub status: JobStatus,
+    /// The kept events, in id order (id `i + 1` at index `i`).
     pub events: Vec<Arc<JobEvent>>,
     /// Bytes of event data in `events`.
     pub history_bytes: usize,
     next_event_id: u64,
+    /// Progress reports of the planner so far, kept or not.
     pub progress_count: usize,
+    /// Progress reports counted but not kept as events (history full, or a `/v1/solve` job).
     pub progress_dropped: usize,
     /// JSON text of the last progress report (kept even when the history is full; `None`
     /// for a `/v1/solve` job, whose progress is only counted).
     pub last_progress: Option<String>,
+    /// The planner's result, once the job has ended with one.
     pub result: Option<PlanResult>,
     /// Where the serialized `result` sits inside the final event's data (the result is
     /// serialized once, by the worker; `/v1/solve` answers with that slice).
     result_span: Option<std::ops::Range<usize>>,
+    /// Why the job failed or was cancelled, once it has.
     pub failure: Option<Failure>,
     /// The planner's `Err` (an invalid scenario that `validate` let through).
     pub rejected: Option<ScenarioError>,
+    /// Why the cancel flag was raised, if it was (the first cause).
     pub cancel_cause: Option<CancelCause>,
+    /// Wall-clock time a worker started the job.
     pub started_at: Option<SystemTime>,
+    /// Wall-clock time the job ended.
     pub finished_at: Option<SystemTime>,
+    /// Index of the worker thread that ran the job.
     pub worker: Option<usize>,
+    /// Time the job spent queued, from creation to the start of its solve.
     pub queue_wait: Option<Duration>,
+    /// Time from the start of the solve to the job's end.
     pub solve_time: Option<Duration>,
 }
 
@@ -166,14 +189,19 @@ impl JobState {
 /// A planning job.
 #[derive(Debug)]
 pub struct Job {
+    /// The job's id: a random UUID, 32 hex digits without hyphens.
     pub id: String,
+    /// The scenario to plan.
     pub scenario: Scenario,
     /// Effective time limit (request's `solver.time_limit_s` capped, or the server default).
     pub time_limit: Duration,
+    /// Wall-clock time the job was created (the API's `created_at`).
     pub created_at: SystemTime,
+    /// Monotonic time the job was created (measures its queue wait).
     pub created: Instant,
     /// Hash of the canonical scenario (idempotency).
     pub fingerprint: u64,
+    /// The request's `Idempotency-Key` header, if it had one.
     pub idempotency_key: Option<String>,
     /// `true` for a synchronous `/v1/solve` job.
     pub sync: bool,
@@ -193,13 +221,18 @@ pub struct Job {
 /// How a job ended (computed by the worker or by a cancellation).
 #[derive(Debug)]
 pub struct Outcome {
+    /// The final status.
     pub status: JobStatus,
+    /// The planner's result, if it returned one.
     pub result: Option<PlanResult>,
+    /// Why the job did not succeed, if it did not.
     pub failure: Option<Failure>,
+    /// The planner's `Err`, if it rejected the scenario.
     pub rejected: Option<ScenarioError>,
 }
 
 impl Job {
+    /// A new queued job, with its `queued` event, and the next [`Job::seq`].
     pub fn new(
         scenario: Scenario,
         time_limit: Duration,
@@ -263,6 +296,7 @@ impl Job {
         &self.cancel
     }
 
+    /// The job's current status.
     pub fn status(&self) -> JobStatus {
         self.lock().status
     }
@@ -358,6 +392,7 @@ impl Job {
         true
     }
 
+    /// Why the cancel flag was raised, if it was.
     pub fn cancel_cause(&self) -> Option<CancelCause> {
         self.lock().cancel_cause
     }
@@ -701,6 +736,7 @@ pub struct JobStore {
 }
 
 impl JobStore {
+    /// An empty store that keeps finished jobs within `limits`.
     pub fn new(limits: StoreLimits) -> Self {
         Self {
             inner: Mutex::new(StoreInner {
@@ -717,14 +753,17 @@ impl JobStore {
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    /// The job with this id, if the store holds it.
     pub fn get(&self, id: &str) -> Option<Arc<Job>> {
         self.lock().jobs.get(id).cloned()
     }
 
+    /// Number of jobs held, active and finished.
     pub fn len(&self) -> usize {
         self.lock().jobs.len()
     }
 
+    /// Whether the store holds no job.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -841,7 +880,9 @@ impl JobStore {
 
 /// Error of [`JobStore::insert_with`].
 pub enum IdempotencyOr<E> {
+    /// The idempotency key belongs to a job with another body.
     Mismatch,
+    /// `create` failed with this error.
     Other(E),
 }
 

@@ -86,6 +86,7 @@ impl ShutdownHandle {
     pub fn trigger(&self) {
         self.tx.send_replace(true);
     }
+    /// Whether [`ShutdownHandle::trigger`] was called.
     pub fn is_triggered(&self) -> bool {
         *self.tx.borrow()
     }
@@ -99,10 +100,15 @@ impl ShutdownHandle {
 /// Shared state of the handlers.
 #[derive(Clone)]
 pub struct AppState {
+    /// The validated settings of the service.
     pub config: Arc<Config>,
+    /// The worker pool that runs the jobs.
     pub pool: Pool,
+    /// The in-memory store of jobs, queued, running and finished.
     pub store: Arc<JobStore>,
+    /// The counters, gauges and histograms served at `/metrics`.
     pub metrics: Arc<Metrics>,
+    /// The handle that triggers and observes the graceful shutdown.
     pub shutdown: ShutdownHandle,
 }
 
@@ -345,6 +351,7 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
 pub struct Server {
     /// The address it listens on (with the real port when bound to port 0).
     pub addr: SocketAddr,
+    /// The state shared by the server's handlers.
     pub state: AppState,
     task: tokio::task::JoinHandle<()>,
 }
@@ -435,8 +442,10 @@ async fn drain(st: &AppState) {
 /// Errors of [`serve_main`].
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
+    /// A setting is invalid.
     #[error("invalid setting {0}")]
     Config(#[from] ConfigError),
+    /// The socket cannot be bound, or the HTTP thread or runtime cannot start.
     #[error("cannot listen: {0}")]
     Io(#[from] std::io::Error),
 }

@@ -157,9 +157,12 @@ impl Pool {
         Self { shared }
     }
 
+    /// Number of solver threads.
     pub fn workers(&self) -> usize {
         self.shared.workers
     }
+    /// Most jobs that may wait for a worker; a submission beyond it gets
+    /// [`SubmitError::QueueFull`].
     pub fn queue_capacity(&self) -> usize {
         self.shared.queue_capacity
     }
@@ -178,6 +181,7 @@ impl Pool {
     pub fn busy(&self) -> usize {
         lock(&self.shared.queue).running
     }
+    /// Whether the pool was closed (shutdown begun) and refuses new jobs.
     pub fn is_closed(&self) -> bool {
         lock(&self.shared.queue).closed
     }

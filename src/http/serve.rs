@@ -32,9 +32,13 @@ use tokio::sync::{watch, Semaphore};
 /// The edge settings (see [`super::Config`]).
 #[derive(Clone, Copy, Debug)]
 pub struct EdgeLimits {
+    /// Time a client has to send a complete request head.
     pub header_read_timeout: Duration,
+    /// Time a keep-alive connection may stay open with no request in flight and no traffic.
     pub idle_timeout: Duration,
+    /// Most open client connections; beyond it a new one gets 503 and is closed.
     pub max_connections: usize,
+    /// Time a connection may make no progress writing to a client before it is dropped.
     pub write_timeout: Duration,
 }
 

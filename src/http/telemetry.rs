@@ -77,11 +77,17 @@ pub fn method_label(m: &str) -> &'static str {
 /// Gauges read at render time.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Gauges {
+    /// Jobs waiting for a worker (`uavplan_queue_depth`).
     pub queue_depth: usize,
+    /// Jobs that may wait for a worker (`uavplan_queue_capacity`).
     pub queue_capacity: usize,
+    /// Solver threads (`uavplan_workers`).
     pub workers: usize,
+    /// Solver threads running a job (`uavplan_workers_busy`).
     pub workers_busy: usize,
+    /// Jobs held in memory, active and finished (`uavplan_jobs_stored`).
     pub jobs_stored: usize,
+    /// Open server-sent-event streams (`uavplan_sse_streams`).
     pub sse_streams: usize,
 }
 
@@ -102,6 +108,7 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// Counts one accepted job (`uavplan_jobs_accepted_total`).
     pub fn job_accepted(&self) {
         self.accepted.fetch_add(1, Ordering::Relaxed);
     }
@@ -118,6 +125,8 @@ impl Metrics {
             .entry((status, code.to_string()))
             .or_default() += 1;
     }
+    /// Records one solve's wall time on its worker in the `uavplan_solve_duration_seconds`
+    /// histogram.
     pub fn observe_solve(&self, d: Duration) {
         let s = d.as_secs_f64();
         let mut h = self.solve.lock().unwrap();
