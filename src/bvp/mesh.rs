@@ -208,21 +208,32 @@ pub fn interpolate_first(
             let bump = 16.0 * t * t * (1.0 - t) * (1.0 - t);
             let quintic = mids.len() == 2 * intervals * n;
             for i in 0..k {
-                // H(1/2) = (y0 + y1)/2 + h/8 (f0 − f1)
-                let hm = 0.5 * (y0[i] + y1[i]) + h / 8.0 * (f0[i] - f1[i]);
+                let hm = hermite_mid(y0[i], y1[i], f0[i], f1[i], h);
                 out[i] += bump * (ym[i] - hm);
             }
             if quintic {
                 let fm = &mids[(intervals + j) * n..(intervals + j + 1) * n];
                 let odd = bump * (t - 0.5);
                 for i in 0..k {
-                    // dH/dt(1/2) = 3/2 (y1 − y0) − h/4 (f0 + f1)
-                    let dhm = 1.5 * (y1[i] - y0[i]) - 0.25 * h * (f0[i] + f1[i]);
+                    let dhm = hermite_mid_slope(y0[i], y1[i], f0[i], f1[i], h);
                     out[i] += odd * (h * fm[i] - dhm);
                 }
             }
         }
     })
+}
+
+/// `H(1/2) = (y0 + y1)/2 + h/8 (f0 − f1)`: the cubic Hermite interpolant of an interval of
+/// length `h` at its midpoint.
+#[inline(always)]
+fn hermite_mid(y0: f64, y1: f64, f0: f64, f1: f64, h: f64) -> f64 {
+    0.5 * (y0 + y1) + h / 8.0 * (f0 - f1)
+}
+
+/// `dH/dt(1/2) = 3/2 (y1 − y0) − h/4 (f0 + f1)`, `t = (s − s_j)/h`.
+#[inline(always)]
+fn hermite_mid_slope(y0: f64, y1: f64, f0: f64, f1: f64, h: f64) -> f64 {
+    1.5 * (y1 - y0) - 0.25 * h * (f0 + f1)
 }
 
 /// Monomial coefficients, in `t = (s − s_j)/h` on `[0, 1]`, of the dense interpolant of
@@ -263,10 +274,10 @@ pub fn interval_coefficients(
         terms[..4].copy_from_slice(&[(H00, y0[i]), (H10, h * f0), (H01, y1[i]), (H11, h * f1)]);
         if !mids.is_empty() {
             let intervals = m - 1;
-            let hm = 0.5 * (y0[i] + y1[i]) + h / 8.0 * (f0 - f1);
+            let hm = hermite_mid(y0[i], y1[i], f0, f1, h);
             terms[4] = (BUMP, mids[j * n + i] - hm);
             if mids.len() == 2 * intervals * n {
-                let dhm = 1.5 * (y1[i] - y0[i]) - 0.25 * h * (f0 + f1);
+                let dhm = hermite_mid_slope(y0[i], y1[i], f0, f1, h);
                 terms[5] = (ODD, h * mids[(intervals + j) * n + i] - dhm);
             }
         }

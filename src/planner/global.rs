@@ -528,18 +528,7 @@ fn planar_candidates(
         let Some(o) = solved else {
             continue;
         };
-        let tf0 = tf_of(&o);
-        let worth = best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain);
-        let o = if worth {
-            let r = refine_checked(model, settings, o, cancel, observer);
-            let tf = tf_of(&r);
-            if best.is_none_or(|(b, _)| tf < b) {
-                best = Some((tf, tf0 - tf));
-            }
-            r
-        } else {
-            o
-        };
+        let o = refine_if_it_can_win(model, settings, o, &mut best, cancel, observer);
         out.push(Candidate {
             outcome: o,
             info: info(CandidateSource::Homotopy, index, sides.clone()),
@@ -625,6 +614,29 @@ fn solve_class(
     }
 }
 
+/// k-refines `o` unless it cannot win: refinement lowers a flight time by about the same
+/// amount in every class, so an unrefined time above the best refined one by more than 1.5×
+/// that one's own gain is kept as it is. `best` is (refined tf, its gain) so far.
+fn refine_if_it_can_win(
+    model: &Model,
+    settings: &Settings,
+    o: continuation::Outcome,
+    best: &mut Option<(f64, f64)>,
+    cancel: &AtomicBool,
+    observer: &mut dyn FnMut(&StepReport),
+) -> continuation::Outcome {
+    let tf0 = tf_of(&o);
+    if !best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain) {
+        return o;
+    }
+    let r = refine_checked(model, settings, o, cancel, observer);
+    let tf = tf_of(&r);
+    if best.is_none_or(|(b, _)| tf < b) {
+        *best = Some((tf, tf0 - tf));
+    }
+    r
+}
+
 /// k-refine candidates in order of their unrefined flight time. Refinement lowers a flight
 /// time by about the same amount in every class, so a candidate whose unrefined time exceeds
 /// the best refined time by more than 1.5× the best one's own gain cannot win and is kept
@@ -640,18 +652,7 @@ fn refine_winners(
     let mut out: Vec<Candidate> = Vec::new();
     let mut best: Option<(f64, f64)> = None; // (refined tf, gain)
     for (o, info) in solved {
-        let tf0 = tf_of(&o);
-        let worth = best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain);
-        let o = if worth {
-            let r = refine_checked(model, settings, o, cancel, observer);
-            let tf = tf_of(&r);
-            if best.is_none_or(|(b, _)| tf < b) {
-                best = Some((tf, tf0 - tf));
-            }
-            r
-        } else {
-            o
-        };
+        let o = refine_if_it_can_win(model, settings, o, &mut best, cancel, observer);
         out.push(Candidate { outcome: o, info });
     }
     out
