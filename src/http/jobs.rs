@@ -538,7 +538,13 @@ impl Job {
     /// End the job (no-op, returning `None`, if it already ended): settle the outcome against
     /// the cancel cause (see [`Job::settle`]) and append the final event. Returns the final
     /// status and failure code.
-    pub(crate) fn finish(&self, o: Outcome) -> Option<(JobStatus, Option<FailureCode>)> {
+    /// `on_final` runs under the job's lock, before the final state is visible, so a reader
+    /// that sees the final status also sees what `on_final` recorded (the metrics).
+    pub(crate) fn finish(
+        &self,
+        o: Outcome,
+        on_final: impl FnOnce(JobStatus, Option<FailureCode>),
+    ) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut st = self.lock();
         if st.status.is_final() {
             return None;
@@ -547,6 +553,7 @@ impl Job {
         // one after it finds the job final (answered 200 / 409).
         let o = self.settle(o, st.cancel_cause);
         let ended = (o.status, o.failure.as_ref().map(|f| f.code));
+        on_final(ended.0, ended.1);
         let now = SystemTime::now();
         st.status = o.status;
         st.finished_at = Some(now);
@@ -837,9 +844,10 @@ impl JobStore {
         &self,
         job: &Job,
         o: Outcome,
+        on_final: impl FnOnce(JobStatus, Option<FailureCode>),
     ) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut inner = self.lock();
-        let ended = job.finish(o)?;
+        let ended = job.finish(o, on_final)?;
         if inner.jobs.contains_key(&job.id) {
             let bytes = job.lock().history_bytes;
             inner.finished_bytes += bytes;
@@ -921,7 +929,7 @@ mod tests {
                 .ok()
                 .unwrap();
             let o = job.cancelled_outcome(CancelCause::Client, true);
-            assert!(store.finish_job(&job, o).is_some());
+            assert!(store.finish_job(&job, o, |_, _| {}).is_some());
             ids.push(job.id.clone());
         }
         assert!(store.get(&ids[0]).is_none() && store.get(&ids[1]).is_none());

@@ -333,8 +333,9 @@ impl Pool {
 }
 
 fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome, ran: bool) {
-    // The status and code as settled by the job (a raised cancel flag has the last word).
-    if let Some((status, code)) = s.store.finish_job(job, o) {
+    // The status and code as settled by the job (a raised cancel flag has the last word),
+    // counted before any reader can see the final state.
+    let record = |status: super::jobs::JobStatus, code: Option<crate::planner::FailureCode>| {
         let status = status.as_str();
         if ran {
             let strategy = match job.scenario.solver.strategy {
@@ -350,7 +351,8 @@ fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome, ran: bool) {
             .unwrap_or_default();
         s.metrics.job_finished(status, &code);
         tracing::info!(job_id = %job.id, status, code, "job finished");
-    }
+    };
+    s.store.finish_job(job, o, record);
 }
 
 fn worker(s: Arc<Shared>, index: usize) {
