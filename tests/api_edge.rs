@@ -112,7 +112,7 @@ async fn a_body_that_never_comes_gets_408() {
             assert!(text.contains("\"request_timeout\""), "{text}");
             assert!(t0.elapsed() < Duration::from_secs(3));
         }
-        assert!(app.server.state.store.is_empty(), "no job was created");
+        assert!(app.server.state.store.local().is_empty(), "no job was created");
     })
     .await
 }
@@ -204,7 +204,7 @@ async fn content_length_with_transfer_encoding_is_refused() {
             assert!(text.contains("Transfer-Encoding"), "{text}");
             assert!(closed.is_some(), "the connection is closed after it");
         }
-        assert!(app.server.state.store.is_empty(), "no job was created");
+        assert!(app.server.state.store.local().is_empty(), "no job was created");
         // A plain chunked request still works, and so does the next one on its connection.
         let mut s = connect(&app).await;
         let body = fake("fast");

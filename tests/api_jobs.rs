@@ -397,7 +397,7 @@ async fn shutdown_leaves_every_accepted_job_with_a_final_status() {
             .contains("shut down"));
         let fin = s_stuck.until_final().await.pop().unwrap();
         assert_eq!(fin.event, "cancelled");
-        let store = app.server.state.store.clone();
+        let store = app.server.state.store.local().clone();
         let url = app.url.clone();
         app.server.wait().await;
         assert!(t0.elapsed() < Duration::from_secs(6));
@@ -494,7 +494,7 @@ async fn a_solve_whose_client_goes_away_is_cancelled() {
         assert!(r.is_err(), "the client gave up");
         let t0 = Instant::now();
         loop {
-            if app.server.state.store.active().is_empty() {
+            if app.server.state.store.local().active().is_empty() {
                 break;
             }
             assert!(

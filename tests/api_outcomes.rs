@@ -213,7 +213,7 @@ async fn shutdown_cancels_running_jobs_with_best_so_far_never_succeeded() {
             4,
             fin["result"]["lower_bound"].as_f64(),
         );
-        let store = app.server.state.store.clone();
+        let store = app.server.state.store.local().clone();
         app.server.wait().await;
         assert_eq!(store.get(&id).unwrap().status().as_str(), "cancelled");
     })
@@ -243,6 +243,7 @@ async fn a_solve_client_gone_during_global_is_cancelled_with_best_so_far() {
             .server
             .state
             .store
+            .local()
             .active()
             .pop()
             .expect("the solve job");

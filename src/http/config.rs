@@ -129,6 +129,18 @@ pub struct ServeArgs {
     /// concurrency 2: +8–13 % solves/s with 300. 0 sleeps at once. Valid 0–100000.
     #[arg(long, env = "UAVPLAN_WORKER_SPIN_US", default_value_t = 300)]
     pub worker_spin_us: u64,
+    /// Where jobs live: `memory` (this process only) or `redis://HOST:PORT[/DB]` (a queue,
+    /// jobs and events shared by every replica pointed at the same Redis).
+    #[arg(long, env = "UAVPLAN_STORE", default_value = "memory")]
+    pub store: String,
+    /// Redis store: seconds a replica's lease on a running job lasts unless renewed (every
+    /// third of it); a job whose lease lapses goes back to the queue. Valid 1–3600.
+    #[arg(long, env = "UAVPLAN_LEASE_TIMEOUT", default_value_t = 30.0)]
+    pub lease_timeout: f64,
+    /// Redis store: runs of a job (its first and those after lost replicas) before it fails
+    /// with code `worker_lost`. Valid 1–100.
+    #[arg(long, env = "UAVPLAN_MAX_ATTEMPTS", default_value_t = 3)]
+    pub max_attempts: u32,
 }
 
 impl Default for ServeArgs {
@@ -162,6 +174,9 @@ impl Default for ServeArgs {
             http_threads: 1,
             http_sched: HttpSched::Adaptive,
             worker_spin_us: 300,
+            store: "memory".into(),
+            lease_timeout: 30.0,
+            max_attempts: 3,
         }
     }
 }
@@ -237,6 +252,12 @@ pub struct Config {
     /// How long a solver thread that finds the queue empty polls before it sleeps
     /// (`--worker-spin-us`, default 300 µs).
     pub worker_spin: Duration,
+    /// The Redis store's URL (`--store redis://…`); `None`: the memory store.
+    pub redis_url: Option<String>,
+    /// Redis store: a lease's length (`--lease-timeout`, default 30 s).
+    pub lease_timeout: Duration,
+    /// Redis store: runs of a job before it fails `worker_lost` (`--max-attempts`, default 3).
+    pub max_attempts: u32,
 }
 
 /// An invalid setting: which flag and why.
@@ -366,6 +387,18 @@ impl ServeArgs {
                 0,
                 100_000,
             )? as u64),
+            redis_url: match self.store.trim() {
+                "memory" => None,
+                u if u.starts_with("redis://") || u.starts_with("rediss://") => Some(u.into()),
+                other => {
+                    return Err(ConfigError {
+                        flag: "store",
+                        message: format!("must be memory or redis://HOST:PORT[/DB], got {other:?}"),
+                    })
+                }
+            },
+            lease_timeout: secs("lease-timeout", self.lease_timeout, 1.0, 3600.0)?,
+            max_attempts: count("max-attempts", self.max_attempts as usize, 1, 100)? as u32,
         })
     }
 }

@@ -98,6 +98,9 @@ pub enum ApiError {
     /// 503: the server is shutting down.
     #[error("the server is shutting down and accepts no new jobs")]
     ShuttingDown,
+    /// 503: the shared job store (Redis) cannot be reached.
+    #[error("the job store is unavailable ({0}); retry later")]
+    StoreUnavailable(String),
     /// 503: a `/v1/solve` job waited in the queue past its time limit.
     #[error("the job waited in the queue past its time limit; retry later")]
     QueueTimeout(Duration),
@@ -138,7 +141,9 @@ impl ApiError {
                 StatusCode::TOO_MANY_REQUESTS
             }
             Self::TooManyStreams { per_job: false } => StatusCode::SERVICE_UNAVAILABLE,
-            Self::ShuttingDown | Self::QueueTimeout(_) => StatusCode::SERVICE_UNAVAILABLE,
+            Self::ShuttingDown | Self::QueueTimeout(_) | Self::StoreUnavailable(_) => {
+                StatusCode::SERVICE_UNAVAILABLE
+            }
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
             Self::Other { status, .. } => *status,
         }
@@ -166,6 +171,7 @@ impl ApiError {
             Self::QueueFull(_) => "queue_full",
             Self::TooManyStreams { .. } => "too_many_streams",
             Self::ShuttingDown => "shutting_down",
+            Self::StoreUnavailable(_) => "store_unavailable",
             Self::QueueTimeout(_) => "queue_timeout",
             Self::Internal(_) => "internal",
             Self::Other { code, .. } => code,
@@ -221,6 +227,12 @@ impl ApiError {
     }
 }
 
+impl From<super::store::StoreError> for ApiError {
+    fn from(e: super::store::StoreError) -> Self {
+        Self::StoreUnavailable(e.0)
+    }
+}
+
 impl From<ScenarioError> for ApiError {
     fn from(e: ScenarioError) -> Self {
         Self::InvalidScenario(e)
@@ -242,6 +254,7 @@ impl IntoResponse for ApiError {
         let retry = match &self {
             Self::QueueFull(d) | Self::QueueTimeout(d) => Some(retry_secs(*d)),
             Self::ShuttingDown | Self::TooManyStreams { .. } => Some(5),
+            Self::StoreUnavailable(_) => Some(2),
             _ => None,
         };
         if let Some(r) = retry {

@@ -89,7 +89,7 @@ pub async fn stream(
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let job = super::plans::find(&st, &id, &caller)?;
+    let job = super::plans::find(&st, &id, &caller).await?;
     let last = parse_last_event_id(&headers)?;
     if !take_place(&st.metrics.sse_streams, st.config.sse_max_streams) {
         return Err(ApiError::TooManyStreams { per_job: false });

@@ -28,8 +28,8 @@ pub const DEFAULT_WAYPOINTS: usize = 20;
 /// Most waypoints a `.plan` may ask for.
 pub const MAX_WAYPOINTS: usize = 10_000;
 
-fn job(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
-    super::plans::find(st, id, caller)
+async fn job(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
+    super::plans::find(st, id, caller).await
 }
 
 /// The scenario as the renderers draw it: geofences as their fitted obstacles (an accepted
@@ -143,7 +143,7 @@ pub async fn plot_svg(
     caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id, &caller)?;
+    let job = job(&st, &id, &caller).await?;
     let (_, _, drawable) = finished(&job)?;
     let svg = render::svg::plot(&drawn(&job.scenario), &drawable);
     Ok(file_response(&job, svg, "image/svg+xml", "svg", true))
@@ -155,7 +155,7 @@ pub async fn trajectory_csv(
     caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id, &caller)?;
+    let job = job(&st, &id, &caller).await?;
     let r = succeeded(&job)?;
     let csv = render::export::csv(&r);
     Ok(file_response(
@@ -173,7 +173,7 @@ pub async fn trajectory_geojson(
     caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id, &caller)?;
+    let job = job(&st, &id, &caller).await?;
     let r = succeeded(&job)?;
     let v = render::export::geojson(&drawn(&job.scenario), &r);
     let body = serde_json::to_string(&v).map_err(|e| ApiError::Internal(e.to_string()))?;
@@ -209,7 +209,7 @@ pub async fn mission_plan(
     Path(id): Path<String>,
     query: Result<Query<HashMap<String, String>>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let job = job(&st, &id, &caller)?;
+    let job = job(&st, &id, &caller).await?;
     let q = query
         .map(|Query(q)| q)
         .map_err(|e| ApiError::InvalidParameter {

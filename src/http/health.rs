@@ -15,18 +15,22 @@ pub async fn healthz() -> Json<serde_json::Value> {
     Json(json!({"status": "ok", "version": env!("CARGO_PKG_VERSION")}))
 }
 
-/// `GET /readyz`: 200 while jobs are accepted, 503 once shutting down.
+/// `GET /readyz`: 200 while jobs are accepted, 503 once shutting down or while the job
+/// store cannot be reached.
 pub async fn readyz(State(st): State<AppState>) -> Response {
     let body = json!({
         "workers": st.pool.workers(),
         "workers_busy": st.pool.busy(),
         "queue_depth": st.pool.queued(),
         "queue_capacity": st.pool.queue_capacity(),
+        "store": st.store.kind(),
     });
     if st.shutdown.is_triggered() || st.pool.is_closed() {
         let mut resp = super::ApiError::ShuttingDown.into_response();
         *resp.status_mut() = StatusCode::SERVICE_UNAVAILABLE;
         resp
+    } else if let Err(e) = st.store.ready().await {
+        super::ApiError::from(e).into_response()
     } else {
         let mut b = body;
         b["status"] = json!("ready");

@@ -11,13 +11,13 @@ use super::AppState;
 
 /// `GET /metrics`.
 pub async fn metrics(State(st): State<AppState>) -> Response {
-    st.store.evict();
+    st.store.local().evict();
     let g = Gauges {
         queue_depth: st.pool.queued(),
         queue_capacity: st.pool.queue_capacity(),
         workers: st.pool.workers(),
         workers_busy: st.pool.busy(),
-        jobs_stored: st.store.len(),
+        jobs_stored: st.store.local().len(),
         sse_streams: st.metrics.sse_streams.load(Ordering::Relaxed) as usize,
     };
     (

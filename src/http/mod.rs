@@ -21,6 +21,7 @@ pub mod scenarios;
 pub mod sched;
 pub mod serve;
 pub mod solve;
+pub mod store;
 pub mod telemetry;
 
 use std::net::SocketAddr;
@@ -44,8 +45,9 @@ use tower_http::trace::TraceLayer;
 
 pub use config::{Config, ConfigError, LogFormat, ServeArgs};
 pub use error::ApiError;
-pub use jobs::{Job, JobStatus, JobStore};
+pub use jobs::{Job, JobStatus};
 pub use pool::{default_planner, PlanFn, Pool};
+pub use store::JobStore;
 pub use telemetry::Metrics;
 
 /// Every route of the API: (method, path). The router is built from this table.
@@ -104,8 +106,8 @@ pub struct AppState {
     pub config: Arc<Config>,
     /// The worker pool that runs the jobs.
     pub pool: Pool,
-    /// The in-memory store of jobs, queued, running and finished.
-    pub store: Arc<JobStore>,
+    /// Where the jobs live: in memory (default) or shared on Redis.
+    pub store: Arc<dyn JobStore>,
     /// The counters, gauges and histograms served at `/metrics`.
     pub metrics: Arc<Metrics>,
     /// The handle that triggers and observes the graceful shutdown.
@@ -113,9 +115,28 @@ pub struct AppState {
 }
 
 impl AppState {
-    /// Start the worker pool with this planner.
+    /// Start the worker pool with this planner, on the embedded store.
     pub fn new(config: Config, planner: PlanFn) -> Self {
-        let store = Arc::new(JobStore::new(jobs::StoreLimits {
+        let (pool, index, metrics) = Self::pool(&config, planner);
+        let store = Arc::new(store::MemoryStore::new(pool.clone(), index));
+        Self::with_store(config, pool, store, metrics)
+    }
+
+    /// Start the worker pool with this planner, on the store `config.store` names.
+    pub async fn connect(config: Config, planner: PlanFn) -> Result<Self, ServeError> {
+        let Some(url) = config.redis_url.clone() else {
+            return Ok(Self::new(config, planner));
+        };
+        let (pool, index, metrics) = Self::pool(&config, planner);
+        let settings = store::redis::RedisSettings::of(&config, url, metrics.clone());
+        let store = store::redis::RedisStore::start(settings, pool.clone(), index)
+            .await
+            .map_err(|e| ServeError::Store(e.to_string()))?;
+        Ok(Self::with_store(config, pool, store, metrics))
+    }
+
+    fn pool(config: &Config, planner: PlanFn) -> (Pool, Arc<store::JobIndex>, Arc<Metrics>) {
+        let index = Arc::new(store::JobIndex::new(store::StoreLimits {
             keep_jobs: config.keep_jobs,
             keep_for: config.keep_for,
             keep_bytes: config.keep_bytes,
@@ -126,9 +147,18 @@ impl AppState {
             config.queue,
             config.worker_spin,
             planner,
-            store.clone(),
+            index.clone(),
             metrics.clone(),
         );
+        (pool, index, metrics)
+    }
+
+    fn with_store(
+        config: Config,
+        pool: Pool,
+        store: Arc<dyn JobStore>,
+        metrics: Arc<Metrics>,
+    ) -> Self {
         Self {
             config: Arc::new(config),
             pool,
@@ -361,7 +391,9 @@ impl Server {
     pub async fn bind(config: Config, planner: PlanFn) -> std::io::Result<Self> {
         let listener = tokio::net::TcpListener::bind(config.addr).await?;
         let addr = listener.local_addr()?;
-        let state = AppState::new(config, planner);
+        let state = AppState::connect(config, planner)
+            .await
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
         let router = app(state.clone());
         let st = state.clone();
         let limits = serve::EdgeLimits {
@@ -378,7 +410,7 @@ impl Server {
                     let mut tick = tokio::time::interval(Duration::from_secs(10));
                     loop {
                         tick.tick().await;
-                        store.evict();
+                        store.local().evict();
                     }
                 })
             };
@@ -416,9 +448,9 @@ impl Server {
 /// Graceful shutdown of the jobs: refuse new jobs (503), cancel the queued ones, let running
 /// ones finish within the grace period, then cancel them; every job ends with a final status.
 async fn drain(st: &AppState) {
-    let cancelled = st.pool.close();
+    let queued = st.store.close().await;
     tracing::info!(
-        queued_cancelled = cancelled,
+        queued_ended_or_handed_back = queued,
         running = st.pool.busy(),
         grace_s = st.config.shutdown_grace.as_secs_f64(),
         "shutting down"
@@ -431,7 +463,7 @@ async fn drain(st: &AppState) {
     };
     wait_idle(st.config.shutdown_grace).await;
     if st.pool.busy() > 0 {
-        let n = st.pool.cancel_running(jobs::CancelCause::Shutdown);
+        let n = st.pool.cancel_running(st.store.shutdown_cause());
         tracing::warn!(jobs = n, "grace period over: cancelling running jobs");
         // A solve stops within a Newton iteration; one that does not is ended by `stop`.
         wait_idle(Duration::from_millis(300)).await;
@@ -448,6 +480,9 @@ pub enum ServeError {
     /// The socket cannot be bound, or the HTTP thread or runtime cannot start.
     #[error("cannot listen: {0}")]
     Io(#[from] std::io::Error),
+    /// The job store cannot be set up (Redis: a bad URL or the consumer group).
+    #[error("cannot use the job store: {0}")]
+    Store(String),
 }
 
 /// Install the tracing subscriber (`RUST_LOG`, default `info`); no-op if one is installed.

@@ -16,6 +16,7 @@ use super::auth::Caller;
 use super::error::ApiError;
 use super::jobs::{links, CancelCause, Job, JobStatus};
 use super::pool::{CancelResult, SubmitError};
+use super::store::{ListQuery, NewJob};
 use super::AppState;
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -80,7 +81,7 @@ pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
 /// Submit a job to the pool (the errors as API errors); then, on this async thread,
 /// `--http-sched adaptive` makes it SCHED_BATCH while jobs wait in the queue (see
 /// [`super::sched`]). Returns the job and whether it is new.
-pub(crate) fn submit_job(
+pub(crate) async fn submit_job(
     st: &AppState,
     scenario: Scenario,
     limit: Duration,
@@ -94,10 +95,20 @@ pub(crate) fn submit_job(
         Some(name) => format!("{name}\u{0}{k}"),
         None => k,
     });
-    let r = st
-        .pool
-        .submit(scenario, limit, fingerprint, key, sync, caller.0.clone())
-        .map_err(submit_error)?;
+    let n = NewJob {
+        scenario,
+        time_limit: limit,
+        fingerprint,
+        idempotency_key: key,
+        owner: caller.0.clone(),
+    };
+    // `/v1/solve` stays on this replica whatever the store; plans go to the store's queue.
+    let r = if sync {
+        st.pool.submit(n, true)
+    } else {
+        st.store.submit(n).await
+    };
+    let r = r.map_err(submit_error)?;
     super::sched::adapt(st.config.http_sched, || st.pool.saturated());
     Ok(r)
 }
@@ -174,6 +185,7 @@ pub(crate) fn submit_error(e: SubmitError) -> ApiError {
         SubmitError::QueueFull(d) => ApiError::QueueFull(d),
         SubmitError::ShuttingDown => ApiError::ShuttingDown,
         SubmitError::IdempotencyMismatch => ApiError::IdempotencyMismatch,
+        SubmitError::Unavailable(m) => ApiError::StoreUnavailable(m),
     }
 }
 
@@ -204,7 +216,7 @@ pub async fn create(
     // Only an idempotency key needs the fingerprint.
     let fp = key.as_ref().map_or(0, |_| fingerprint(&scenario));
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
-    let (job, new) = submit_job(&st, scenario, limit, fp, key, false, &caller)?;
+    let (job, new) = submit_job(&st, scenario, limit, fp, key, false, &caller).await?;
     if new {
         tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }
@@ -228,9 +240,11 @@ pub async fn create(
 }
 
 /// The job `id` if this caller may see it: another key's job is a 404, as an unknown one.
-pub(crate) fn find(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
+pub(crate) async fn find(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
     st.store
         .get(id)
+        .await
+        .map_err(ApiError::from)?
         .filter(|j| j.owner == caller.0)
         .ok_or_else(|| ApiError::JobNotFound(id.to_string()))
 }
@@ -288,7 +302,13 @@ pub async fn list(
                 .ok_or_else(|| bad("cursor", "must be a next_cursor of an earlier page".into()))?,
         ),
     };
-    let (jobs, more) = st.store.list(&caller.0, status, before, limit);
+    let q = ListQuery {
+        owner: &caller.0,
+        status,
+        before,
+        limit,
+    };
+    let (jobs, more) = st.store.list(q).await?;
     let next = more
         .then(|| jobs.last().map(|j| j.seq.to_string()))
         .flatten();
@@ -304,7 +324,7 @@ pub async fn get_one(
     caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = find(&st, &id, &caller)?;
+    let job = find(&st, &id, &caller).await?;
     let view = job.view();
     let finished = job.status().is_final() && view["finished_at"].is_string();
     let body = serde_json::to_vec(&view).unwrap_or_default();
@@ -330,8 +350,8 @@ pub async fn cancel(
     caller: Caller,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = find(&st, &id, &caller)?;
-    let status = match st.pool.cancel(&job, CancelCause::Client) {
+    let job = find(&st, &id, &caller).await?;
+    let status = match st.store.cancel(&job, CancelCause::Client).await? {
         CancelResult::Cancelled | CancelResult::AlreadyFinished(JobStatus::Cancelled) => {
             StatusCode::OK
         }

@@ -10,8 +10,9 @@ use std::time::{Duration, Instant};
 use crate::planner::{PlanResult, Progress};
 use crate::scenario::{Scenario, ScenarioError};
 
-use super::jobs::{CancelCause, IdempotencyOr, Idempotent, Job, JobStatus, JobStore};
+use super::jobs::{CancelCause, Job, JobStatus, Outcome};
 use super::sched::Policy;
+use super::store::{IdempotencyOr, JobIndex, NewJob};
 use super::telemetry::Metrics;
 
 /// The planning function: [`crate::planner::plan`] in production, anything with its signature
@@ -27,8 +28,30 @@ pub fn default_planner() -> PlanFn {
     Arc::new(crate::planner::plan)
 }
 
+/// Ends jobs: the local index, or a shared store that writes the final status first.
+pub trait Finisher: Send + Sync {
+    /// End `job` with `o` (see [`Job::finish`]); `None` if it had already ended.
+    fn finish(
+        &self,
+        job: &Job,
+        o: Outcome,
+        on_final: &mut dyn FnMut(JobStatus, Option<crate::planner::FailureCode>),
+    ) -> Option<(JobStatus, Option<crate::planner::FailureCode>)>;
+}
+
+impl Finisher for JobIndex {
+    fn finish(
+        &self,
+        job: &Job,
+        o: Outcome,
+        on_final: &mut dyn FnMut(JobStatus, Option<crate::planner::FailureCode>),
+    ) -> Option<(JobStatus, Option<crate::planner::FailureCode>)> {
+        self.finish_job(job, o, on_final)
+    }
+}
+
 /// Why a job was not accepted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SubmitError {
     /// Workers and queue are full; retry after this long.
     QueueFull(Duration),
@@ -36,6 +59,8 @@ pub enum SubmitError {
     ShuttingDown,
     /// The idempotency key was used with another body.
     IdempotencyMismatch,
+    /// The shared store cannot be reached.
+    Unavailable(String),
 }
 
 /// What a cancellation did.
@@ -75,7 +100,10 @@ struct Shared {
     slots: Mutex<Slots>,
     slots_cv: Condvar,
     planner: PlanFn,
-    store: Arc<JobStore>,
+    store: Arc<JobIndex>,
+    finisher: std::sync::RwLock<Arc<dyn Finisher>>,
+    /// Called when a worker becomes free (the shared store's feeder waits on it).
+    on_free: std::sync::RwLock<Option<Arc<dyn Fn() + Send + Sync>>>,
     metrics: Arc<Metrics>,
     workers: usize,
     queue_capacity: usize,
@@ -103,9 +131,10 @@ impl Pool {
         queue_capacity: usize,
         idle_spin: Duration,
         planner: PlanFn,
-        store: Arc<JobStore>,
+        store: Arc<JobIndex>,
         metrics: Arc<Metrics>,
     ) -> Self {
+        let finisher: Arc<dyn Finisher> = store.clone();
         let shared = Arc::new(Shared {
             queue: Mutex::new(Queue {
                 deque: VecDeque::new(),
@@ -121,6 +150,8 @@ impl Pool {
             slots_cv: Condvar::new(),
             planner,
             store,
+            finisher: std::sync::RwLock::new(finisher),
+            on_free: std::sync::RwLock::new(None),
             metrics,
             workers,
             queue_capacity,
@@ -186,39 +217,32 @@ impl Pool {
         lock(&self.shared.queue).closed
     }
 
-    /// Accept a job (or return the existing job of the same idempotency key and fingerprint).
-    /// Returns the job and whether it is new.
-    pub fn submit(
-        &self,
-        scenario: Scenario,
-        time_limit: Duration,
-        fingerprint: u64,
-        idempotency_key: Option<String>,
-        sync: bool,
-        owner: Option<Arc<str>>,
-    ) -> Result<(Arc<Job>, bool), SubmitError> {
+    /// Accept a job (or return the existing job of the same idempotency key and fingerprint)
+    /// into this pool's own queue. Returns the job and whether it is new.
+    pub fn submit(&self, n: NewJob, sync: bool) -> Result<(Arc<Job>, bool), SubmitError> {
         let s = &self.shared;
-        let key = idempotency_key.clone();
-        let r = s.store.insert_with(key.as_deref(), fingerprint, || {
-            let mut q = lock(&s.queue);
-            if q.closed {
-                return Err(SubmitError::ShuttingDown);
-            }
-            if q.deque.len() + q.running >= s.workers + s.queue_capacity {
-                return Err(SubmitError::QueueFull(self.retry_after(q.deque.len())));
-            }
-            let job = Job::new(
-                scenario,
-                time_limit,
-                fingerprint,
-                idempotency_key,
-                sync,
-                owner,
-            );
-            q.deque.push_back(job.clone());
-            s.queue_cv.notify_one();
-            Ok(job)
-        });
+        let r = s
+            .store
+            .insert_with(n.idempotency_key.as_deref(), n.fingerprint, || {
+                let mut q = lock(&s.queue);
+                if q.closed {
+                    return Err(SubmitError::ShuttingDown);
+                }
+                if q.deque.len() + q.running >= s.workers + s.queue_capacity {
+                    return Err(SubmitError::QueueFull(self.retry_after(q.deque.len())));
+                }
+                let job = Job::new(
+                    n.scenario.clone(),
+                    n.time_limit,
+                    n.fingerprint,
+                    n.idempotency_key.clone(),
+                    sync,
+                    n.owner.clone(),
+                );
+                q.deque.push_back(job.clone());
+                s.queue_cv.notify_one();
+                Ok(job)
+            });
         match r {
             Ok((job, new)) => {
                 if new {
@@ -237,21 +261,8 @@ impl Pool {
         }
     }
 
-    /// Look an idempotency key up without submitting.
-    pub fn idempotent(&self, key: &str, fingerprint: u64) -> Idempotent {
-        match self
-            .shared
-            .store
-            .insert_with::<()>(Some(key), fingerprint, || Err(()))
-        {
-            Ok((job, _)) => Idempotent::Existing(job),
-            Err(IdempotencyOr::Mismatch) => Idempotent::Mismatch,
-            Err(IdempotencyOr::Other(())) => Idempotent::New,
-        }
-    }
-
     /// A Retry-After estimate: the time for the jobs ahead to drain (1 s to 60 s).
-    fn retry_after(&self, queued: usize) -> Duration {
+    pub(crate) fn retry_after(&self, queued: usize) -> Duration {
         let mean = self
             .shared
             .metrics
@@ -259,6 +270,49 @@ impl Pool {
             .unwrap_or(Duration::from_secs(1));
         let est = mean.as_secs_f64() * (queued + 1) as f64 / self.shared.workers as f64;
         Duration::from_secs(est.ceil().clamp(1.0, 60.0) as u64)
+    }
+
+    /// Use `f` to end jobs from now on (a shared store), and call `on_free` whenever a worker
+    /// becomes free.
+    pub fn attach(&self, f: Arc<dyn Finisher>, on_free: Arc<dyn Fn() + Send + Sync>) {
+        *self
+            .shared
+            .finisher
+            .write()
+            .unwrap_or_else(|e| e.into_inner()) = f;
+        *self
+            .shared
+            .on_free
+            .write()
+            .unwrap_or_else(|e| e.into_inner()) = Some(on_free);
+    }
+
+    /// Workers neither running a job nor with one waiting for them.
+    pub fn free_workers(&self) -> usize {
+        let q = lock(&self.shared.queue);
+        self.shared
+            .workers
+            .saturating_sub(q.deque.len() + q.running)
+    }
+
+    /// Hand a job taken from a shared queue to the next free worker (false once closed).
+    pub fn enqueue(&self, job: Arc<Job>) -> bool {
+        let mut q = lock(&self.shared.queue);
+        if q.closed {
+            return false;
+        }
+        q.deque.push_back(job);
+        self.shared.queue_cv.notify_one();
+        true
+    }
+
+    /// Take every job still waiting for a worker that came from a shared queue (shutdown:
+    /// they go back to it).
+    pub fn take_shared_queued(&self) -> Vec<Arc<Job>> {
+        let mut q = lock(&self.shared.queue);
+        let (shared, local): (VecDeque<_>, VecDeque<_>) = q.deque.drain(..).partition(|j| !j.sync);
+        q.deque = local;
+        shared.into()
     }
 
     /// Cancel a queued or running job.
@@ -302,14 +356,21 @@ impl Pool {
         drained.len()
     }
 
-    /// Shutdown, step 2: raise the cancel flag of every running job.
-    pub fn cancel_running(&self, cause: CancelCause) -> usize {
+    /// Shutdown, step 2: raise the cancel flag of every running job; `shared_cause` for a
+    /// job of a shared queue, [`CancelCause::Shutdown`] for a `/v1/solve` one.
+    pub fn cancel_running(&self, shared_cause: CancelCause) -> usize {
         let slots = lock(&self.shared.slots);
         slots
             .running
             .iter()
             .flatten()
-            .filter(|(_, j)| j.raise_cancel(cause))
+            .filter(|(_, j)| {
+                j.raise_cancel(if j.sync {
+                    CancelCause::Shutdown
+                } else {
+                    shared_cause
+                })
+            })
             .count()
     }
 
@@ -332,18 +393,22 @@ impl Pool {
     }
 }
 
-fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome, ran: bool) {
+/// The job's strategy as the metrics name it.
+pub(crate) fn strategy_name(job: &Job) -> &'static str {
+    match job.scenario.solver.strategy {
+        crate::planner::Strategy::Simultaneous => "simultaneous",
+        crate::planner::Strategy::Sequential => "sequential",
+        crate::planner::Strategy::Global => "global",
+    }
+}
+
+fn finish(s: &Shared, job: &Job, o: Outcome, ran: bool) {
     // The status and code as settled by the job (a raised cancel flag has the last word),
     // counted before any reader can see the final state.
-    let record = |status: super::jobs::JobStatus, code: Option<crate::planner::FailureCode>| {
+    let mut record = |status: JobStatus, code: Option<crate::planner::FailureCode>| {
         let status = status.as_str();
         if ran {
-            let strategy = match job.scenario.solver.strategy {
-                crate::planner::Strategy::Simultaneous => "simultaneous",
-                crate::planner::Strategy::Sequential => "sequential",
-                crate::planner::Strategy::Global => "global",
-            };
-            s.metrics.solve_finished(strategy, status);
+            s.metrics.solve_finished(strategy_name(job), status);
         }
         let code = code
             .and_then(|c| serde_json::to_value(c).ok())
@@ -352,7 +417,8 @@ fn finish(s: &Shared, job: &Job, o: super::jobs::Outcome, ran: bool) {
         s.metrics.job_finished(status, &code);
         tracing::info!(job_id = %job.id, status, code, "job finished");
     };
-    s.store.finish_job(job, o, record);
+    let f = s.finisher.read().unwrap_or_else(|e| e.into_inner()).clone();
+    f.finish(job, o, &mut record);
 }
 
 fn worker(s: Arc<Shared>, index: usize) {
@@ -424,6 +490,10 @@ fn worker(s: Arc<Shared>, index: usize) {
         let mut q = lock(&s.queue);
         q.running -= 1;
         s.queue_cv.notify_all();
+        drop(q);
+        if let Some(f) = s.on_free.read().unwrap_or_else(|e| e.into_inner()).as_ref() {
+            f();
+        }
     }
 }
 

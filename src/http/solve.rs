@@ -60,7 +60,7 @@ pub async fn solve(
         cfg.job_timeout.min(cfg.solve_timeout),
         cfg.max_job_timeout.min(cfg.solve_timeout),
     );
-    let (job, _) = submit_job(&st, scenario, limit, 0, None, true, &caller)?;
+    let (job, _) = submit_job(&st, scenario, limit, 0, None, true, &caller).await?;
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),

@@ -124,6 +124,8 @@ pub enum FailureCode {
     Timeout,
     /// A bug: a panic inside the solver.
     Internal,
+    /// The service lost the job's worker (its replica died) more often than it may retry.
+    WorkerLost,
 }
 
 /// Why and where a plan failed.

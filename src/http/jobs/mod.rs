@@ -1,16 +1,12 @@
-//! Jobs and the in-memory job store. Plain std + a `tokio::sync::watch` per job to wake the
-//! async side (SSE streams, `/v1/solve`); no axum.
+//! A job: its state machine, event history and outcome policy. Plain std + a
+//! `tokio::sync::watch` per job to wake the async side (SSE streams, `/v1/solve`); no axum.
 //!
 //! A job's life: `queued` → `running` → `succeeded` | `failed` | `cancelled` (or `queued` →
 //! `cancelled`). Every transition and every progress report appends an event with the next
 //! id (1, 2, …) to the job's history, so an SSE client can resume from any id.
 //!
-//! The store is bounded: active jobs are bounded by the pool (workers + queue), and each job's
-//! history by [`MAX_EVENTS_PER_JOB`] events and [`MAX_HISTORY_BYTES_PER_JOB`] bytes (progress
-//! beyond either is counted, not kept); finished jobs are kept for `keep_for`, at most
-//! `keep_jobs` of them and at most `keep_bytes` of event history in all, the oldest finished
-//! evicted first.
-use std::collections::{HashMap, VecDeque};
+//! Each job's history is bounded by [`MAX_EVENTS_PER_JOB`] events and
+//! [`MAX_HISTORY_BYTES_PER_JOB`] bytes (progress beyond either is counted, not kept).
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -22,6 +18,9 @@ use tokio::sync::watch;
 
 use crate::planner::{Failure, FailureCode, PlanResult, PlanStatus, Progress};
 use crate::scenario::{Scenario, ScenarioError};
+
+mod replica;
+pub use replica::JobMeta;
 
 /// The next job's [`Job::seq`].
 static NEXT_SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -75,10 +74,17 @@ pub enum CancelCause {
     Timeout,
     /// The server is shutting down.
     Shutdown,
+    /// The server is shutting down and the job goes back to the shared queue (Redis store):
+    /// it does not end here.
+    HandOver,
+    /// Another replica took the job over (this replica's lease on it lapsed): it does not
+    /// end here.
+    LeaseLost,
 }
 
 impl CancelCause {
-    fn reason(self, queued: bool) -> &'static str {
+    /// The failure reason a job cancelled for this cause gets (`queued`: before it ran).
+    pub(crate) fn reason(self, queued: bool) -> &'static str {
         match (self, queued) {
             (Self::Client, _) => "cancelled by the client (DELETE)",
             (Self::ClientGone, _) => "cancelled: the client of /v1/solve disconnected",
@@ -88,6 +94,8 @@ impl CancelCause {
             (Self::Shutdown, false) => {
                 "cancelled: the server shut down and the job did not finish within the grace period"
             }
+            (Self::HandOver, _) => "handed over: the replica shut down; the job is queued again",
+            (Self::LeaseLost, _) => "lease lost: another replica runs the job",
         }
     }
 }
@@ -174,6 +182,30 @@ pub struct JobState {
     pub solve_time: Option<Duration>,
 }
 
+impl Default for JobState {
+    fn default() -> Self {
+        Self {
+            status: JobStatus::Queued,
+            events: Vec::new(),
+            history_bytes: 0,
+            next_event_id: 1,
+            progress_count: 0,
+            progress_dropped: 0,
+            last_progress: None,
+            result: None,
+            result_span: None,
+            failure: None,
+            rejected: None,
+            cancel_cause: None,
+            started_at: None,
+            finished_at: None,
+            worker: None,
+            queue_wait: None,
+            solve_time: None,
+        }
+    }
+}
+
 impl JobState {
     /// The serialized `result` (the bytes `serde_json::to_string(&result)` gives), once the
     /// job has ended with one: a slice of the final event (always the last), shared, not
@@ -219,7 +251,7 @@ pub struct Job {
 }
 
 /// How a job ended (computed by the worker or by a cancellation).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Outcome {
     /// The final status.
     pub status: JobStatus,
@@ -229,6 +261,20 @@ pub struct Outcome {
     pub failure: Option<Failure>,
     /// The planner's `Err`, if it rejected the scenario.
     pub rejected: Option<ScenarioError>,
+}
+
+/// A job's settled, serialized final state (see [`Job::prepare_final`]).
+pub(crate) struct Final {
+    /// The id its final event gets.
+    pub event_id: u64,
+    /// The cancel cause it was settled against, if any.
+    pub settled_by: Option<CancelCause>,
+    /// The settled outcome.
+    pub outcome: Outcome,
+    finished_at: SystemTime,
+    /// The final event's JSON data.
+    pub data: String,
+    result_span: Option<std::ops::Range<usize>>,
 }
 
 impl Job {
@@ -254,25 +300,7 @@ impl Job {
             seq: NEXT_SEQ.fetch_add(1, Ordering::Relaxed),
             cancel: AtomicBool::new(false),
             subscribers: Default::default(),
-            state: Mutex::new(JobState {
-                status: JobStatus::Queued,
-                events: Vec::new(),
-                history_bytes: 0,
-                next_event_id: 1,
-                progress_count: 0,
-                progress_dropped: 0,
-                last_progress: None,
-                result: None,
-                result_span: None,
-                failure: None,
-                rejected: None,
-                cancel_cause: None,
-                started_at: None,
-                finished_at: None,
-                worker: None,
-                queue_wait: None,
-                solve_time: None,
-            }),
+            state: Mutex::new(JobState::default()),
             events_tx: watch::channel(0).0,
             final_tx: watch::channel(false).0,
         });
@@ -536,37 +564,50 @@ impl Job {
     }
 
     /// End the job (no-op, returning `None`, if it already ended): settle the outcome against
-    /// the cancel cause (see [`Job::settle`]) and append the final event. Returns the final
-    /// status and failure code.
-    /// `on_final` runs under the job's lock, before the final state is visible, so a reader
-    /// that sees the final status also sees what `on_final` recorded (the metrics).
+    /// the cancel cause (see [`Job::settle`]) and append the final event, under one lock, so
+    /// a cancel raised before (answered 202) is seen and one after finds the job final.
+    /// `on_final` runs before the final state is visible, so a reader that sees the final
+    /// status also sees what `on_final` recorded (the metrics). Returns the final status and
+    /// failure code.
     pub(crate) fn finish(
         &self,
         o: Outcome,
         on_final: impl FnOnce(JobStatus, Option<FailureCode>),
     ) -> Option<(JobStatus, Option<FailureCode>)> {
         let mut st = self.lock();
+        let f = self.prepare_locked(&st, o)?;
+        Some(self.commit_locked(&mut st, f, on_final))
+    }
+
+    /// The job's final state, settled against the cancel cause raised so far and serialized,
+    /// not yet applied (`None` if the job already ended). A shared store writes it first.
+    pub(crate) fn prepare_final(&self, o: Outcome) -> Option<Final> {
+        let st = self.lock();
+        self.prepare_locked(&st, o)
+    }
+
+    /// Apply a [`Job::prepare_final`] as it is (no new settling); `None` if already final.
+    pub(crate) fn commit_final(
+        &self,
+        f: Final,
+        on_final: impl FnOnce(JobStatus, Option<FailureCode>),
+    ) -> Option<(JobStatus, Option<FailureCode>)> {
+        let mut st = self.lock();
         if st.status.is_final() {
             return None;
         }
-        // Under the job's lock: a cancel raised before this point (answered 202) is seen here;
-        // one after it finds the job final (answered 200 / 409).
-        let o = self.settle(o, st.cancel_cause);
-        let ended = (o.status, o.failure.as_ref().map(|f| f.code));
-        on_final(ended.0, ended.1);
-        let now = SystemTime::now();
-        st.status = o.status;
-        st.finished_at = Some(now);
-        if let Some(s) = st.started_at {
-            st.solve_time = now.duration_since(s).ok();
+        Some(self.commit_locked(&mut st, f, on_final))
+    }
+
+    fn prepare_locked(&self, st: &JobState, o: Outcome) -> Option<Final> {
+        if st.status.is_final() {
+            return None;
         }
-        // The final event is `{"id","status","finished_at"[,"failure"][,"result"]
-        // [,"progress_dropped"]}`, written directly (no `Value` tree: the result holds the
-        // whole trajectory) and with the result serialized exactly once.
-        let result_json = o
-            .result
-            .as_ref()
-            .map(|r| serde_json::to_string(r).expect("a PlanResult always serializes"));
+        let o = self.settle(o, st.cancel_cause);
+        let finished_at = SystemTime::now();
+        // The final event is `{"id","status","finished_at"[,"failure"][,"metadata"]
+        // [,"progress_dropped"][,"result"]}`, written directly (no `Value` tree: the result
+        // holds the whole trajectory) and with the result serialized exactly once.
         #[derive(Serialize)]
         struct FinalEvent<'a> {
             id: &'a str,
@@ -582,7 +623,7 @@ impl Job {
         let head = FinalEvent {
             id: &self.id,
             status: o.status.as_str(),
-            finished_at: rfc3339(now),
+            finished_at: rfc3339(finished_at),
             failure: o
                 .failure
                 .as_ref()
@@ -591,19 +632,45 @@ impl Job {
             metadata: self.scenario.metadata.as_ref(),
         };
         let mut data = serde_json::to_string(&head).expect("the final event serializes");
-        if let Some(r) = result_json {
+        let mut result_span = None;
+        if let Some(r) = &o.result {
+            let r = serde_json::to_string(r).expect("a PlanResult always serializes");
             data.pop(); // the closing brace
             data.push_str(",\"result\":");
-            let start = data.len();
+            result_span = Some(data.len()..data.len() + r.len());
             data.push_str(&r);
-            st.result_span = Some(start..data.len());
             data.push('}');
         }
+        Some(Final {
+            event_id: st.next_event_id,
+            settled_by: st.cancel_cause,
+            outcome: o,
+            finished_at,
+            data,
+            result_span,
+        })
+    }
+
+    fn commit_locked(
+        &self,
+        st: &mut JobState,
+        f: Final,
+        on_final: impl FnOnce(JobStatus, Option<FailureCode>),
+    ) -> (JobStatus, Option<FailureCode>) {
+        let o = f.outcome;
+        let ended = (o.status, o.failure.as_ref().map(|f| f.code));
+        on_final(ended.0, ended.1);
+        st.status = o.status;
+        st.finished_at = Some(f.finished_at);
+        if let Some(s) = st.started_at {
+            st.solve_time = f.finished_at.duration_since(s).ok();
+        }
+        st.result_span = f.result_span;
         st.result = o.result;
         st.failure = o.failure;
         st.rejected = o.rejected;
-        self.push(&mut st, o.status.as_str(), data);
-        Some(ended)
+        self.push(st, o.status.as_str(), f.data);
+        ended
     }
 
     /// The job's line in `GET /v1/plans`.
@@ -707,193 +774,6 @@ pub fn rfc3339(t: SystemTime) -> String {
     )
 }
 
-/// Result of looking an idempotency key up.
-pub enum Idempotent {
-    /// No job with this key.
-    New,
-    /// Same key, same body: this job.
-    Existing(Arc<Job>),
-    /// Same key, another body.
-    Mismatch,
-}
-
-struct StoreInner {
-    jobs: HashMap<String, Arc<Job>>,
-    /// Finished jobs, oldest first: (finished at, id, history bytes).
-    finished: VecDeque<(Instant, String, usize)>,
-    finished_bytes: usize,
-    idempotency: HashMap<String, String>,
-}
-
-/// How many finished jobs the store keeps.
-#[derive(Clone, Copy, Debug)]
-pub struct StoreLimits {
-    /// At most this many finished jobs.
-    pub keep_jobs: usize,
-    /// Each for at most this long after it finished.
-    pub keep_for: Duration,
-    /// At most this many bytes of event history over all finished jobs.
-    pub keep_bytes: usize,
-}
-
-/// In-memory, bounded job store.
-pub struct JobStore {
-    inner: Mutex<StoreInner>,
-    limits: StoreLimits,
-}
-
-impl JobStore {
-    /// An empty store that keeps finished jobs within `limits`.
-    pub fn new(limits: StoreLimits) -> Self {
-        Self {
-            inner: Mutex::new(StoreInner {
-                jobs: HashMap::new(),
-                finished: VecDeque::new(),
-                finished_bytes: 0,
-                idempotency: HashMap::new(),
-            }),
-            limits,
-        }
-    }
-
-    fn lock(&self) -> MutexGuard<'_, StoreInner> {
-        self.inner.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// The job with this id, if the store holds it.
-    pub fn get(&self, id: &str) -> Option<Arc<Job>> {
-        self.lock().jobs.get(id).cloned()
-    }
-
-    /// Number of jobs held, active and finished.
-    pub fn len(&self) -> usize {
-        self.lock().jobs.len()
-    }
-
-    /// Whether the store holds no job.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// A page of `owner`'s jobs, newest first: those created before `before` (a
-    /// [`Job::seq`]), with this status if given, at most `limit`; and whether more follow.
-    pub fn list(
-        &self,
-        owner: &Option<Arc<str>>,
-        status: Option<JobStatus>,
-        before: Option<u64>,
-        limit: usize,
-    ) -> (Vec<Arc<Job>>, bool) {
-        let mut jobs: Vec<Arc<Job>> = self
-            .lock()
-            .jobs
-            .values()
-            .filter(|j| &j.owner == owner && before.is_none_or(|b| j.seq < b))
-            .cloned()
-            .collect();
-        // Status outside the store's lock (each job has its own).
-        jobs.retain(|j| status.is_none_or(|s| j.status() == s));
-        jobs.sort_unstable_by_key(|j| std::cmp::Reverse(j.seq));
-        let more = jobs.len() > limit;
-        jobs.truncate(limit);
-        (jobs, more)
-    }
-
-    /// Every job not yet finished.
-    pub fn active(&self) -> Vec<Arc<Job>> {
-        self.lock()
-            .jobs
-            .values()
-            .filter(|j| !j.status().is_final())
-            .cloned()
-            .collect()
-    }
-
-    /// Atomically: look the idempotency key up and, if new, call `create` and store its job.
-    pub(crate) fn insert_with<E>(
-        &self,
-        key: Option<&str>,
-        fingerprint: u64,
-        create: impl FnOnce() -> Result<Arc<Job>, E>,
-    ) -> Result<(Arc<Job>, bool), IdempotencyOr<E>> {
-        let mut inner = self.lock();
-        Self::evict_locked(&mut inner, &self.limits);
-        if let Some(k) = key {
-            if let Some(id) = inner.idempotency.get(k) {
-                if let Some(job) = inner.jobs.get(id) {
-                    return if job.fingerprint == fingerprint {
-                        Ok((job.clone(), false))
-                    } else {
-                        Err(IdempotencyOr::Mismatch)
-                    };
-                }
-            }
-        }
-        let job = create().map_err(IdempotencyOr::Other)?;
-        if let Some(k) = key {
-            inner.idempotency.insert(k.to_string(), job.id.clone());
-        }
-        inner.jobs.insert(job.id.clone(), job.clone());
-        Ok((job, true))
-    }
-
-    /// Finish a job with its outcome and make it evictable, atomically with respect to other
-    /// store operations (a client that sees the final status also sees the eviction it caused).
-    /// `None` if the job had already finished, else its final status and failure code.
-    pub(crate) fn finish_job(
-        &self,
-        job: &Job,
-        o: Outcome,
-        on_final: impl FnOnce(JobStatus, Option<FailureCode>),
-    ) -> Option<(JobStatus, Option<FailureCode>)> {
-        let mut inner = self.lock();
-        let ended = job.finish(o, on_final)?;
-        if inner.jobs.contains_key(&job.id) {
-            let bytes = job.lock().history_bytes;
-            inner.finished_bytes += bytes;
-            inner
-                .finished
-                .push_back((Instant::now(), job.id.clone(), bytes));
-        }
-        Self::evict_locked(&mut inner, &self.limits);
-        Some(ended)
-    }
-
-    /// Evict finished jobs past their time or count.
-    pub fn evict(&self) {
-        let mut inner = self.lock();
-        Self::evict_locked(&mut inner, &self.limits);
-    }
-
-    fn evict_locked(inner: &mut StoreInner, l: &StoreLimits) {
-        while let Some((at, _, _)) = inner.finished.front() {
-            if inner.finished.len() <= l.keep_jobs
-                && at.elapsed() < l.keep_for
-                && inner.finished_bytes <= l.keep_bytes
-            {
-                break;
-            }
-            let (_, id, bytes) = inner.finished.pop_front().expect("non-empty");
-            inner.finished_bytes -= bytes;
-            if let Some(job) = inner.jobs.remove(&id) {
-                if let Some(k) = &job.idempotency_key {
-                    if inner.idempotency.get(k) == Some(&id) {
-                        inner.idempotency.remove(k);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Error of [`JobStore::insert_with`].
-pub enum IdempotencyOr<E> {
-    /// The idempotency key belongs to a job with another body.
-    Mismatch,
-    /// `create` failed with this error.
-    Other(E),
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -903,36 +783,5 @@ mod tests {
         assert_eq!(rfc3339(UNIX_EPOCH), "1970-01-01T00:00:00.000Z");
         let t = UNIX_EPOCH + Duration::from_millis(1_709_251_199_123);
         assert_eq!(rfc3339(t), "2024-02-29T23:59:59.123Z");
-    }
-
-    #[test]
-    fn eviction_by_count() {
-        let store = JobStore::new(StoreLimits {
-            keep_jobs: 2,
-            keep_for: Duration::from_secs(3600),
-            keep_bytes: usize::MAX,
-        });
-        let sc = Scenario::from_json(r#"{"start":[0,0],"goal":[1,1],"speed":1}"#).unwrap();
-        let mut ids = vec![];
-        for _ in 0..4 {
-            let (job, _) = store
-                .insert_with::<()>(None, 0, || {
-                    Ok(Job::new(
-                        sc.clone(),
-                        Duration::from_secs(1),
-                        0,
-                        None,
-                        false,
-                        None,
-                    ))
-                })
-                .ok()
-                .unwrap();
-            let o = job.cancelled_outcome(CancelCause::Client, true);
-            assert!(store.finish_job(&job, o, |_, _| {}).is_some());
-            ids.push(job.id.clone());
-        }
-        assert!(store.get(&ids[0]).is_none() && store.get(&ids[1]).is_none());
-        assert!(store.get(&ids[2]).is_some() && store.get(&ids[3]).is_some());
     }
 }

@@ -1,0 +1,224 @@
+//! A job as another replica sees it (Redis store): rebuilt from its stored description and
+//! its event stream, then kept in step by applying each new event, so that views, SSE
+//! resumption and exports work on any replica exactly as on the one running it.
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use tokio::sync::watch;
+
+use super::{CancelCause, Job, JobState, JobStatus};
+use crate::planner::{Failure, PlanResult};
+use crate::scenario::Scenario;
+
+/// What a shared store keeps of a job besides its events.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct JobMeta {
+    /// The job's id.
+    pub id: String,
+    /// The scenario to plan.
+    pub scenario: Scenario,
+    /// The effective time limit, seconds.
+    pub time_limit_s: f64,
+    /// Creation time, milliseconds since the Unix epoch.
+    pub created_at_ms: u64,
+    /// Hash of the canonical scenario (idempotency).
+    pub fingerprint: u64,
+    /// The (owner-scoped) idempotency key.
+    pub idempotency_key: Option<String>,
+    /// The API key name that owns the job.
+    pub owner: Option<String>,
+}
+
+impl JobMeta {
+    /// The description of `job`.
+    pub fn of(job: &Job) -> Self {
+        let ms = job
+            .created_at
+            .duration_since(UNIX_EPOCH)
+            .unwrap_or_default()
+            .as_millis() as u64;
+        Self {
+            id: job.id.clone(),
+            scenario: job.scenario.clone(),
+            time_limit_s: job.time_limit.as_secs_f64(),
+            created_at_ms: ms,
+            fingerprint: job.fingerprint,
+            idempotency_key: job.idempotency_key.clone(),
+            owner: job.owner.as_deref().map(str::to_string),
+        }
+    }
+}
+
+impl Job {
+    /// A job rebuilt from its description, with no event yet (apply them with
+    /// [`Job::apply_event`]); `seq` is its creation order in the shared store.
+    pub fn restore(meta: JobMeta, seq: u64) -> Arc<Self> {
+        let created_at = UNIX_EPOCH + Duration::from_millis(meta.created_at_ms);
+        let age = SystemTime::now()
+            .duration_since(created_at)
+            .unwrap_or_default();
+        Arc::new(Self {
+            id: meta.id,
+            scenario: meta.scenario,
+            time_limit: Duration::from_secs_f64(meta.time_limit_s.max(0.0)),
+            created_at,
+            created: Instant::now().checked_sub(age).unwrap_or_else(Instant::now),
+            fingerprint: meta.fingerprint,
+            idempotency_key: meta.idempotency_key,
+            sync: false,
+            owner: meta.owner.map(Arc::from),
+            seq,
+            cancel: AtomicBool::new(false),
+            subscribers: Default::default(),
+            state: Mutex::new(JobState::default()),
+            events_tx: watch::channel(0).0,
+            final_tx: watch::channel(false).0,
+        })
+    }
+
+    /// The id the next event gets.
+    pub fn next_event_id(&self) -> u64 {
+        self.lock().next_event_id
+    }
+
+    /// Apply an event written by the replica running the job: its state changes as it did
+    /// there. Events already applied are skipped; returns whether the job is now final.
+    pub fn apply_event(&self, id: u64, kind: &str, data: &str) -> bool {
+        let mut st = self.lock();
+        if id < st.next_event_id || st.status.is_final() {
+            return st.status.is_final();
+        }
+        st.next_event_id = id;
+        let v: Value = serde_json::from_str(data).unwrap_or(Value::Null);
+        let kind: &'static str = match kind {
+            "queued" => {
+                st.status = JobStatus::Queued;
+                "queued"
+            }
+            "started" => {
+                st.status = JobStatus::Running;
+                st.started_at = v["started_at"].as_str().and_then(parse_rfc3339);
+                st.worker = v["worker"].as_u64().map(|w| w as usize);
+                "started"
+            }
+            "progress" => {
+                st.progress_count += 1;
+                st.history_bytes += data.len();
+                st.last_progress = Some(data.to_string());
+                "progress"
+            }
+            final_kind => {
+                let Some(status) = final_status(final_kind) else {
+                    return false;
+                };
+                self.apply_final(&mut st, status, &v, data);
+                status.as_str()
+            }
+        };
+        self.push(&mut st, kind, data.to_string());
+        st.status.is_final()
+    }
+
+    fn apply_final(&self, st: &mut JobState, status: JobStatus, v: &Value, data: &str) {
+        st.status = status;
+        st.finished_at = v["finished_at"].as_str().and_then(parse_rfc3339);
+        if let (Some(s), Some(f)) = (st.started_at, st.finished_at) {
+            st.solve_time = f.duration_since(s).ok();
+        }
+        st.progress_dropped = v["progress_dropped"].as_u64().unwrap_or(0) as usize;
+        st.failure = serde_json::from_value::<Failure>(v["failure"].clone()).ok();
+        st.result = serde_json::from_value::<PlanResult>(v["result"].clone()).ok();
+        if st.failure.is_none() {
+            st.failure = st.result.as_ref().and_then(|r| r.failure.clone());
+        }
+        // The result is the final event's last member (see `Job::prepare_final`).
+        st.result_span = data
+            .find(",\"result\":")
+            .filter(|_| st.result.is_some())
+            .map(|i| i + 10..data.len() - 1);
+    }
+
+    /// Running → queued, without an event: a job taken over from a lost replica, about to
+    /// run again here (its `started` event follows).
+    pub(crate) fn requeue_local(&self) {
+        let mut st = self.lock();
+        if st.status == JobStatus::Running {
+            st.status = JobStatus::Queued;
+        }
+    }
+
+    /// Raise the cancel flag as a cancel recorded in the shared store asks.
+    pub(crate) fn raise_stored_cancel(&self, cause: &str) -> bool {
+        let cause = match cause {
+            "timeout" => CancelCause::Timeout,
+            "shutdown" => CancelCause::Shutdown,
+            _ => CancelCause::Client,
+        };
+        self.raise_cancel(cause)
+    }
+
+    /// Whether the cancel flag is raised.
+    pub fn cancel_raised(&self) -> bool {
+        self.cancel.load(Ordering::SeqCst)
+    }
+}
+
+impl CancelCause {
+    /// The cause's name in a shared store.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Client => "client",
+            Self::ClientGone => "client_gone",
+            Self::Timeout => "timeout",
+            Self::Shutdown => "shutdown",
+            Self::HandOver => "hand_over",
+            Self::LeaseLost => "lease_lost",
+        }
+    }
+}
+
+fn final_status(kind: &str) -> Option<JobStatus> {
+    match kind {
+        "succeeded" => Some(JobStatus::Succeeded),
+        "failed" => Some(JobStatus::Failed),
+        "cancelled" => Some(JobStatus::Cancelled),
+        _ => None,
+    }
+}
+
+/// Parse the timestamps [`super::rfc3339`] writes (`YYYY-MM-DDTHH:MM:SS.mmmZ`).
+pub fn parse_rfc3339(s: &str) -> Option<SystemTime> {
+    let b = s.as_bytes();
+    if b.len() != 24 || b[23] != b'Z' {
+        return None;
+    }
+    let n = |r: std::ops::Range<usize>| s.get(r)?.parse::<i64>().ok();
+    let (y, m, d) = (n(0..4)?, n(5..7)?, n(8..10)?);
+    let (hh, mm, ss, ms) = (n(11..13)?, n(14..16)?, n(17..19)?, n(20..23)?);
+    // Howard Hinnant's days_from_civil.
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    let days = era * 146_097 + doe - 719_468;
+    let secs = days * 86_400 + hh * 3600 + mm * 60 + ss;
+    let ms = u64::try_from(secs * 1000 + ms).ok()?;
+    Some(UNIX_EPOCH + Duration::from_millis(ms))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rfc3339_round_trip() {
+        let t = UNIX_EPOCH + Duration::from_millis(1_709_251_199_123);
+        assert_eq!(parse_rfc3339(&super::super::rfc3339(t)), Some(t));
+        assert_eq!(parse_rfc3339("not a time"), None);
+    }
+}

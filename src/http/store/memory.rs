@@ -1,0 +1,55 @@
+//! The embedded store: jobs in this process's memory, the pool's own queue.
+use std::sync::Arc;
+
+use futures_util::future::{ready, BoxFuture, FutureExt};
+
+use super::{JobIndex, JobStore, ListQuery, NewJob, StoreError};
+use crate::http::jobs::{CancelCause, Job};
+use crate::http::pool::{CancelResult, Pool, SubmitError};
+
+/// Jobs in memory; lost with the process (use the Redis store to share and keep them).
+pub struct MemoryStore {
+    pool: Pool,
+    index: Arc<JobIndex>,
+}
+
+impl MemoryStore {
+    /// The store of `pool`'s jobs, held in `index`.
+    pub fn new(pool: Pool, index: Arc<JobIndex>) -> Self {
+        Self { pool, index }
+    }
+}
+
+impl JobStore for MemoryStore {
+    fn kind(&self) -> &'static str {
+        "memory"
+    }
+    fn submit(&self, n: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
+        ready(self.pool.submit(n, false)).boxed()
+    }
+    fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
+        ready(Ok(self.index.get(id))).boxed()
+    }
+    fn list<'a>(&'a self, q: ListQuery<'a>) -> BoxFuture<'a, Result<super::Page, StoreError>> {
+        ready(Ok(self.index.list(q.owner, q.status, q.before, q.limit))).boxed()
+    }
+    fn cancel<'a>(
+        &'a self,
+        job: &'a Arc<Job>,
+        cause: CancelCause,
+    ) -> BoxFuture<'a, Result<CancelResult, StoreError>> {
+        ready(Ok(self.pool.cancel(job, cause))).boxed()
+    }
+    fn ready(&self) -> BoxFuture<'_, Result<(), StoreError>> {
+        ready(Ok(())).boxed()
+    }
+    fn local(&self) -> &Arc<JobIndex> {
+        &self.index
+    }
+    fn close(&self) -> BoxFuture<'_, usize> {
+        ready(self.pool.close()).boxed()
+    }
+    fn shutdown_cause(&self) -> CancelCause {
+        CancelCause::Shutdown
+    }
+}

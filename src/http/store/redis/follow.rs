@@ -1,0 +1,179 @@
+//! Copies of shared jobs: rebuilt from Redis on first read, then kept in step by a follower
+//! woken by the `notify` channel (and every second, should a notification be lost).
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::Duration;
+
+use futures_util::StreamExt;
+use redis::streams::StreamRangeReply;
+use tokio::sync::Notify;
+
+use super::{events_key, job_key, RedisStore, StoreError};
+use crate::http::jobs::{Job, JobMeta};
+
+/// Apply the events of `reply` to `job`; whether it is now final.
+fn apply(job: &Job, reply: &StreamRangeReply) -> bool {
+    let mut done = false;
+    for e in &reply.ids {
+        let seq = e.id.rsplit('-').next().and_then(|s| s.parse::<u64>().ok());
+        let (Some(seq), Some(kind), Some(data)) =
+            (seq, e.get::<String>("kind"), e.get::<String>("data"))
+        else {
+            continue;
+        };
+        done = job.apply_event(seq, &kind, &data);
+    }
+    done
+}
+
+/// The job as stored in Redis, with every event written so far (`None`: no such job).
+pub(super) async fn load(s: &RedisStore, id: &str) -> Result<Option<Arc<Job>>, StoreError> {
+    let err = |e: redis::RedisError| StoreError(e.to_string());
+    let mut c = s.conn()?;
+    let h: HashMap<String, String> = redis::cmd("HGETALL")
+        .arg(job_key(id))
+        .query_async(&mut c)
+        .await
+        .map_err(err)?;
+    let (Some(meta), Some(seq)) = (h.get("meta"), h.get("seq")) else {
+        return Ok(None);
+    };
+    let Ok(meta) = serde_json::from_str::<JobMeta>(meta) else {
+        return Err(StoreError(format!("job {id}: unreadable meta")));
+    };
+    let job = Job::restore(meta, seq.parse().unwrap_or(0));
+    let reply: StreamRangeReply = redis::cmd("XRANGE")
+        .arg(events_key(id))
+        .arg("-")
+        .arg("+")
+        .query_async(&mut c)
+        .await
+        .map_err(err)?;
+    apply(&job, &reply);
+    Ok(Some(job))
+}
+
+/// Apply to `job` the events written since its last one; whether it is now final.
+pub(super) async fn catch_up(s: &RedisStore, job: &Job) -> Option<bool> {
+    let mut c = s.conn().ok()?;
+    let reply: StreamRangeReply = redis::cmd("XRANGE")
+        .arg(events_key(&job.id))
+        .arg(format!("0-{}", job.next_event_id()))
+        .arg("+")
+        .query_async(&mut c)
+        .await
+        .ok()?;
+    Some(apply(job, &reply))
+}
+
+impl RedisStore {
+    /// The job: this replica's copy, or one rebuilt from Redis and followed from now on.
+    pub(super) async fn get_inner(
+        self: &RedisStore,
+        id: &str,
+    ) -> Result<Option<Arc<Job>>, StoreError> {
+        if let Some(j) = self.index.get(id) {
+            return Ok(Some(j));
+        }
+        let Some(job) = load(self, id).await? else {
+            return Ok(None);
+        };
+        let stored = self.index.insert(job.clone());
+        if Arc::ptr_eq(&stored, &job) {
+            if job.status().is_final() {
+                self.index.note_finished(&job);
+            } else if let Some(me) = self.myself() {
+                tokio::spawn(follow(me, job));
+            }
+        }
+        Ok(Some(stored))
+    }
+}
+
+/// Keep `job` (a copy in the index) in step with Redis until it is final, replaced or gone.
+async fn follow(s: Arc<RedisStore>, job: Arc<Job>) {
+    let wake = Arc::new(Notify::new());
+    s.followers
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(job.id.clone(), wake.clone());
+    loop {
+        let _ = tokio::time::timeout(Duration::from_secs(1), wake.notified()).await;
+        let still = s.index.get(&job.id).is_some_and(|j| Arc::ptr_eq(&j, &job));
+        if !still || s.running(&job.id).is_some() {
+            break;
+        }
+        let Ok(mut c) = s.conn() else { continue };
+        let from = format!("0-{}", job.next_event_id());
+        let reply: Result<StreamRangeReply, _> = redis::cmd("XRANGE")
+            .arg(events_key(&job.id))
+            .arg(from)
+            .arg("+")
+            .query_async(&mut c)
+            .await;
+        match reply {
+            Ok(r) if apply(&job, &r) => {
+                s.index.note_finished(&job);
+                break;
+            }
+            Ok(r) if r.ids.is_empty() => {
+                let exists: Result<bool, _> = redis::cmd("EXISTS")
+                    .arg(job_key(&job.id))
+                    .query_async(&mut c)
+                    .await;
+                if exists == Ok(false) {
+                    s.index.remove(&job);
+                    break;
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut f = s.followers.lock().unwrap_or_else(|e| e.into_inner());
+    if f.get(&job.id).is_some_and(|w| Arc::ptr_eq(w, &wake)) {
+        f.remove(&job.id);
+    }
+}
+
+/// Listen to the `notify` channel: wake followers on new events, raise the cancel flag of a
+/// job running here when a cancel is asked on any replica. Reconnects on its own.
+pub(super) async fn notifications(s: Arc<RedisStore>) {
+    let mut backoff = Duration::from_millis(100);
+    loop {
+        match s.client.get_async_pubsub().await {
+            Ok(mut ps) => {
+                if ps.subscribe("uavplan:notify").await.is_ok() {
+                    backoff = Duration::from_millis(100);
+                    let mut msgs = ps.on_message();
+                    while let Some(m) = msgs.next().await {
+                        let Ok(p) = m.get_payload::<String>() else {
+                            continue;
+                        };
+                        dispatch(&s, &p);
+                    }
+                }
+            }
+            Err(e) => tracing::debug!(error = %e, "Redis notifications: cannot connect"),
+        }
+        tokio::time::sleep(backoff).await;
+        backoff = (backoff * 2).min(Duration::from_secs(2));
+    }
+}
+
+fn dispatch(s: &RedisStore, payload: &str) {
+    let mut parts = payload.split(' ');
+    match (parts.next(), parts.next(), parts.next()) {
+        (Some("e"), Some(id), _) => {
+            let f = s.followers.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(w) = f.get(id) {
+                w.notify_one();
+            }
+        }
+        (Some("c"), Some(id), Some(cause)) => {
+            if let Some(r) = s.running(id) {
+                r.job.raise_stored_cancel(cause);
+            }
+        }
+        _ => {}
+    }
+}

@@ -1,0 +1,425 @@
+//! The Redis store: one queue, the jobs and their events shared by every replica pointed at
+//! the same Redis, each replica keeping its own pool of worker threads.
+//!
+//! * The queue is a stream with one consumer group; a replica with a free worker reads an
+//!   entry, claims the job (a fencing token per run) and keeps a lease on the entry
+//!   (renewed every third of `--lease-timeout`). An entry idle for longer (its replica died)
+//!   is reclaimed by another replica and the job runs again, up to `--max-attempts` runs.
+//! * A job's events go to a per-job stream whose entry ids are the SSE ids, so any replica
+//!   serves `GET`, SSE (with exact `Last-Event-ID` resumption) and the exports from a copy it
+//!   rebuilds from the stream and keeps in step ([`follow`]).
+//! * Every change is one Lua script ([`scripts`]): the first final status wins, a cancel
+//!   answered 202 is honoured, a superseded run cannot write.
+//! * Redis down: submissions and reads answer 503, `/readyz` is not ready; the connection
+//!   manager reconnects with backoff. Running jobs finish when it returns (or are rerun).
+mod follow;
+mod run;
+pub mod scripts;
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use futures_util::future::{BoxFuture, FutureExt};
+use redis::aio::ConnectionManager;
+use tokio::sync::Notify;
+
+use super::{JobIndex, JobStore, ListQuery, NewJob, StoreError};
+use crate::http::jobs::{CancelCause, Job, JobMeta, JobStatus};
+use crate::http::pool::{CancelResult, Pool, SubmitError};
+use crate::http::telemetry::Metrics;
+
+/// Prefix of every key.
+pub const PREFIX: &str = "uavplan:";
+/// The queue's stream.
+pub const QUEUE: &str = "uavplan:queue";
+/// The queue's consumer group.
+pub const GROUP: &str = "workers";
+
+fn job_key(id: &str) -> String {
+    format!("{PREFIX}job:{id}")
+}
+fn events_key(id: &str) -> String {
+    format!("{PREFIX}events:{id}")
+}
+fn owner_key(owner: &Option<Arc<str>>) -> String {
+    match owner {
+        None => format!("{PREFIX}owner:-"),
+        Some(o) => format!("{PREFIX}owner:k:{o}"),
+    }
+}
+fn now_ms() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default()
+        .as_millis() as u64
+}
+
+/// The Redis store's settings (from the service's [`crate::http::Config`]).
+#[derive(Clone)]
+pub struct RedisSettings {
+    /// `redis://HOST:PORT[/DB]`.
+    pub url: String,
+    /// This replica's consumer name (unique per process).
+    pub replica: String,
+    /// A lease's length.
+    pub lease: Duration,
+    /// Runs of a job before it fails `worker_lost`.
+    pub max_attempts: u32,
+    /// Most active (queued + running) jobs over all replicas.
+    pub capacity: usize,
+    /// How long a finished job is kept.
+    pub keep_for: Duration,
+    /// Most finished jobs kept.
+    pub keep_jobs: usize,
+    /// The service's metrics.
+    pub metrics: Arc<Metrics>,
+}
+
+impl RedisSettings {
+    /// The settings `config` gives, for the store at `url`.
+    pub fn of(config: &crate::http::Config, url: String, metrics: Arc<Metrics>) -> Self {
+        Self {
+            url,
+            replica: format!(
+                "{}-{}",
+                std::process::id(),
+                &uuid::Uuid::new_v4().simple().to_string()[..8]
+            ),
+            lease: config.lease_timeout,
+            max_attempts: config.max_attempts,
+            capacity: config.workers + config.queue,
+            keep_for: config.keep_for,
+            keep_jobs: config.keep_jobs,
+            metrics,
+        }
+    }
+}
+
+/// A job this replica runs: its run's token, queue entry and what of its events is written.
+pub(crate) struct Running {
+    pub job: Arc<Job>,
+    pub token: String,
+    pub entry: String,
+    /// Id of the last event written to Redis.
+    pub published: tokio::sync::Mutex<u64>,
+}
+
+/// The shared store (see the module's documentation).
+pub struct RedisStore {
+    settings: RedisSettings,
+    client: redis::Client,
+    conn: Mutex<Option<ConnectionManager>>,
+    scripts: scripts::Scripts,
+    pool: Pool,
+    index: Arc<JobIndex>,
+    running: Mutex<HashMap<String, Arc<Running>>>,
+    /// Copies of jobs run elsewhere, woken by the `notify` channel.
+    followers: Mutex<HashMap<String, Arc<Notify>>>,
+    /// A worker became free.
+    free: Notify,
+    closed: AtomicBool,
+    rt: tokio::runtime::Handle,
+    me: std::sync::Weak<RedisStore>,
+}
+
+impl RedisStore {
+    /// Connect (in the background: Redis may be down now) and start taking jobs.
+    pub async fn start(
+        settings: RedisSettings,
+        pool: Pool,
+        index: Arc<JobIndex>,
+    ) -> Result<Arc<Self>, StoreError> {
+        let client =
+            redis::Client::open(settings.url.as_str()).map_err(|e| StoreError(e.to_string()))?;
+        let store = Arc::new_cyclic(|me| Self {
+            settings,
+            client,
+            conn: Mutex::new(None),
+            scripts: scripts::Scripts::default(),
+            pool: pool.clone(),
+            index,
+            running: Mutex::new(HashMap::new()),
+            followers: Mutex::new(HashMap::new()),
+            free: Notify::new(),
+            closed: AtomicBool::new(false),
+            rt: tokio::runtime::Handle::current(),
+            me: me.clone(),
+        });
+        let weak = Arc::downgrade(&store);
+        pool.attach(
+            store.clone(),
+            Arc::new(move || {
+                if let Some(s) = weak.upgrade() {
+                    s.free.notify_one();
+                }
+            }),
+        );
+        // The first connection is awaited briefly so that a healthy start is ready at once.
+        let _ = tokio::time::timeout(Duration::from_secs(2), store.connect()).await;
+        tokio::spawn(run::connector(store.clone()));
+        tokio::spawn(run::feeder(store.clone()));
+        tokio::spawn(run::leases(store.clone()));
+        tokio::spawn(follow::notifications(store.clone()));
+        Ok(store)
+    }
+
+    /// Connect if not connected (and create the queue's group).
+    async fn connect(&self) -> Result<ConnectionManager, StoreError> {
+        if let Some(c) = self.conn.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+            return Ok(c);
+        }
+        let cfg = redis::aio::ConnectionManagerConfig::new()
+            .set_connection_timeout(Duration::from_secs(1))
+            .set_response_timeout(Duration::from_secs(2))
+            .set_number_of_retries(2)
+            .set_max_delay(1000);
+        let mut c = self
+            .client
+            .get_connection_manager_with_config(cfg)
+            .await
+            .map_err(|e| StoreError(e.to_string()))?;
+        run::ensure_group(&mut c).await?;
+        *self.conn.lock().unwrap_or_else(|e| e.into_inner()) = Some(c.clone());
+        tracing::info!(replica = %self.settings.replica, "connected to the Redis store");
+        Ok(c)
+    }
+
+    fn myself(&self) -> Option<Arc<Self>> {
+        self.me.upgrade()
+    }
+
+    /// The connection, or 503.
+    fn conn(&self) -> Result<ConnectionManager, StoreError> {
+        self.conn
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+            .ok_or_else(|| StoreError("not connected to Redis".into()))
+    }
+
+    fn running(&self, id: &str) -> Option<Arc<Running>> {
+        self.running
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(id)
+            .cloned()
+    }
+
+    async fn submit_inner(&self, n: NewJob) -> Result<(Arc<Job>, bool), SubmitError> {
+        let unavailable = |e: redis::RedisError| SubmitError::Unavailable(e.to_string());
+        if self.closed.load(Ordering::SeqCst) {
+            return Err(SubmitError::ShuttingDown);
+        }
+        let mut c = self.conn().map_err(|e| SubmitError::Unavailable(e.0))?;
+        let job = Job::new(
+            n.scenario,
+            n.time_limit,
+            n.fingerprint,
+            n.idempotency_key,
+            false,
+            n.owner,
+        );
+        let queued = job.events_after(0).0[0].data().to_string();
+        let meta = serde_json::to_string(&JobMeta::of(&job)).expect("a job's meta serializes");
+        let idem = job
+            .idempotency_key
+            .as_deref()
+            .map(|k| format!("{PREFIX}idem:{k}"));
+        let r: Vec<String> = self
+            .scripts
+            .submit
+            .key(job_key(&job.id))
+            .key(events_key(&job.id))
+            .key(QUEUE)
+            .key(idem.clone().unwrap_or_else(|| format!("{PREFIX}idem:-")))
+            .key(owner_key(&job.owner))
+            .key(format!("{PREFIX}active"))
+            .key(format!("{PREFIX}seq"))
+            .arg(&job.id)
+            .arg(meta)
+            .arg(queued)
+            .arg(self.settings.capacity)
+            .arg(if idem.is_some() { "1" } else { "0" })
+            .invoke_async(&mut c)
+            .await
+            .map_err(unavailable)?;
+        let metrics = &self.settings.metrics;
+        match r.first().map(String::as_str) {
+            Some("new") => {
+                metrics.job_accepted();
+                Ok((job, true))
+            }
+            Some("existing") => {
+                let id = r.get(1).cloned().unwrap_or_default();
+                match self.get_inner(&id).await {
+                    Ok(Some(j)) if j.fingerprint == job.fingerprint => Ok((j, false)),
+                    Ok(Some(_)) => Err(SubmitError::IdempotencyMismatch),
+                    Ok(None) => Err(SubmitError::Unavailable(
+                        "the job of this Idempotency-Key was just evicted; retry".into(),
+                    )),
+                    Err(e) => Err(SubmitError::Unavailable(e.0)),
+                }
+            }
+            _ => {
+                metrics.job_rejected("queue_full");
+                let active: usize = r.get(1).and_then(|a| a.parse().ok()).unwrap_or(0);
+                let workers = self.pool.workers().max(1);
+                Err(SubmitError::QueueFull(
+                    self.pool.retry_after(active.saturating_sub(workers)),
+                ))
+            }
+        }
+    }
+
+    async fn list_inner(&self, q: ListQuery<'_>) -> Result<(Vec<Arc<Job>>, bool), StoreError> {
+        let mut c = self.conn()?;
+        let key = owner_key(q.owner);
+        let mut max = q.before.map_or("+inf".to_string(), |b| format!("({b}"));
+        let mut out = Vec::new();
+        // Pages of ids, newest first, until `limit + 1` jobs pass the status filter.
+        for _ in 0..20 {
+            let ids: Vec<(String, u64)> = redis::cmd("ZREVRANGEBYSCORE")
+                .arg(&key)
+                .arg(&max)
+                .arg("-inf")
+                .arg("WITHSCORES")
+                .arg("LIMIT")
+                .arg(0)
+                .arg(100)
+                .query_async(&mut c)
+                .await
+                .map_err(|e| StoreError(e.to_string()))?;
+            let Some((_, last)) = ids.last() else { break };
+            max = format!("({last}");
+            for (id, _) in &ids {
+                match self.get_inner(id).await? {
+                    Some(j) if q.status.is_none_or(|s| j.status() == s) => out.push(j),
+                    Some(_) => {}
+                    None => {
+                        let _: Result<(), _> = redis::cmd("ZREM")
+                            .arg(&key)
+                            .arg(id)
+                            .query_async(&mut c)
+                            .await;
+                    }
+                }
+                if out.len() > q.limit {
+                    out.truncate(q.limit);
+                    return Ok((out, true));
+                }
+            }
+        }
+        Ok((out, false))
+    }
+
+    async fn cancel_inner(
+        &self,
+        job: &Arc<Job>,
+        cause: CancelCause,
+    ) -> Result<CancelResult, StoreError> {
+        let mut c = self.conn()?;
+        for _ in 0..3 {
+            let r: Vec<String> = self
+                .scripts
+                .cancel
+                .key(job_key(&job.id))
+                .arg(cause.as_str())
+                .arg(&job.id)
+                .invoke_async(&mut c)
+                .await
+                .map_err(|e| StoreError(e.to_string()))?;
+            match r.first().map(String::as_str) {
+                Some("queued") => {
+                    let o = job.cancelled_outcome(cause, true);
+                    match run::write_final(self, job, o, "", "queued").await? {
+                        run::Written::Done => return Ok(CancelResult::Cancelled),
+                        run::Written::Final(s) => return Ok(CancelResult::AlreadyFinished(s)),
+                        run::Written::Moved => continue,
+                    }
+                }
+                Some("requested") => {
+                    if let Some(r) = self.running(&job.id) {
+                        r.job.raise_stored_cancel(cause.as_str());
+                    }
+                    return Ok(CancelResult::Requested);
+                }
+                Some("final") => {
+                    return Ok(CancelResult::AlreadyFinished(status_of(
+                        r.get(1).map(String::as_str).unwrap_or(""),
+                    )))
+                }
+                _ => return Ok(CancelResult::AlreadyFinished(job.status())),
+            }
+        }
+        Ok(CancelResult::Requested)
+    }
+
+    async fn close_inner(&self) -> usize {
+        self.closed.store(true, Ordering::SeqCst);
+        self.free.notify_waiters();
+        let queued = self.pool.take_shared_queued();
+        let n = queued.len();
+        for job in queued {
+            run::hand_back(self, &job).await;
+        }
+        let local = self.pool.close();
+        self.index.forget_shared_active();
+        n + local
+    }
+}
+
+fn status_of(s: &str) -> JobStatus {
+    match s {
+        "succeeded" => JobStatus::Succeeded,
+        "failed" => JobStatus::Failed,
+        "cancelled" => JobStatus::Cancelled,
+        "running" => JobStatus::Running,
+        _ => JobStatus::Queued,
+    }
+}
+
+impl JobStore for RedisStore {
+    fn kind(&self) -> &'static str {
+        "redis"
+    }
+    fn submit(&self, n: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
+        self.submit_inner(n).boxed()
+    }
+    fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
+        self.get_inner(id).boxed()
+    }
+    fn list<'a>(&'a self, q: ListQuery<'a>) -> BoxFuture<'a, Result<super::Page, StoreError>> {
+        self.list_inner(q).boxed()
+    }
+    fn cancel<'a>(
+        &'a self,
+        job: &'a Arc<Job>,
+        cause: CancelCause,
+    ) -> BoxFuture<'a, Result<CancelResult, StoreError>> {
+        self.cancel_inner(job, cause).boxed()
+    }
+    fn ready(&self) -> BoxFuture<'_, Result<(), StoreError>> {
+        async move {
+            let mut c = self.conn()?;
+            let cmd = redis::cmd("PING");
+            let ping = cmd.query_async::<String>(&mut c);
+            match tokio::time::timeout(Duration::from_millis(500), ping).await {
+                Ok(Ok(_)) => Ok(()),
+                Ok(Err(e)) => Err(StoreError(e.to_string())),
+                Err(_) => Err(StoreError("Redis did not answer PING within 0.5 s".into())),
+            }
+        }
+        .boxed()
+    }
+    fn local(&self) -> &Arc<JobIndex> {
+        &self.index
+    }
+    fn close(&self) -> BoxFuture<'_, usize> {
+        self.close_inner().boxed()
+    }
+    fn shutdown_cause(&self) -> CancelCause {
+        CancelCause::HandOver
+    }
+}

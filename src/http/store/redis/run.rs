@@ -1,0 +1,451 @@
+//! Running shared jobs on this replica: the feeder that takes queue entries while a worker is
+//! free, the publisher of a run's events, the leases, and the final write (the pool's
+//! [`Finisher`]).
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+use redis::aio::ConnectionManager;
+use redis::streams::{
+    StreamAutoClaimOptions, StreamAutoClaimReply, StreamReadOptions, StreamReadReply,
+};
+use redis::AsyncCommands;
+
+use super::{
+    events_key, follow, job_key, now_ms, RedisStore, Running, StoreError, GROUP, PREFIX, QUEUE,
+};
+use crate::http::jobs::{CancelCause, Job, JobStatus, Outcome};
+use crate::http::pool::Finisher;
+use crate::planner::{Failure, FailureCode};
+
+/// Create the queue's stream and consumer group if missing.
+pub(super) async fn ensure_group(c: &mut ConnectionManager) -> Result<(), StoreError> {
+    let r: redis::RedisResult<()> = c.xgroup_create_mkstream(QUEUE, GROUP, "0").await;
+    match r {
+        Err(e) if e.code() != Some("BUSYGROUP") => Err(StoreError(e.to_string())),
+        _ => Ok(()),
+    }
+}
+
+/// Keep (re)connecting while there is no connection manager (Redis down at start).
+pub(super) async fn connector(s: Arc<RedisStore>) {
+    let mut backoff = Duration::from_millis(200);
+    loop {
+        if s.conn().is_ok() {
+            return;
+        }
+        if let Err(e) = s.connect().await {
+            tracing::warn!(error = %e.0, "Redis store: cannot connect; retrying");
+        }
+        tokio::time::sleep(backoff).await;
+        backoff = (backoff * 2).min(Duration::from_secs(5));
+    }
+}
+
+/// Take queue entries while a worker is free: entries whose lease lapsed first, then new ones.
+pub(super) async fn feeder(s: Arc<RedisStore>) {
+    // A connection of its own: a blocking read would stall every other command on a shared one.
+    let mut conn: Option<ConnectionManager> = None;
+    let mut last_reclaim = tokio::time::Instant::now();
+    while !s.closed.load(Ordering::SeqCst) {
+        let free = s.pool.free_workers();
+        if free == 0 {
+            let _ = tokio::time::timeout(Duration::from_millis(200), s.free.notified()).await;
+            continue;
+        }
+        let c = match &mut conn {
+            Some(c) => c,
+            None => match s
+                .client
+                .get_connection_manager_with_config(feeder_config())
+                .await
+            {
+                Ok(c) => conn.insert(c),
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                    continue;
+                }
+            },
+        };
+        let reclaim =
+            last_reclaim.elapsed() >= (s.settings.lease / 4).max(Duration::from_millis(250));
+        let entries = if reclaim {
+            last_reclaim = tokio::time::Instant::now();
+            reclaimed(&s, c, free).await
+        } else {
+            fresh(&s, c, free).await
+        };
+        match entries {
+            Ok(es) => {
+                for (entry, id) in es {
+                    take(&s, &entry, &id).await;
+                }
+            }
+            Err(e) => {
+                tracing::debug!(error = %e, "Redis store: cannot read the queue");
+                if e.code() == Some("NOGROUP") {
+                    let _ = ensure_group(c).await;
+                }
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+        }
+    }
+}
+
+type Entries = redis::RedisResult<Vec<(String, String)>>;
+
+/// The feeder's connection: its blocking reads (0.4 s) must not time out.
+fn feeder_config() -> redis::aio::ConnectionManagerConfig {
+    redis::aio::ConnectionManagerConfig::new()
+        .set_connection_timeout(Duration::from_secs(1))
+        .set_response_timeout(Duration::from_secs(3))
+        .set_max_delay(1000)
+}
+
+async fn fresh(s: &RedisStore, c: &mut ConnectionManager, n: usize) -> Entries {
+    let opts = StreamReadOptions::default()
+        .group(GROUP, &s.settings.replica)
+        .count(n)
+        .block(400);
+    let r: Option<StreamReadReply> = c.xread_options(&[QUEUE], &[">"], &opts).await?;
+    Ok(r.into_iter()
+        .flat_map(|r| r.keys)
+        .flat_map(|k| k.ids)
+        .filter_map(|e| Some((e.id.clone(), e.get::<String>("id")?)))
+        .collect())
+}
+
+async fn reclaimed(s: &RedisStore, c: &mut ConnectionManager, n: usize) -> Entries {
+    let idle = s.settings.lease.as_millis() as u64;
+    let opts = StreamAutoClaimOptions::default().count(n);
+    let r: StreamAutoClaimReply = c
+        .xautoclaim_options(QUEUE, GROUP, &s.settings.replica, idle, "0-0", opts)
+        .await?;
+    if !r.claimed.is_empty() {
+        tracing::warn!(
+            entries = r.claimed.len(),
+            "Redis store: reclaiming jobs whose lease lapsed"
+        );
+    }
+    Ok(r.claimed
+        .into_iter()
+        .filter_map(|e| Some((e.id.clone(), e.get::<String>("id")?)))
+        .collect())
+}
+
+/// Claim one entry's job and hand it to a worker (or fail it `worker_lost` after too many runs).
+async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
+    let token = format!("{}:{}", s.settings.replica, uuid::Uuid::new_v4().simple());
+    let Ok(mut c) = s.conn() else { return };
+    let r: redis::RedisResult<Vec<String>> = s
+        .scripts
+        .claim
+        .key(job_key(id))
+        .key(QUEUE)
+        .arg(&token)
+        .arg(entry)
+        .invoke_async(&mut c)
+        .await;
+    let attempts: u32 = match r.as_deref() {
+        Ok([v, a]) if v == "run" => a.parse().unwrap_or(1),
+        _ => return,
+    };
+    // This replica's copy if it has one (SSE streams here follow that object), else a new one.
+    let job = match s.index.get(id) {
+        Some(j) => follow::catch_up(s, &j).await.map(|_| j),
+        None => follow::load(s, id).await.ok().flatten(),
+    };
+    let Some(job) = job.filter(|j| !j.status().is_final()) else {
+        return;
+    };
+    job.requeue_local();
+    let cancel: Option<String> = c.hget(job_key(id), "cancel").await.ok();
+    if let Some(cause) = cancel.filter(|c| !c.is_empty()) {
+        job.raise_stored_cancel(&cause);
+    }
+    let run = Arc::new(Running {
+        job: job.clone(),
+        token,
+        entry: entry.to_string(),
+        published: tokio::sync::Mutex::new(job.next_event_id() - 1),
+    });
+    s.running
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(id.to_string(), run.clone());
+    s.index.replace(job.clone());
+    if attempts > s.settings.max_attempts {
+        let o = worker_lost(attempts - 1);
+        let _ = write_final(s, &job, o, &run.token, "").await;
+        forget(s, &run);
+        return;
+    }
+    tokio::spawn(publisher(s.clone(), run.clone()));
+    if !s.pool.enqueue(job) {
+        hand_back(s, &run.job).await;
+    }
+}
+
+fn worker_lost(runs: u32) -> Outcome {
+    Outcome {
+        status: JobStatus::Failed,
+        result: None,
+        failure: Some(Failure {
+            code: FailureCode::WorkerLost,
+            reason: format!("worker lost: the replicas running the job stopped {runs} times"),
+            continuation_step: None,
+            obstacle: None,
+        }),
+        rejected: None,
+    }
+}
+
+/// Write a run's events (all but the final one) to Redis as they come.
+async fn publisher(s: Arc<RedisStore>, run: Arc<Running>) {
+    let mut rx = run.job.subscribe();
+    loop {
+        publish(&s, &run).await;
+        if run.job.status().is_final() || s.running(&run.job.id).is_none() {
+            return;
+        }
+        let _ = tokio::time::timeout(Duration::from_secs(1), rx.changed()).await;
+    }
+}
+
+/// Write the run's events not yet written (a Redis error leaves them for the next call).
+async fn publish(s: &RedisStore, run: &Running) {
+    let mut published = run.published.lock().await;
+    let (events, _) = run.job.events_after(*published);
+    let events: Vec<_> = events.into_iter().filter(|e| !e.is_final()).collect();
+    let Some(last) = events.last().map(|e| e.id) else {
+        return;
+    };
+    let Ok(mut c) = s.conn() else { return };
+    let mut inv = s.scripts.append.key(job_key(&run.job.id));
+    inv.key(events_key(&run.job.id))
+        .arg(&run.token)
+        .arg(&run.job.id);
+    for e in &events {
+        inv.arg(e.id).arg(e.kind).arg(e.data());
+    }
+    match inv.invoke_async::<Vec<String>>(&mut c).await.as_deref() {
+        Ok([v]) if v == "ok" => *published = last,
+        Ok(_) => {
+            // Another replica runs it now (or it ended there): stop here.
+            run.job.raise_cancel(CancelCause::LeaseLost);
+        }
+        Err(e) => tracing::debug!(error = %e, "Redis store: cannot write events yet"),
+    }
+}
+
+/// Renew the lease of every job running here, every third of the lease.
+pub(super) async fn leases(s: Arc<RedisStore>) {
+    let mut tick = tokio::time::interval(s.settings.lease / 3);
+    loop {
+        tick.tick().await;
+        let runs: Vec<_> = s
+            .running
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .values()
+            .cloned()
+            .collect();
+        let Ok(mut c) = s.conn() else { continue };
+        for run in runs {
+            let r: redis::RedisResult<Vec<String>> = s
+                .scripts
+                .renew
+                .key(job_key(&run.job.id))
+                .key(QUEUE)
+                .arg(&run.token)
+                .arg(&run.entry)
+                .arg(&s.settings.replica)
+                .invoke_async(&mut c)
+                .await;
+            if matches!(r.as_deref(), Ok([v]) if v == "lost") {
+                tracing::warn!(job_id = %run.job.id, "lease lost: another replica runs the job");
+                run.job.raise_cancel(CancelCause::LeaseLost);
+            }
+        }
+    }
+}
+
+/// What a final write did.
+pub(super) enum Written {
+    /// This outcome is the job's final status.
+    Done,
+    /// The job had already ended with this status.
+    Final(JobStatus),
+    /// A queued job's cancel found it taken by a worker meanwhile.
+    Moved,
+}
+
+/// Settle `o` and write it as the job's final status unless another won; on success the local
+/// copy ends with it too. `token`: the run's ('' for a queued job's cancel); `expect`: the
+/// status the job must still have ('' any).
+pub(super) async fn write_final(
+    s: &RedisStore,
+    job: &Arc<Job>,
+    o: Outcome,
+    token: &str,
+    expect: &str,
+) -> Result<Written, StoreError> {
+    let mut c = s.conn()?;
+    loop {
+        let Some(f) = job.prepare_final(o.clone()) else {
+            return Ok(Written::Final(job.status()));
+        };
+        let r: Vec<String> = s
+            .scripts
+            .finish
+            .key(job_key(&job.id))
+            .key(events_key(&job.id))
+            .key(QUEUE)
+            .key(format!("{PREFIX}active"))
+            .key(format!("{PREFIX}finished"))
+            .arg(token)
+            .arg(&job.id)
+            .arg(f.event_id)
+            .arg(f.outcome.status.as_str())
+            .arg(&f.data)
+            .arg(if f.settled_by.is_some() { "1" } else { "0" })
+            .arg(expect)
+            .arg(s.settings.keep_for.as_millis() as u64)
+            .arg(now_ms())
+            .arg(s.settings.keep_jobs)
+            .invoke_async(&mut c)
+            .await
+            .map_err(|e| StoreError(e.to_string()))?;
+        match r.first().map(String::as_str) {
+            Some("ok") => {
+                let metrics = &s.settings.metrics;
+                let ran = !token.is_empty();
+                job.commit_final(f, |status, code| {
+                    record(metrics, job, ran, status, code);
+                });
+                s.index.note_finished(job);
+                return Ok(Written::Done);
+            }
+            Some("cancel") => {
+                job.raise_stored_cancel(r.get(1).map(String::as_str).unwrap_or("client"));
+            }
+            Some("moved") => return Ok(Written::Moved),
+            Some("final") => {
+                return Ok(Written::Final(super::status_of(
+                    r.get(1).map(String::as_str).unwrap_or(""),
+                )))
+            }
+            _ => return Ok(Written::Final(job.status())),
+        }
+    }
+}
+
+fn record(
+    m: &crate::http::telemetry::Metrics,
+    job: &Job,
+    ran: bool,
+    status: JobStatus,
+    code: Option<FailureCode>,
+) {
+    let status = status.as_str();
+    if ran {
+        m.solve_finished(crate::http::pool::strategy_name(job), status);
+    }
+    let code = code
+        .and_then(|c| serde_json::to_value(c).ok())
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
+    m.job_finished(status, &code);
+    tracing::info!(job_id = %job.id, status, code, "job finished");
+}
+
+/// Give a job this replica holds back to the queue (shutdown).
+pub(super) async fn hand_back(s: &RedisStore, job: &Arc<Job>) {
+    let Some(run) = s.running(&job.id) else {
+        return;
+    };
+    let data = serde_json::json!({
+        "id": job.id, "status": "queued", "handed_over": true,
+        "reason": CancelCause::HandOver.reason(false),
+    })
+    .to_string();
+    if let Ok(mut c) = s.conn() {
+        let mut p = run.published.lock().await;
+        let r: redis::RedisResult<Vec<String>> = s
+            .scripts
+            .hand_back
+            .key(job_key(&job.id))
+            .key(QUEUE)
+            .key(events_key(&job.id))
+            .arg(&run.token)
+            .arg(&job.id)
+            .arg(data)
+            .invoke_async(&mut c)
+            .await;
+        *p = u64::MAX;
+        match r {
+            Ok(_) => tracing::info!(job_id = %job.id, "handed back to the shared queue"),
+            Err(e) => {
+                tracing::warn!(job_id = %job.id, error = %e, "cannot hand back; its lease will lapse")
+            }
+        }
+    }
+    forget(s, &run);
+}
+
+fn forget(s: &RedisStore, run: &Arc<Running>) {
+    let mut r = s.running.lock().unwrap_or_else(|e| e.into_inner());
+    if r.get(&run.job.id).is_some_and(|x| Arc::ptr_eq(x, run)) {
+        r.remove(&run.job.id);
+    }
+    drop(r);
+    if !run.job.status().is_final() {
+        s.index.remove(&run.job);
+    }
+}
+
+impl Finisher for RedisStore {
+    fn finish(
+        &self,
+        job: &Job,
+        o: Outcome,
+        on_final: &mut dyn FnMut(JobStatus, Option<FailureCode>),
+    ) -> Option<(JobStatus, Option<FailureCode>)> {
+        let run = self.running(&job.id).filter(|_| !job.sync);
+        let Some(run) = run else {
+            return self.index.finish_job(job, o, on_final);
+        };
+        // On a worker thread (not the runtime's): wait for Redis here.
+        self.rt.block_on(finish_run(self, &run, o));
+        None
+    }
+}
+
+/// End a run: hand it back (shutdown), drop it (lease lost), or flush its events and write
+/// its final status, retrying while Redis is unreachable for up to a lease.
+async fn finish_run(s: &RedisStore, run: &Arc<Running>, o: Outcome) {
+    let job = &run.job;
+    match job.cancel_cause() {
+        Some(CancelCause::HandOver) => return hand_back(s, job).await,
+        Some(CancelCause::LeaseLost) => return forget(s, run),
+        _ => {}
+    }
+    let give_up = tokio::time::Instant::now() + s.settings.lease;
+    let mut backoff = Duration::from_millis(50);
+    loop {
+        publish(s, run).await;
+        match write_final(s, job, o.clone(), &run.token, "").await {
+            Ok(_) => break,
+            Err(e) if tokio::time::Instant::now() < give_up => {
+                tracing::warn!(job_id = %job.id, error = %e.0, "cannot write the final status yet");
+                tokio::time::sleep(backoff).await;
+                backoff = (backoff * 2).min(Duration::from_secs(2));
+            }
+            Err(e) => {
+                tracing::error!(job_id = %job.id, error = %e.0, "final status not written; the job will run again elsewhere");
+                break;
+            }
+        }
+    }
+    forget(s, run);
+}

@@ -1,0 +1,190 @@
+//! The Lua scripts that make each change of a shared job atomic. Keys (prefix `uavplan:`):
+//! `job:{id}` (hash: `meta`, `seq`, `status`, `entry`, `runner`, `attempts`, `cancel`, `idem`,
+//! `oidx`), `events:{id}` (stream; entry id `0-n` is the SSE id n), `queue` (stream, group
+//! `workers`; its entries carry job ids), `idem:{key}`, `owner:{name}` (zset by seq),
+//! `finished` (zset by finish time; members `id|owner-index`), `active`, `seq`; channel
+//! `notify` (`e {id}`: new events, `c {id} {cause}`: cancel requested).
+//! Every script returns an array of strings, its first the verdict.
+use redis::Script;
+
+/// KEYS: job, events, queue, idem, owner index, active, seq.
+/// ARGV: id, meta, queued event data, capacity, use idem (1/0).
+pub const SUBMIT: &str = r#"
+if ARGV[5] == '1' then
+  local existing = redis.call('GET', KEYS[4])
+  if existing then return {'existing', existing} end
+end
+local active = tonumber(redis.call('GET', KEYS[6]) or '0')
+if active >= tonumber(ARGV[4]) then return {'full', tostring(active)} end
+local seq = redis.call('INCR', KEYS[7])
+local entry = redis.call('XADD', KEYS[3], '*', 'id', ARGV[1])
+local idem = ''
+if ARGV[5] == '1' then idem = KEYS[4]; redis.call('SET', KEYS[4], ARGV[1]) end
+redis.call('HSET', KEYS[1], 'meta', ARGV[2], 'seq', seq, 'status', 'queued', 'entry', entry,
+  'attempts', 0, 'idem', idem, 'oidx', KEYS[5], 'runner', '')
+redis.call('XADD', KEYS[2], '0-1', 'kind', 'queued', 'data', ARGV[3])
+redis.call('ZADD', KEYS[5], seq, ARGV[1])
+redis.call('INCR', KEYS[6])
+return {'new', tostring(seq)}
+"#;
+
+/// Take a queue entry for a run. KEYS: job, queue. ARGV: runner token, entry id.
+pub const CLAIM: &str = r#"
+local st = redis.call('HGET', KEYS[1], 'status')
+local entry = redis.call('HGET', KEYS[1], 'entry')
+if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' or entry ~= ARGV[2] then
+  redis.call('XACK', KEYS[2], 'workers', ARGV[2])
+  redis.call('XDEL', KEYS[2], ARGV[2])
+  return {'skip'}
+end
+local a = redis.call('HINCRBY', KEYS[1], 'attempts', 1)
+redis.call('HSET', KEYS[1], 'runner', ARGV[1])
+return {'run', tostring(a)}
+"#;
+
+/// Append events of the run. KEYS: job, events. ARGV: token, job id, then (id, kind, data)*.
+pub const APPEND: &str = r#"
+local st = redis.call('HGET', KEYS[1], 'status')
+if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final'} end
+if redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'superseded'} end
+local last = redis.call('XREVRANGE', KEYS[2], '+', '-', 'COUNT', 1)
+local next = 1
+if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
+for i = 3, #ARGV, 3 do
+  local id = tonumber(ARGV[i])
+  if id ~= next then return {'superseded'} end
+  redis.call('XADD', KEYS[2], '0-' .. id, 'kind', ARGV[i + 1], 'data', ARGV[i + 2])
+  if ARGV[i + 1] == 'started' then redis.call('HSET', KEYS[1], 'status', 'running') end
+  next = next + 1
+end
+redis.call('PUBLISH', 'uavplan:notify', 'e ' .. ARGV[2])
+return {'ok'}
+"#;
+
+/// Write the final event: the first final status wins. KEYS: job, events, queue, active,
+/// finished. ARGV: token ('' for a queued job's cancel), job id, event id, kind, data,
+/// settled against a cancel (1/0), expected status ('' any), keep ms, now ms, keep jobs.
+pub const FINISH: &str = r#"
+local st = redis.call('HGET', KEYS[1], 'status')
+if not st then return {'gone'} end
+if st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final', st} end
+if ARGV[7] ~= '' and st ~= ARGV[7] then return {'moved', st} end
+if ARGV[1] ~= '' and redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'superseded'} end
+local c = redis.call('HGET', KEYS[1], 'cancel')
+if c and c ~= '' and ARGV[6] ~= '1' then return {'cancel', c} end
+local last = redis.call('XREVRANGE', KEYS[2], '+', '-', 'COUNT', 1)
+local next = 1
+if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
+if tonumber(ARGV[3]) ~= next then return {'superseded'} end
+redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[4], 'data', ARGV[5])
+redis.call('HSET', KEYS[1], 'status', ARGV[4], 'runner', '')
+local entry = redis.call('HGET', KEYS[1], 'entry')
+if entry then
+  redis.call('XACK', KEYS[3], 'workers', entry)
+  redis.call('XDEL', KEYS[3], entry)
+end
+redis.call('DECR', KEYS[4])
+local keep = tonumber(ARGV[8])
+local idem = redis.call('HGET', KEYS[1], 'idem')
+local oidx = redis.call('HGET', KEYS[1], 'oidx') or ''
+redis.call('PEXPIRE', KEYS[1], keep)
+redis.call('PEXPIRE', KEYS[2], keep)
+if idem and idem ~= '' then redis.call('PEXPIRE', idem, keep) end
+redis.call('ZADD', KEYS[5], tonumber(ARGV[9]), ARGV[2] .. '|' .. oidx)
+local function forget(member)
+  local id, idx = string.match(member, '^([^|]*)|(.*)$')
+  local k = 'uavplan:job:' .. id
+  local ik = redis.call('HGET', k, 'idem')
+  if ik and ik ~= '' then redis.call('DEL', ik) end
+  redis.call('DEL', k, 'uavplan:events:' .. id)
+  if idx ~= '' then redis.call('ZREM', idx, id) end
+  redis.call('ZREM', KEYS[5], member)
+end
+for _, m in ipairs(redis.call('ZRANGEBYSCORE', KEYS[5], '-inf', tonumber(ARGV[9]) - keep, 'LIMIT', 0, 100)) do
+  forget(m)
+end
+local over = redis.call('ZCARD', KEYS[5]) - tonumber(ARGV[10])
+if over > 0 then
+  for _, m in ipairs(redis.call('ZRANGE', KEYS[5], 0, math.min(over, 100) - 1)) do forget(m) end
+end
+redis.call('PUBLISH', 'uavplan:notify', 'e ' .. ARGV[2])
+return {'ok'}
+"#;
+
+/// Ask for a cancel. KEYS: job. ARGV: cause, job id.
+pub const CANCEL: &str = r#"
+local st = redis.call('HGET', KEYS[1], 'status')
+if not st then return {'gone'} end
+if st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final', st} end
+if st == 'queued' and redis.call('HGET', KEYS[1], 'runner') == '' then return {'queued'} end
+local c = redis.call('HGET', KEYS[1], 'cancel')
+if (not c) or c == '' then
+  redis.call('HSET', KEYS[1], 'cancel', ARGV[1])
+  c = ARGV[1]
+end
+redis.call('PUBLISH', 'uavplan:notify', 'c ' .. ARGV[2] .. ' ' .. c)
+return {'requested'}
+"#;
+
+/// Keep a run's lease. KEYS: job, queue. ARGV: token, entry, consumer.
+pub const RENEW: &str = r#"
+if redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'lost'} end
+redis.call('XCLAIM', KEYS[2], 'workers', ARGV[3], 0, ARGV[2], 'JUSTID')
+return {'ok'}
+"#;
+
+/// Give a job back to the queue (shutdown). KEYS: job, queue, events. ARGV: token, job id,
+/// queued event data.
+pub const HAND_BACK: &str = r#"
+local st = redis.call('HGET', KEYS[1], 'status')
+if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final'} end
+if redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'superseded'} end
+local old = redis.call('HGET', KEYS[1], 'entry')
+if old then
+  redis.call('XACK', KEYS[2], 'workers', old)
+  redis.call('XDEL', KEYS[2], old)
+end
+local entry = redis.call('XADD', KEYS[2], '*', 'id', ARGV[2])
+redis.call('HSET', KEYS[1], 'entry', entry, 'runner', '', 'status', 'queued')
+redis.call('HINCRBY', KEYS[1], 'attempts', -1)
+if st == 'running' then
+  local last = redis.call('XREVRANGE', KEYS[3], '+', '-', 'COUNT', 1)
+  local next = 1
+  if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
+  redis.call('XADD', KEYS[3], '0-' .. next, 'kind', 'queued', 'data', ARGV[3])
+end
+redis.call('PUBLISH', 'uavplan:notify', 'e ' .. ARGV[2])
+return {'ok'}
+"#;
+
+/// The scripts, loaded once.
+pub struct Scripts {
+    /// [`SUBMIT`].
+    pub submit: Script,
+    /// [`CLAIM`].
+    pub claim: Script,
+    /// [`APPEND`].
+    pub append: Script,
+    /// [`FINISH`].
+    pub finish: Script,
+    /// [`CANCEL`].
+    pub cancel: Script,
+    /// [`RENEW`].
+    pub renew: Script,
+    /// [`HAND_BACK`].
+    pub hand_back: Script,
+}
+
+impl Default for Scripts {
+    fn default() -> Self {
+        Self {
+            submit: Script::new(SUBMIT),
+            claim: Script::new(CLAIM),
+            append: Script::new(APPEND),
+            finish: Script::new(FINISH),
+            cancel: Script::new(CANCEL),
+            renew: Script::new(RENEW),
+            hand_back: Script::new(HAND_BACK),
+        }
+    }
+}

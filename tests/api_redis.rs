@@ -1,0 +1,428 @@
+//! The Redis store: replicas sharing one queue, jobs and events on a real `redis-server`.
+//! In-process replicas with the fake planner for the job mechanics; `uavplan serve` processes
+//! with the real planner for `kill -9`, SIGTERM and restarts.
+mod api;
+mod redis;
+
+use std::time::{Duration, Instant};
+
+use api::*;
+use redis::{RedisServer, Replica};
+use serde_json::Value;
+use uavplan::http::ServeArgs;
+
+/// One worker per replica, a 2 s lease.
+fn on(url: &str) -> impl FnOnce(&mut ServeArgs) {
+    let url = url.to_string();
+    move |a| {
+        a.store = url;
+        a.workers = Some(1);
+        a.queue = 8;
+        a.lease_timeout = 2.0;
+    }
+}
+
+async fn replicas(redis: &RedisServer, n: usize) -> Vec<TestApp> {
+    let mut v = Vec::new();
+    for _ in 0..n {
+        v.push(spawn_fake(on(&redis.url())).await);
+    }
+    v
+}
+
+fn finals(events: &[Sse]) -> usize {
+    events.iter().filter(|e| e.is_final()).count()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn any_replica_reads_streams_and_resumes_any_job() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let r = replicas(&redis, 3).await;
+        let id = r[0].submit(&fake("sleep-300")).await;
+        let all = r[2].events(&id, None).await.until_final().await;
+        let ids: Vec<u64> = all.iter().map(|e| e.id.unwrap()).collect();
+        assert_eq!(
+            ids,
+            (1..=ids.len() as u64).collect::<Vec<_>>(),
+            "ids 1, 2, …"
+        );
+        assert_eq!(all.last().unwrap().event, "succeeded");
+        assert_eq!(finals(&all), 1);
+        assert!(
+            all.len() > 5,
+            "progress events crossed replicas: {}",
+            all.len()
+        );
+        // Resume on another replica after event 3: exactly the rest.
+        let rest = r[1].events(&id, Some(3)).await.until_final().await;
+        assert_eq!(rest, all[3..].to_vec());
+        let v = r[1].get_job(&id).await;
+        assert_eq!(v["status"], "succeeded", "{v}");
+        assert!(v["result"]["flight_time"].is_number());
+        // Listed on the third.
+        let list: Value = r[2]
+            .client
+            .get(r[2].at("/v1/plans"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert_eq!(list["items"][0]["id"], id.as_str(), "{list}");
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cancel_on_one_replica_stops_the_job_on_another() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let r = replicas(&redis, 2).await;
+        // Two long jobs: one runs on each replica (one worker each).
+        let a = r[0].submit(&fake("slow")).await;
+        let b = r[0].submit(&fake("slow")).await;
+        for id in [&a, &b] {
+            r[1].wait_status(id, &["running"]).await;
+        }
+        for id in [&a, &b] {
+            let t0 = Instant::now();
+            let resp = r[1]
+                .client
+                .delete(r[1].at(&format!("/v1/plans/{id}")))
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(resp.status(), 202);
+            let v = r[0]
+                .wait_status(id, &["cancelled", "failed", "succeeded"])
+                .await;
+            assert_eq!(v["status"], "cancelled", "{v}");
+            assert_eq!(v["failure"]["code"], "cancelled");
+            println!(
+                "cancel on another replica → cancelled, seen: {:?}",
+                t0.elapsed()
+            );
+        }
+        let ev = r[1].events(&a, None).await.until_final().await;
+        assert_eq!(finals(&ev), 1);
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_queued_job_cancelled_anywhere_never_runs() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let r = replicas(&redis, 2).await;
+        let busy: Vec<String> = vec![
+            r[0].submit(&fake("slow")).await,
+            r[0].submit(&fake("slow")).await,
+        ];
+        let queued = r[0].submit(&fake("fast")).await;
+        assert_eq!(r[1].get_job(&queued).await["status"], "queued");
+        let resp = r[1]
+            .client
+            .delete(r[1].at(&format!("/v1/plans/{queued}")))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(resp.status(), 200);
+        let v = r[0].wait_status(&queued, &["cancelled", "succeeded"]).await;
+        assert_eq!(v["status"], "cancelled");
+        assert!(v["started_at"].is_null(), "it never ran: {v}");
+        for id in &busy {
+            r[0].client
+                .delete(r[0].at(&format!("/v1/plans/{id}")))
+                .send()
+                .await
+                .unwrap();
+        }
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let url = redis.url();
+        let tweak = |u: String| {
+            move |a: &mut ServeArgs| {
+                on(&u)(a);
+                a.queue = 1;
+            }
+        };
+        let a = spawn_fake(tweak(url.clone())).await;
+        let b = spawn_fake(tweak(url.clone())).await;
+        let post = |app: &TestApp, key: &str, body: String| {
+            app.client
+                .post(app.at("/v1/plans"))
+                .header("content-type", "application/json")
+                .header("idempotency-key", key)
+                .body(body)
+                .send()
+        };
+        let r1 = post(&a, "k1", fake("slow")).await.unwrap();
+        assert_eq!(r1.status(), 202);
+        let id: Value = r1.json().await.unwrap();
+        let r2 = post(&b, "k1", fake("slow")).await.unwrap();
+        assert_eq!(r2.status(), 202);
+        assert_eq!(r2.headers()["idempotent-replayed"], "true");
+        let id2: Value = r2.json().await.unwrap();
+        assert_eq!(id["id"], id2["id"]);
+        let r3 = post(&b, "k1", fake("fast")).await.unwrap();
+        assert_eq!(r3.status(), 422);
+        // Capacity: workers (1) + queue (1) active jobs over all replicas.
+        let second = b.submit(&fake("slow")).await;
+        let r4 = a.post_json("/v1/plans", &fake("slow")).await;
+        assert_eq!(r4.status(), 429);
+        assert!(r4.headers().contains_key("retry-after"));
+        for (app, id) in [(&a, id["id"].as_str().unwrap()), (&b, second.as_str())] {
+            app.client
+                .delete(app.at(&format!("/v1/plans/{id}")))
+                .send()
+                .await
+                .unwrap();
+        }
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn redis_down_answers_503_and_recovers_by_itself() {
+    bounded(async {
+        let mut redis = RedisServer::start(true);
+        let a = spawn_fake(on(&redis.url())).await;
+        let before = a.submit(&fake("fast")).await;
+        a.wait_status(&before, &["succeeded"]).await;
+        redis.stop();
+        let r = a.client.get(a.at("/readyz")).send().await.unwrap();
+        assert_eq!(r.status(), 503);
+        let r = a.post_json("/v1/plans", &fake("fast")).await;
+        assert_eq!(r.status(), 503);
+        assert!(r.headers().contains_key("retry-after"));
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "store_unavailable", "{v}");
+        let r = a
+            .client
+            .get(a.at("/v1/plans/0123456789abcdef0123456789abcdef"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 503);
+        redis.restart();
+        let t0 = Instant::now();
+        loop {
+            let r = a.client.get(a.at("/readyz")).send().await.unwrap();
+            if r.status() == 200 {
+                break;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(15), "not ready again");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let after = a.submit(&fake("fast")).await;
+        assert_eq!(
+            a.wait_status(&after, &["succeeded"]).await["status"],
+            "succeeded"
+        );
+        // The job accepted before the outage is still there (AOF).
+        let b = spawn_fake(on(&redis.url())).await;
+        assert_eq!(b.get_job(&before).await["status"], "succeeded");
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn retention_bounds_what_redis_holds() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let url = redis.url();
+        let a = spawn_fake(move |s: &mut ServeArgs| {
+            on(&url)(s);
+            s.keep_jobs = 20;
+        })
+        .await;
+        let mut last = String::new();
+        for _ in 0..200 {
+            last = a.submit(&fake("fast")).await;
+            a.wait_status(&last, &["succeeded"]).await;
+        }
+        // Per job: its hash and its event stream; plus a few shared keys.
+        let keys = redis.int(&["DBSIZE"]);
+        assert!(keys <= 2 * 20 + 8, "{keys} keys for 20 kept jobs");
+        assert_eq!(redis.int(&["ZCARD", "uavplan:finished"]), 20);
+        assert_eq!(redis.int(&["XLEN", "uavplan:queue"]), 0);
+        assert_eq!(a.get_job(&last).await["status"], "succeeded");
+    })
+    .await
+}
+
+/// A real job of about a second on one worker (ex4, `global` with many candidates).
+fn long_real_job() -> String {
+    let s = std::fs::read_to_string("scenarios/ex4.json").unwrap();
+    let mut v: Value = serde_json::from_str(&s).unwrap();
+    v["solver"]["strategy"] = "global".into();
+    v["solver"]["candidates"] = 32.into();
+    v["solver"]["tolerance"] = 1e-10.into();
+    v.to_string()
+}
+
+async fn post_to(url: &str, body: &str) -> String {
+    let r = reqwest::Client::new()
+        .post(format!("{url}/v1/plans"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let v: Value = r.json().await.unwrap();
+    v["id"].as_str().unwrap().to_string()
+}
+
+async fn job_at(url: &str, id: &str) -> Value {
+    reqwest::get(format!("{url}/v1/plans/{id}"))
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+async fn wait_at(url: &str, id: &str, statuses: &[&str], within: Duration) -> Value {
+    let t0 = Instant::now();
+    loop {
+        if let Ok(r) = reqwest::get(format!("{url}/v1/plans/{id}")).await {
+            if let Ok(v) = r.json::<Value>().await {
+                if statuses.contains(&v["status"].as_str().unwrap_or("")) {
+                    return v;
+                }
+            }
+        }
+        assert!(
+            t0.elapsed() < within,
+            "{id} not {statuses:?} within {within:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+async fn sse_all(url: &str, id: &str) -> Vec<(u64, String)> {
+    let text = reqwest::Client::new()
+        .get(format!("{url}/v1/plans/{id}/events"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.split("\n\n")
+        .filter_map(|b| {
+            let id = b
+                .lines()
+                .find_map(|l| l.strip_prefix("id: "))?
+                .parse()
+                .ok()?;
+            let ev = b
+                .lines()
+                .find_map(|l| l.strip_prefix("event: "))?
+                .to_string();
+            Some((id, ev))
+        })
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        let id = post_to(&a.url, &long_real_job()).await;
+        wait_at(&a.url, &id, &["running"], Duration::from_secs(10)).await;
+        let b = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        a.kill();
+        let v = wait_at(
+            &b.url,
+            &id,
+            &["succeeded", "failed", "cancelled"],
+            Duration::from_secs(40),
+        )
+        .await;
+        assert_eq!(v["status"], "succeeded", "{v}");
+        let ev = sse_all(&b.url, &id).await;
+        let kinds: Vec<&str> = ev.iter().map(|(_, k)| k.as_str()).collect();
+        assert_eq!(
+            kinds.iter().filter(|k| **k == "started").count(),
+            2,
+            "{kinds:?}"
+        );
+        assert_eq!(
+            kinds
+                .iter()
+                .filter(|k| matches!(**k, "succeeded" | "failed" | "cancelled"))
+                .count(),
+            1
+        );
+        let ids: Vec<u64> = ev.iter().map(|(i, _)| *i).collect();
+        assert_eq!(ids, (1..=ids.len() as u64).collect::<Vec<_>>());
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let mut a = Replica::start(&redis.url(), &["--shutdown-grace", "0.2"]);
+        let mut ids = Vec::new();
+        for _ in 0..3 {
+            ids.push(post_to(&a.url, &long_real_job()).await);
+        }
+        wait_at(&a.url, &ids[0], &["running"], Duration::from_secs(10)).await;
+        assert!(
+            a.terminate(Duration::from_secs(10)),
+            "SIGTERM did not stop the replica"
+        );
+        let b = Replica::start(&redis.url(), &[]);
+        for id in &ids {
+            let v = wait_at(
+                &b.url,
+                id,
+                &["succeeded", "failed", "cancelled"],
+                Duration::from_secs(40),
+            )
+            .await;
+            assert_eq!(v["status"], "succeeded", "{v}");
+        }
+        let _ = job_at(&b.url, &ids[0]).await;
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_aof_a_restart_of_redis_and_every_replica_loses_no_job() {
+    bounded(async {
+        let mut redis = RedisServer::start(true);
+        let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        let mut ids = Vec::new();
+        for _ in 0..4 {
+            ids.push(post_to(&a.url, &long_real_job()).await);
+        }
+        a.kill();
+        redis.restart();
+        let b = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        for id in &ids {
+            let v = wait_at(
+                &b.url,
+                id,
+                &["succeeded", "failed", "cancelled"],
+                Duration::from_secs(40),
+            )
+            .await;
+            assert_eq!(v["status"], "succeeded", "{v}");
+        }
+    })
+    .await
+}
