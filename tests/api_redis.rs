@@ -339,8 +339,10 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
     bounded(async {
         let redis = RedisServer::start(false);
         let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        let t0 = Instant::now();
         let id = post_to(&a.url, &long_real_job()).await;
         wait_at(&a.url, &id, &["running"], Duration::from_secs(10)).await;
+        println!("running after {:?}", t0.elapsed());
         let b = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
         a.kill();
         let v = wait_at(
@@ -351,6 +353,7 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         )
         .await;
         assert_eq!(v["status"], "succeeded", "{v}");
+        println!("succeeded on the other replica after {:?}", t0.elapsed());
         let ev = sse_all(&b.url, &id).await;
         let kinds: Vec<&str> = ev.iter().map(|(_, k)| k.as_str()).collect();
         assert_eq!(
@@ -385,7 +388,7 @@ async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
             a.terminate(Duration::from_secs(10)),
             "SIGTERM did not stop the replica"
         );
-        let b = Replica::start(&redis.url(), &[]);
+        let b = Replica::start(&redis.url(), &["--shutdown-grace", "1"]);
         for id in &ids {
             let v = wait_at(
                 &b.url,
@@ -396,7 +399,20 @@ async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
             .await;
             assert_eq!(v["status"], "succeeded", "{v}");
         }
-        let _ = job_at(&b.url, &ids[0]).await;
+        let kinds: Vec<String> = sse_all(&b.url, &ids[0])
+            .await
+            .into_iter()
+            .map(|(_, k)| k)
+            .collect();
+        let handed: Vec<&str> = kinds
+            .iter()
+            .map(String::as_str)
+            .filter(|k| *k != "progress")
+            .collect();
+        assert_eq!(
+            handed,
+            ["queued", "started", "queued", "started", "succeeded"]
+        );
     })
     .await
 }

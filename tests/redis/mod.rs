@@ -97,6 +97,26 @@ impl RedisServer {
         text.lines().next().map(str::to_string)
     }
 
+    /// A bulk-string reply (`HGET …`), `None` for nil.
+    pub fn string(&self, args: &[&str]) -> Option<String> {
+        let mut s = TcpStream::connect(("127.0.0.1", self.port)).ok()?;
+        s.set_read_timeout(Some(Duration::from_secs(2))).ok()?;
+        let mut req = format!("*{}\r\n", args.len());
+        for a in args {
+            req.push_str(&format!("${}\r\n{a}\r\n", a.len()));
+        }
+        s.write_all(req.as_bytes()).ok()?;
+        let mut buf = [0u8; 4096];
+        let n = s.read(&mut buf).ok()?;
+        let text = String::from_utf8_lossy(&buf[..n]).to_string();
+        let mut lines = text.lines();
+        match lines.next()? {
+            "$-1" => None,
+            l if l.starts_with('$') => lines.next().map(str::to_string),
+            l => Some(l.to_string()),
+        }
+    }
+
     /// An integer reply (`DBSIZE`, `XLEN …`).
     pub fn int(&self, args: &[&str]) -> i64 {
         let r = self.cmd(args).unwrap_or_default();
@@ -129,14 +149,7 @@ impl Replica {
                 "--store",
                 redis,
             ])
-            .args([
-                "--workers",
-                "1",
-                "--web-dir",
-                "/nonexistent",
-                "--shutdown-grace",
-                "1",
-            ])
+            .args(["--workers", "1", "--web-dir", "/nonexistent"])
             .args(extra)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())

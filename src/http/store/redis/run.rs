@@ -415,8 +415,15 @@ impl Finisher for RedisStore {
         let Some(run) = run else {
             return self.index.finish_job(job, o, on_final);
         };
-        // On a worker thread (not the runtime's): wait for Redis here.
-        self.rt.block_on(finish_run(self, &run, o));
+        // On a worker thread: the write runs on the runtime, the worker waits for it (not
+        // forever: a runtime that is shutting down never runs it).
+        let Some(me) = self.myself() else { return None };
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.rt.spawn(async move {
+            finish_run(&me, &run, o).await;
+            let _ = tx.send(());
+        });
+        let _ = rx.recv_timeout(self.settings.lease + Duration::from_secs(5));
         None
     }
 }
