@@ -417,7 +417,7 @@ impl Finisher for RedisStore {
         };
         // On a worker thread: the write runs on the runtime, the worker waits for it (not
         // forever: a runtime that is shutting down never runs it).
-        let Some(me) = self.myself() else { return None };
+        let me = self.myself()?;
         let (tx, rx) = std::sync::mpsc::channel();
         self.rt.spawn(async move {
             finish_run(&me, &run, o).await;
