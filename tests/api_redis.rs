@@ -282,15 +282,6 @@ async fn post_to(url: &str, body: &str) -> String {
     v["id"].as_str().unwrap().to_string()
 }
 
-async fn job_at(url: &str, id: &str) -> Value {
-    reqwest::get(format!("{url}/v1/plans/{id}"))
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
-}
-
 async fn wait_at(url: &str, id: &str, statuses: &[&str], within: Duration) -> Value {
     let t0 = Instant::now();
     loop {
