@@ -41,6 +41,12 @@ info:
       found by then is their `best_so_far`); every SSE stream receives its final event; the
       process has closed every connection by the grace period + 1 s, whatever clients do.
 
+    **Replicas.** With `--store redis://…` every replica shares the queue and the jobs: any
+    replica answers `GET`, SSE (same event ids, exact resumption), `DELETE` and the exports for
+    any job. A job whose replica dies runs again on another (at-least-once, one final status);
+    after `--max-attempts` runs it fails with code `worker_lost`. While Redis cannot be reached,
+    submissions, reads and `/readyz` answer 503 `store_unavailable` with `Retry-After`.
+
     **Exports.** Once a job has finished: `/v1/plans/{id}/plot.svg` (any finished job),
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
@@ -564,7 +570,7 @@ paths:
     get:
       tags: [ops]
       operationId: readyz
-      summary: Readiness (503 once shutting down).
+      summary: Readiness (503 once shutting down or while the job store cannot be reached).
       security: []
       responses:
         '200':
@@ -580,8 +586,9 @@ paths:
                   workers_busy: {type: integer}
                   queue_depth: {type: integer}
                   queue_capacity: {type: integer}
+                  store: {type: string, enum: [memory, redis]}
               examples:
-                ready: {value: {status: ready, workers: 2, workers_busy: 1, queue_depth: 0, queue_capacity: 64}}
+                ready: {value: {status: ready, workers: 2, workers_busy: 1, queue_depth: 0, queue_capacity: 64, store: memory}}
         '503': {$ref: '#/components/responses/ShuttingDown'}
   /metrics:
     get:
@@ -766,7 +773,7 @@ components:
             per_job:
               value: {error: {code: too_many_streams, message: too many event streams are open for this job; retry later, retry_after_s: 5}}
     ShuttingDown:
-      description: The server is shutting down (`shutting_down`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
+      description: The server is shutting down (`shutting_down`), the shared job store (Redis) cannot be reached (`store_unavailable`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
         Retry-After: {$ref: '#/components/headers/RetryAfter'}
       content:
@@ -777,6 +784,8 @@ components:
               value: {error: {code: shutting_down, message: the server is shutting down and accepts no new jobs, retry_after_s: 5}}
             queue_timeout:
               value: {error: {code: queue_timeout, message: the job waited in the queue past its time limit; retry later, retry_after_s: 5}}
+            store_unavailable:
+              value: {error: {code: store_unavailable, message: 'the job store is unavailable (not connected to Redis); retry later', retry_after_s: 2}}
     JobNotFound:
       description: No such job (unknown, or evicted from the job store).
       content:
@@ -822,7 +831,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
+              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, store_unavailable, internal]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}
@@ -1006,7 +1015,7 @@ components:
         path: {type: array, items: {type: array, items: {type: number}}, maxItems: 64}
     FailureCode:
       type: string
-      enum: [bvp_failed, step_limit, infeasible, mirror_solution, cancelled, timeout, internal]
+      enum: [bvp_failed, step_limit, infeasible, mirror_solution, cancelled, timeout, internal, worker_lost]
     Failure:
       type: object
       required: [code, reason]
