@@ -215,6 +215,44 @@ pub fn parse_rfc3339(s: &str) -> Option<SystemTime> {
 mod tests {
     use super::*;
 
+    /// A job rebuilt from its description and events shows what the job it copies shows.
+    #[test]
+    fn a_copy_rebuilt_from_the_events_has_the_same_view() {
+        let sc = Scenario::from_json(
+            r#"{"start":[0,0],"goal":[10,0],"speed":1,"obstacles":[{"type":"ellipse","center":[5,0.5],"semi_axes":[1,1]}]}"#,
+        )
+        .unwrap();
+        let job = Job::new(
+            sc.clone(),
+            Duration::from_secs(5),
+            7,
+            Some("k".into()),
+            false,
+            None,
+        );
+        assert!(job.mark_running(0));
+        let mut on = |p: &crate::planner::Progress| job.push_progress(p);
+        let r = crate::planner::plan(&sc, &mut on, &AtomicBool::new(false)).unwrap();
+        assert_eq!(r.status, crate::planner::PlanStatus::Succeeded);
+        let o = job.outcome_of(Ok(Ok(r)));
+        job.finish(o, |_, _| {});
+        let copy = Job::restore(JobMeta::of(&job), job.seq);
+        let (events, _) = job.events_after(0);
+        assert!(events.len() > 3, "queued, started, progress…, succeeded");
+        for e in &events {
+            copy.apply_event(e.id, e.kind, e.data());
+        }
+        let (a, b) = (copy.view(), job.view());
+        for (k, v) in b.as_object().unwrap() {
+            assert!(a[k] == *v, "{k} differs");
+        }
+        assert_eq!(a, b);
+        assert_eq!(copy.lock().result_bytes(), job.lock().result_bytes());
+        // Applying again changes nothing.
+        assert!(copy.apply_event(1, "queued", "{}"));
+        assert_eq!(copy.events_after(0).0.len(), events.len());
+    }
+
     #[test]
     fn rfc3339_round_trip() {
         let t = UNIX_EPOCH + Duration::from_millis(1_709_251_199_123);
