@@ -13,7 +13,7 @@ ROUNDS=${1:-3}
 SECS=${2:-8}
 B=./target/release/uavplan
 S=scenarios/ex1.json
-cargo build --release --quiet --bin uavplan
+[ -n "${SKIP_BUILD:-}" ] || cargo build --release --quiet --bin uavplan
 RPORT=${RPORT:-18190}
 DIR=$(mktemp -d)
 redis-server --port "$RPORT" --bind 127.0.0.1 --save "" --appendonly no --dir "$DIR" >/dev/null &

@@ -76,6 +76,27 @@ async fn any_replica_reads_streams_and_resumes_any_job() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn streams_opened_at_once_on_the_running_replica_reach_the_final_event() {
+    bounded(async {
+        // A stream opened while the same replica takes the job follows the copy it runs (a
+        // copy replaced under the stream would leave it waiting forever).
+        let redis = RedisServer::start(false);
+        let a = spawn_fake(on(&redis.url())).await;
+        for _ in 0..60 {
+            let id = a.submit(&fake("fast")).await;
+            let ev = tokio::time::timeout(
+                Duration::from_secs(5),
+                a.events(&id, None).await.until_final(),
+            )
+            .await
+            .expect("the stream reached its final event");
+            assert_eq!(ev.last().unwrap().event, "succeeded");
+        }
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cancel_on_one_replica_stops_the_job_on_another() {
     bounded(async {
         let redis = RedisServer::start(false);
@@ -186,6 +207,89 @@ async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
                 .await
                 .unwrap();
         }
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn jobs_belong_to_their_key_on_every_replica_and_solve_stays_local() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let keys = std::env::temp_dir().join(format!("uavplan-redis-keys-{}", std::process::id()));
+        std::fs::write(
+            &keys,
+            "alpha tok-alpha-0123456789\nbeta tok-beta-0123456789\n",
+        )
+        .unwrap();
+        let mut r = Vec::new();
+        for _ in 0..2 {
+            let (u, k) = (redis.url(), keys.clone());
+            r.push(
+                spawn_fake(move |a: &mut ServeArgs| {
+                    on(&u)(a);
+                    a.api_keys_file = Some(k);
+                })
+                .await,
+            );
+        }
+        let post = r[0]
+            .client
+            .post(r[0].at("/v1/plans"))
+            .bearer_auth("tok-alpha-0123456789")
+            .header("content-type", "application/json")
+            .body(fake("fast"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(post.status(), 202);
+        let id = post.json::<Value>().await.unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        let get = |tok: &'static str| {
+            r[1].client
+                .get(r[1].at(&format!("/v1/plans/{id}")))
+                .bearer_auth(tok)
+                .send()
+        };
+        assert_eq!(get("tok-alpha-0123456789").await.unwrap().status(), 200);
+        assert_eq!(get("tok-beta-0123456789").await.unwrap().status(), 404);
+        // `/v1/solve` is solved by the replica that receives it, never queued in Redis.
+        let queued_before = redis.string(&["GET", "uavplan:seq"]);
+        let solve = r[1]
+            .client
+            .post(r[1].at("/v1/solve"))
+            .bearer_auth("tok-beta-0123456789")
+            .header("content-type", "application/json")
+            .body(fake("fast"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(solve.status(), 200);
+        assert_eq!(redis.string(&["GET", "uavplan:seq"]), queued_before);
+        let _ = std::fs::remove_file(&keys);
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_running_while_redis_restarts_still_ends_once() {
+    bounded(async {
+        let mut redis = RedisServer::start(true);
+        let a = spawn_fake(on(&redis.url())).await;
+        let id = a.submit(&fake("sleep-1500")).await;
+        a.wait_status(&id, &["running"]).await;
+        redis.stop();
+        tokio::time::sleep(Duration::from_millis(700)).await;
+        redis.restart();
+        let v = a
+            .wait_status(&id, &["succeeded", "failed", "cancelled"])
+            .await;
+        assert_eq!(v["status"], "succeeded", "{v}");
+        let b = spawn_fake(on(&redis.url())).await;
+        let ev = b.events(&id, None).await.until_final().await;
+        assert_eq!(finals(&ev), 1);
+        assert_eq!(ev.last().unwrap().event, "succeeded");
     })
     .await
 }
@@ -361,6 +465,29 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         );
         let ids: Vec<u64> = ev.iter().map(|(i, _)| *i).collect();
         assert_eq!(ids, (1..=ids.len() as u64).collect::<Vec<_>>());
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_whose_replicas_keep_dying_fails_worker_lost() {
+    bounded(async {
+        let redis = RedisServer::start(false);
+        let flags = ["--lease-timeout", "1", "--max-attempts", "1"];
+        let mut a = Replica::start(&redis.url(), &flags);
+        let id = post_to(&a.url, &long_real_job()).await;
+        wait_at(&a.url, &id, &["running"], Duration::from_secs(10)).await;
+        a.kill();
+        let b = Replica::start(&redis.url(), &flags);
+        let v = wait_at(
+            &b.url,
+            &id,
+            &["succeeded", "failed", "cancelled"],
+            Duration::from_secs(20),
+        )
+        .await;
+        assert_eq!(v["status"], "failed", "{v}");
+        assert_eq!(v["failure"]["code"], "worker_lost", "{v}");
     })
     .await
 }

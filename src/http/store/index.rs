@@ -170,11 +170,6 @@ impl JobIndex {
         inner.jobs.entry(job.id.clone()).or_insert(job).clone()
     }
 
-    /// Store `job`, replacing any job with its id (a replica's copy by the job it now runs).
-    pub(crate) fn replace(&self, job: Arc<Job>) {
-        self.lock().jobs.insert(job.id.clone(), job);
-    }
-
     /// Forget the job `id` if `job` is the one stored under it.
     pub(crate) fn remove(&self, job: &Arc<Job>) {
         let mut inner = self.lock();

@@ -151,13 +151,16 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
         _ => return,
     };
     // This replica's copy if it has one (SSE streams here follow that object), else a new one.
-    let job = match s.index.get(id) {
-        Some(j) => follow::catch_up(s, &j).await.map(|_| j),
-        None => follow::load(s, id).await.ok().flatten(),
-    };
-    let Some(job) = job.filter(|j| !j.status().is_final()) else {
+    let Ok(Some(loaded)) = follow::load(s, id).await else {
         return;
     };
+    let job = s.index.insert(loaded.clone());
+    if !Arc::ptr_eq(&job, &loaded) {
+        follow::catch_up(s, &job).await;
+    }
+    if job.status().is_final() {
+        return;
+    }
     job.requeue_local();
     let cancel: Option<String> = c.hget(job_key(id), "cancel").await.ok();
     if let Some(cause) = cancel.filter(|c| !c.is_empty()) {
@@ -173,7 +176,6 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(id.to_string(), run.clone());
-    s.index.replace(job.clone());
     if attempts > s.settings.max_attempts {
         let o = worker_lost(attempts - 1);
         let _ = write_final(s, &job, o, &run.token, "").await;
