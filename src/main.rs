@@ -62,7 +62,7 @@ enum Command {
         svg: Option<std::path::PathBuf>,
     },
     /// Run the HTTP planning service.
-    Serve(uavplan::http::ServeArgs),
+    Serve(Box<uavplan::http::ServeArgs>),
     /// Load-test a running service (closed loop; prints solves/s and latency percentiles).
     Loadgen(cli::loadgen::LoadgenArgs),
     /// Soak-and-chaos run against a service (mixed valid/invalid jobs, cancels, SSE resumes).
@@ -122,7 +122,7 @@ fn main() -> ExitCode {
             progress,
             svg,
         } => solve(&file, strategy, json, progress, svg.as_deref()),
-        Command::Serve(args) => match uavplan::http::serve_main(args) {
+        Command::Serve(args) => match uavplan::http::serve_main(*args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("uavplan serve: {e}");

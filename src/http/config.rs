@@ -129,6 +129,9 @@ pub struct ServeArgs {
     /// concurrency 2: +8–13 % solves/s with 300. 0 sleeps at once. Valid 0–100000.
     #[arg(long, env = "UAVPLAN_WORKER_SPIN_US", default_value_t = 300)]
     pub worker_spin_us: u64,
+    /// Completion webhooks (`--webhook-*`).
+    #[command(flatten)]
+    pub webhooks: super::webhooks::WebhookArgs,
 }
 
 impl Default for ServeArgs {
@@ -162,6 +165,7 @@ impl Default for ServeArgs {
             http_threads: 1,
             http_sched: HttpSched::Adaptive,
             worker_spin_us: 300,
+            webhooks: Default::default(),
         }
     }
 }
@@ -237,6 +241,8 @@ pub struct Config {
     /// How long a solver thread that finds the queue empty polls before it sleeps
     /// (`--worker-spin-us`, default 300 µs).
     pub worker_spin: Duration,
+    /// Completion webhooks (`--webhook-*`; off until a secret and allowed hosts are set).
+    pub webhooks: super::webhooks::WebhookConfig,
 }
 
 /// An invalid setting: which flag and why.
@@ -366,6 +372,7 @@ impl ServeArgs {
                 0,
                 100_000,
             )? as u64),
+            webhooks: self.webhooks.validate()?,
         })
     }
 }

@@ -216,6 +216,8 @@ pub struct Job {
     events_tx: watch::Sender<u64>,
     /// Becomes `true` with the final event (waiters for the result need not wake per progress).
     final_tx: watch::Sender<bool>,
+    /// The completion webhook's delivery state, if the job has a `callback_url`.
+    pub webhook: std::sync::OnceLock<Arc<super::webhooks::WebhookStatus>>,
 }
 
 /// How a job ended (computed by the worker or by a cancellation).
@@ -275,6 +277,7 @@ impl Job {
             }),
             events_tx: watch::channel(0).0,
             final_tx: watch::channel(false).0,
+            webhook: Default::default(),
         });
         let data = json!({
             "id": job.id, "status": "queued", "created_at": rfc3339(job.created_at),
@@ -656,6 +659,9 @@ impl Job {
         // A stopped search's route: beside the failure, never as `result`.
         if let Some(b) = st.result.as_ref().and_then(|r| r.best_so_far.as_ref()) {
             v["best_so_far"] = json!(b);
+        }
+        if let Some(w) = self.webhook.get() {
+            v["webhook"] = w.view();
         }
         v
     }

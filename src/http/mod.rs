@@ -22,6 +22,7 @@ pub mod sched;
 pub mod serve;
 pub mod solve;
 pub mod telemetry;
+pub mod webhooks;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -110,6 +111,8 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     /// The handle that triggers and observes the graceful shutdown.
     pub shutdown: ShutdownHandle,
+    /// The completion-webhook deliveries.
+    pub webhooks: Arc<webhooks::Webhooks>,
 }
 
 impl AppState {
@@ -121,6 +124,7 @@ impl AppState {
             keep_bytes: config.keep_bytes,
         }));
         let metrics = Arc::new(Metrics::default());
+        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), metrics.clone());
         let pool = Pool::start(
             config.workers,
             config.queue,
@@ -135,6 +139,7 @@ impl AppState {
             store,
             metrics,
             shutdown: ShutdownHandle::default(),
+            webhooks,
         }
     }
 }
@@ -388,6 +393,12 @@ impl Server {
             // (Margin left for the runtime's own stop, 0.2 s, within the 1 s.)
             let hard = t0 + st.config.shutdown_grace + Duration::from_millis(500);
             drain(&st).await;
+            // Webhooks of the jobs just ended get what is left of the grace (at least 0.2 s).
+            let grace_end = t0 + st.config.shutdown_grace;
+            let now = tokio::time::Instant::now();
+            st.webhooks
+                .drain(grace_end.max(now + Duration::from_millis(200)).min(hard))
+                .await;
             sweeper.abort();
             let deadline = (tokio::time::Instant::now() + Duration::from_millis(300)).min(hard);
             edge.close(deadline).await;

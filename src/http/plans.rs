@@ -199,12 +199,19 @@ pub async fn create(
         return Err(ApiError::ShuttingDown);
     }
     let body = read_body(&st, req).await?;
+    let (body, callback) = super::webhooks::split_callback(body);
     let scenario = parse_scenario(&st, &headers, body)?;
+    let hook = st.webhooks.prepare(callback)?;
     let key = idempotency_key(&headers)?;
     // Only an idempotency key needs the fingerprint.
-    let fp = key.as_ref().map_or(0, |_| fingerprint(&scenario));
+    let fp = key.as_ref().map_or(0, |_| {
+        super::webhooks::fingerprint(fingerprint(&scenario), hook.as_ref())
+    });
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
     let (job, new) = submit_job(&st, scenario, limit, fp, key, false, &caller)?;
+    if let Some(h) = hook.filter(|_| new) {
+        h.start(&st.webhooks, &job);
+    }
     if new {
         tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }
@@ -306,7 +313,10 @@ pub async fn get_one(
 ) -> Result<Response, ApiError> {
     let job = find(&st, &id, &caller)?;
     let view = job.view();
-    let finished = job.status().is_final() && view["finished_at"].is_string();
+    // Final: finished, and its webhook (if any) delivered or failed.
+    let finished = job.status().is_final()
+        && view["finished_at"].is_string()
+        && job.webhook.get().is_none_or(|w| w.is_final());
     let body = serde_json::to_vec(&view).unwrap_or_default();
     let mut resp = ([(header::CONTENT_TYPE, "application/json")], body.clone()).into_response();
     let h = resp.headers_mut();

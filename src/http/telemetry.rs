@@ -105,6 +105,7 @@ pub struct Metrics {
     /// Requests by API key NAME (bounded by the keys file).
     by_key: Mutex<BTreeMap<String, u64>>,
     pub(crate) sse_streams: AtomicU64,
+    webhooks: Mutex<BTreeMap<&'static str, u64>>,
 }
 
 impl Metrics {
@@ -182,6 +183,12 @@ impl Metrics {
             .unwrap()
             .entry((strategy, outcome))
             .or_default() += 1;
+    }
+
+    /// A webhook delivery ended (`delivered`, `failed`, `gone`, `abandoned`) or was
+    /// `refused` (too many pending).
+    pub fn webhook_delivery(&self, outcome: &'static str) {
+        *self.webhooks.lock().unwrap().entry(outcome).or_default() += 1;
     }
 
     /// Prometheus text exposition format 0.0.4.
@@ -296,6 +303,15 @@ impl Metrics {
         let _ = writeln!(o, "# HELP uavplan_requests_by_key_total Authenticated requests, by API key name.\n# TYPE uavplan_requests_by_key_total counter");
         for (k, n) in self.by_key.lock().unwrap().iter() {
             let _ = writeln!(o, "uavplan_requests_by_key_total{{key=\"{}\"}} {n}", esc(k));
+        }
+        let _ = writeln!(o, "# HELP uavplan_webhook_deliveries_total Webhook deliveries ended, by outcome.\n# TYPE uavplan_webhook_deliveries_total counter");
+        let hooks = self.webhooks.lock().unwrap().clone();
+        for outcome in ["delivered", "failed", "gone", "abandoned", "refused"] {
+            let n = hooks.get(outcome).copied().unwrap_or(0);
+            let _ = writeln!(
+                o,
+                "uavplan_webhook_deliveries_total{{outcome=\"{outcome}\"}} {n}"
+            );
         }
         let _ = writeln!(o, "# HELP uavplan_http_requests_total HTTP requests, by route, method and status.\n# TYPE uavplan_http_requests_total counter");
         for ((r, m, s), n) in self.http.lock().unwrap().iter() {

@@ -1,0 +1,169 @@
+//! One webhook's delivery: wait for the job's final event, then POST its data, signed, until a
+//! 2xx (delivered), a 410 Gone or the last attempt (failed). Full-jitter exponential backoff
+//! between attempts; the same `webhook-id` on every attempt (at-least-once: a receiver
+//! dedupes on it); a fresh `webhook-timestamp` and signature on each.
+use std::sync::Arc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use axum::body::Bytes;
+use reqwest::Url;
+
+use super::{DeliveryState, Slot, WebhookStatus, Webhooks};
+use crate::http::jobs::Job;
+
+/// How one attempt ended.
+enum Attempt {
+    /// 2xx.
+    Delivered(u16),
+    /// 410 Gone: the receiver wants no more.
+    Gone,
+    /// Another status (retried).
+    Status(u16),
+    /// No response (connect, timeout, …; retried).
+    Error(String),
+}
+
+/// The delivery task (one per job with a `callback_url`; holds its pending slot).
+pub(super) async fn run(
+    hooks: Arc<Webhooks>,
+    job: Arc<Job>,
+    status: Arc<WebhookStatus>,
+    url: Url,
+    _slot: Slot,
+) {
+    let mut abandon = hooks.abandon.subscribe();
+    let mut fin = job.subscribe_final();
+    tokio::select! {
+        _ = fin.wait_for(|f| *f) => {}
+        _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+    }
+    let Some(body) = final_body(&job) else {
+        return;
+    };
+    let id = status.record().webhook_id;
+    let cfg = &hooks.config;
+    for attempt in 1..=cfg.max_attempts {
+        let permit = tokio::select! {
+            p = hooks.permits.clone().acquire_owned() => p,
+            _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+        };
+        status.update(|r| {
+            r.state = DeliveryState::Delivering;
+            r.attempts = attempt;
+        });
+        let outcome = tokio::select! {
+            o = post(&hooks, &url, &id, &body) => o,
+            _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+        };
+        drop(permit);
+        let last = attempt == cfg.max_attempts;
+        let (state, code, error, metric) = match outcome {
+            Attempt::Delivered(s) => (DeliveryState::Delivered, Some(s), None, "delivered"),
+            Attempt::Gone => (DeliveryState::Failed, Some(410), None, "gone"),
+            Attempt::Status(s) if last => (DeliveryState::Failed, Some(s), None, "failed"),
+            Attempt::Error(e) if last => (DeliveryState::Failed, None, Some(e), "failed"),
+            Attempt::Status(s) => (DeliveryState::Pending, Some(s), None, ""),
+            Attempt::Error(e) => (DeliveryState::Pending, None, Some(e), ""),
+        };
+        status.update(|r| {
+            r.state = state;
+            r.last_status = code;
+            r.last_error = error.clone();
+        });
+        if state != DeliveryState::Pending {
+            hooks.metrics.webhook_delivery(metric);
+            tracing::info!(job_id = %job.id, attempts = attempt, status = code, error = error.as_deref(), outcome = metric, "webhook delivery ended");
+            return;
+        }
+        tracing::debug!(job_id = %job.id, attempt, status = code, error = error.as_deref(), "webhook attempt failed; retrying");
+        let wait = backoff(cfg.base_delay, cfg.max_delay, attempt);
+        tokio::select! {
+            _ = tokio::time::sleep(wait) => {}
+            _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+        }
+    }
+}
+
+fn abandoned(hooks: &Webhooks, job: &Job) {
+    hooks.metrics.webhook_delivery("abandoned");
+    tracing::debug!(job_id = %job.id, "webhook delivery abandoned at shutdown");
+}
+
+/// The final event's JSON data (shared with the job's history, not copied).
+fn final_body(job: &Job) -> Option<Bytes> {
+    let st = job.lock();
+    let ev = st.events.last().filter(|e| e.is_final())?;
+    Some(ev.wire.slice_ref(ev.data().as_bytes()))
+}
+
+/// One signed POST, within the attempt time limit.
+async fn post(hooks: &Webhooks, url: &Url, id: &str, body: &Bytes) -> Attempt {
+    let Some(key) = &hooks.config.key else {
+        return Attempt::Error("no signing secret".into());
+    };
+    let ts = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default()
+        .as_secs();
+    let r = hooks
+        .client
+        .post(url.clone())
+        .timeout(hooks.config.timeout)
+        .header("content-type", "application/json")
+        .header("webhook-id", id)
+        .header("webhook-timestamp", ts.to_string())
+        .header("webhook-signature", key.sign(id, ts, body))
+        .body(body.clone())
+        .send()
+        .await;
+    match r {
+        Ok(resp) => match resp.status().as_u16() {
+            s @ 200..=299 => Attempt::Delivered(s),
+            410 => Attempt::Gone,
+            s => Attempt::Status(s),
+        },
+        Err(e) if e.is_timeout() => Attempt::Error(format!(
+            "no response within {} s",
+            hooks.config.timeout.as_secs_f64()
+        )),
+        Err(e) => Attempt::Error(chain(&e)),
+    }
+}
+
+/// An error and its sources, `a: b: c`.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
+/// Full jitter: a uniform random wait in [0, min(cap, base · 2^(attempt-1))].
+pub fn backoff(base: Duration, cap: Duration, attempt: u32) -> Duration {
+    let ceiling = base
+        .saturating_mul(1u32 << attempt.saturating_sub(1).min(30))
+        .min(cap);
+    let r = uuid::Uuid::new_v4().as_u128() as u64;
+    ceiling.mul_f64(r as f64 / u64::MAX as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backoff_stays_under_the_exponential_ceiling_and_the_cap() {
+        let (b, c) = (Duration::from_secs(1), Duration::from_secs(60));
+        for attempt in 1..=40 {
+            let ceiling = Duration::from_secs((1u64 << (attempt - 1).min(30)).min(60));
+            for _ in 0..20 {
+                assert!(backoff(b, c, attempt) <= ceiling);
+            }
+        }
+        assert_eq!(backoff(Duration::ZERO, c, 3), Duration::ZERO);
+    }
+}

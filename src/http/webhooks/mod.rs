@@ -1,0 +1,459 @@
+//! Completion webhooks: a job submitted with a `callback_url` is POSTed, once it has ended,
+//! to that URL, signed as the Standard Webhooks specification describes.
+//!
+//! * [`split_callback`] takes `callback_url` out of the request body before the scenario is
+//!   parsed (the library knows nothing of webhooks);
+//! * [`Webhooks::prepare`] refuses (422) a URL that is not allowed, or any URL when no secret
+//!   is configured, and bounds the pending deliveries;
+//! * [`deliver`] runs one delivery per job on the async runtime (never on a solver thread):
+//!   the body is the job's final event data, retried with backoff, same `webhook-id`;
+//! * [`WebhookStatus`] is the delivery's state, shown as the job's `webhook` field.
+pub mod allow;
+pub mod deliver;
+pub mod sign;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
+use serde_json::Value;
+use tokio::sync::{watch, Semaphore};
+
+use super::config::ConfigError;
+use super::error::ApiError;
+use super::jobs::Job;
+use super::telemetry::Metrics;
+pub use allow::Allowed;
+pub use sign::SigningKey;
+
+/// The name of the request field (and of the 422s' `field`).
+pub const FIELD: &str = "callback_url";
+
+/// The webhook flags of `uavplan serve` (flattened into [`super::ServeArgs`]).
+#[derive(Clone, Debug, clap::Args)]
+pub struct WebhookArgs {
+    /// File holding the webhook signing secret: `whsec_` then the base64 of 24 to 64 random
+    /// bytes. Without it, a `callback_url` is refused (422).
+    #[arg(long, env = "UAVPLAN_WEBHOOK_SECRET_FILE")]
+    pub webhook_secret_file: Option<PathBuf>,
+    /// A host a `callback_url` may point at, `HOST[:PORT]` (no port: any), repeatable; env
+    /// comma-separated. Default none: every `callback_url` is refused (422).
+    #[arg(long, env = "UAVPLAN_WEBHOOK_ALLOW", value_delimiter = ',')]
+    pub webhook_allow: Vec<String>,
+    /// Most delivery attempts of one webhook (then it is `failed`). Valid 1–100.
+    #[arg(long, env = "UAVPLAN_WEBHOOK_MAX_ATTEMPTS", default_value_t = 8)]
+    pub webhook_max_attempts: u32,
+    /// Backoff base, seconds: attempt n+1 waits a random time in [0, min(cap, base·2^(n-1))].
+    #[arg(long, env = "UAVPLAN_WEBHOOK_BASE_DELAY", default_value_t = 1.0)]
+    pub webhook_base_delay: f64,
+    /// Backoff cap, seconds.
+    #[arg(long, env = "UAVPLAN_WEBHOOK_MAX_DELAY", default_value_t = 60.0)]
+    pub webhook_max_delay: f64,
+    /// Time limit of one delivery attempt (connect to response head), seconds.
+    #[arg(long, env = "UAVPLAN_WEBHOOK_TIMEOUT", default_value_t = 10.0)]
+    pub webhook_timeout: f64,
+    /// Most delivery attempts in flight at once. Valid 1–10000.
+    #[arg(long, env = "UAVPLAN_WEBHOOK_CONCURRENCY", default_value_t = 16)]
+    pub webhook_concurrency: usize,
+    /// Most webhooks pending (job not ended, or not yet delivered); a job with a
+    /// `callback_url` beyond it gets 429. Valid 1–1000000.
+    #[arg(long, env = "UAVPLAN_WEBHOOK_MAX_PENDING", default_value_t = 1024)]
+    pub webhook_max_pending: usize,
+}
+
+impl Default for WebhookArgs {
+    fn default() -> Self {
+        Self {
+            webhook_secret_file: None,
+            webhook_allow: vec![],
+            webhook_max_attempts: 8,
+            webhook_base_delay: 1.0,
+            webhook_max_delay: 60.0,
+            webhook_timeout: 10.0,
+            webhook_concurrency: 16,
+            webhook_max_pending: 1024,
+        }
+    }
+}
+
+/// Validated webhook settings.
+#[derive(Clone, Debug)]
+pub struct WebhookConfig {
+    /// The signing key (`--webhook-secret-file`); `None`: webhooks are refused.
+    pub key: Option<SigningKey>,
+    /// Allowed destinations (`--webhook-allow`); empty: webhooks are refused.
+    pub allow: Vec<Allowed>,
+    /// Most attempts per webhook (`--webhook-max-attempts`, default 8).
+    pub max_attempts: u32,
+    /// Backoff base (`--webhook-base-delay`, default 1 s).
+    pub base_delay: Duration,
+    /// Backoff cap (`--webhook-max-delay`, default 60 s).
+    pub max_delay: Duration,
+    /// Time limit of one attempt (`--webhook-timeout`, default 10 s).
+    pub timeout: Duration,
+    /// Attempts in flight at once (`--webhook-concurrency`, default 16).
+    pub concurrency: usize,
+    /// Pending webhooks at most (`--webhook-max-pending`, default 1024).
+    pub max_pending: usize,
+}
+
+impl WebhookArgs {
+    /// Check the webhook flags; the error names the flag.
+    pub fn validate(&self) -> Result<WebhookConfig, ConfigError> {
+        let err = |flag, message| ConfigError { flag, message };
+        let secs = |flag: &'static str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(Duration::from_secs_f64(v))
+            } else {
+                Err(err(
+                    flag,
+                    format!("must be a number of seconds in [{lo}, {hi}], got {v}"),
+                ))
+            }
+        };
+        let count = |flag: &'static str, v: usize, hi: usize| {
+            if (1..=hi).contains(&v) {
+                Ok(v)
+            } else {
+                Err(err(
+                    flag,
+                    format!("must be an integer in [1, {hi}], got {v}"),
+                ))
+            }
+        };
+        let key = match &self.webhook_secret_file {
+            None => None,
+            Some(p) => Some(SigningKey::load(p).map_err(|m| err("webhook-secret-file", m))?),
+        };
+        let allow = self
+            .webhook_allow
+            .iter()
+            .filter(|e| !e.trim().is_empty())
+            .map(|e| Allowed::parse(e).map_err(|m| err("webhook-allow", m)))
+            .collect::<Result<_, _>>()?;
+        let base_delay = secs("webhook-base-delay", self.webhook_base_delay, 0.0, 3600.0)?;
+        let max_delay = secs("webhook-max-delay", self.webhook_max_delay, 0.0, 86_400.0)?;
+        Ok(WebhookConfig {
+            key,
+            allow,
+            max_attempts: count(
+                "webhook-max-attempts",
+                self.webhook_max_attempts as usize,
+                100,
+            )? as u32,
+            base_delay,
+            max_delay,
+            timeout: secs("webhook-timeout", self.webhook_timeout, 0.01, 600.0)?,
+            concurrency: count("webhook-concurrency", self.webhook_concurrency, 10_000)?,
+            max_pending: count("webhook-max-pending", self.webhook_max_pending, 1_000_000)?,
+        })
+    }
+}
+
+/// Where a delivery is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeliveryState {
+    /// Waiting for the job to end, or for the next attempt.
+    Pending,
+    /// An attempt is in flight.
+    Delivering,
+    /// A 2xx answered (ends it).
+    Delivered,
+    /// Attempts exhausted, or 410 Gone (ends it).
+    Failed,
+}
+
+/// A delivery's record, the job's `webhook` field: plain data, so that a persistent store
+/// can keep it as it is.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DeliveryRecord {
+    /// The destination.
+    pub url: String,
+    /// The `webhook-id` header, the same on every attempt.
+    pub webhook_id: String,
+    /// Where the delivery is.
+    pub state: DeliveryState,
+    /// Attempts made so far.
+    pub attempts: u32,
+    /// HTTP status of the last attempt, if it got one.
+    pub last_status: Option<u16>,
+    /// Why the last attempt failed, if it did without a status (connect, timeout, …).
+    pub last_error: Option<String>,
+}
+
+/// A job's delivery state behind a lock: the delivery task writes it, the job's view reads it.
+#[derive(Debug)]
+pub struct WebhookStatus(Mutex<DeliveryRecord>);
+
+impl WebhookStatus {
+    /// A pending delivery to `url` with this `webhook-id`.
+    pub fn new(url: String, webhook_id: String) -> Self {
+        Self(Mutex::new(DeliveryRecord {
+            url,
+            webhook_id,
+            state: DeliveryState::Pending,
+            attempts: 0,
+            last_status: None,
+            last_error: None,
+        }))
+    }
+    /// A copy of the record.
+    pub fn record(&self) -> DeliveryRecord {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+    /// Change the record.
+    pub fn update(&self, f: impl FnOnce(&mut DeliveryRecord)) {
+        f(&mut self.0.lock().unwrap_or_else(|e| e.into_inner()));
+    }
+    /// The JSON of the job's `webhook` field.
+    pub fn view(&self) -> Value {
+        serde_json::to_value(self.record()).unwrap_or(Value::Null)
+    }
+    /// Whether the delivery has ended (delivered or failed).
+    pub fn is_final(&self) -> bool {
+        matches!(
+            self.record().state,
+            DeliveryState::Delivered | DeliveryState::Failed
+        )
+    }
+}
+
+/// The delivery service of one server.
+pub struct Webhooks {
+    /// The settings.
+    pub config: WebhookConfig,
+    client: reqwest::Client,
+    permits: Arc<Semaphore>,
+    pending: Arc<AtomicUsize>,
+    abandon: watch::Sender<bool>,
+    metrics: Arc<Metrics>,
+}
+
+/// A reserved pending slot and its checked URL; [`Pending::start`] turns it into a delivery.
+pub struct Pending {
+    url: reqwest::Url,
+    slot: Slot,
+}
+
+/// One of the `--webhook-max-pending` slots, given back when dropped.
+struct Slot(Arc<AtomicUsize>);
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+impl Webhooks {
+    /// The service for these settings.
+    pub fn new(config: WebhookConfig, metrics: Arc<Metrics>) -> Arc<Self> {
+        let client = reqwest::Client::builder()
+            // No redirects (a 3xx is a failed attempt): a redirect could lead anywhere.
+            .redirect(reqwest::redirect::Policy::none())
+            // Straight to the allowed host, never through an environment proxy.
+            .no_proxy()
+            .connect_timeout(config.timeout)
+            .user_agent(concat!(
+                "uavplan/",
+                env!("CARGO_PKG_VERSION"),
+                " (webhooks)"
+            ))
+            .build()
+            .expect("the webhook HTTP client builds");
+        Arc::new(Self {
+            permits: Arc::new(Semaphore::new(config.concurrency)),
+            config,
+            client,
+            pending: Arc::new(AtomicUsize::new(0)),
+            abandon: watch::channel(false).0,
+            metrics,
+        })
+    }
+
+    /// Webhooks pending (job not ended, or not yet delivered or failed).
+    pub fn pending(&self) -> usize {
+        self.pending.load(Ordering::SeqCst)
+    }
+
+    /// Check a request's `callback_url` (422 naming it) and reserve a pending slot (429 when
+    /// `--webhook-max-pending` are pending). `None` without a `callback_url`.
+    pub fn prepare(&self, raw: Option<Box<RawValue>>) -> Result<Option<Pending>, ApiError> {
+        let Some(raw) = raw else { return Ok(None) };
+        let invalid = |message: String| ApiError::InvalidParameter {
+            field: FIELD.into(),
+            message,
+        };
+        let url: Option<String> = serde_json::from_str(raw.get())
+            .map_err(|_| invalid("must be a string (an http URL) or null".into()))?;
+        let Some(url) = url else { return Ok(None) };
+        if self.config.key.is_none() {
+            return Err(invalid(
+                "webhooks are off on this server: it has no signing secret (--webhook-secret-file)"
+                    .into(),
+            ));
+        }
+        let url = allow::check(&url, &self.config.allow).map_err(invalid)?;
+        let n = self.pending.fetch_add(1, Ordering::SeqCst);
+        let slot = Slot(self.pending.clone());
+        if n >= self.config.max_pending {
+            self.metrics.webhook_delivery("refused");
+            return Err(ApiError::Other {
+                status: axum::http::StatusCode::TOO_MANY_REQUESTS,
+                code: "webhooks_busy",
+                message: format!(
+                    "{} webhooks are pending on this server (--webhook-max-pending); retry later",
+                    self.config.max_pending
+                ),
+            });
+        }
+        Ok(Some(Pending { url, slot }))
+    }
+
+    /// Graceful shutdown: wait for pending deliveries until `deadline`, then abandon the rest
+    /// (logged). The in-memory store loses them; a persistent store would keep them.
+    pub async fn drain(&self, deadline: tokio::time::Instant) {
+        while self.pending() > 0 && tokio::time::Instant::now() < deadline {
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        let left = self.pending();
+        self.abandon.send_replace(true);
+        if left > 0 {
+            tracing::warn!(
+                webhooks = left,
+                "shutdown: abandoning webhook deliveries still pending"
+            );
+        }
+    }
+}
+
+impl Pending {
+    /// Attach the delivery to the job (its `webhook` field) and spawn the delivery task.
+    pub fn start(self, hooks: &Arc<Webhooks>, job: &Arc<Job>) {
+        let status = Arc::new(WebhookStatus::new(
+            self.url.to_string(),
+            format!("msg_{}", job.id),
+        ));
+        if job.webhook.set(status.clone()).is_err() {
+            return; // the job has a delivery already
+        }
+        tokio::spawn(deliver::run(
+            hooks.clone(),
+            job.clone(),
+            status,
+            self.url,
+            self.slot,
+        ));
+    }
+}
+
+/// Mix the callback URL into a scenario's idempotency fingerprint (the same key with another
+/// URL is another request).
+pub fn fingerprint(scenario_fp: u64, pending: Option<&Pending>) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let Some(p) = pending else {
+        return scenario_fp;
+    };
+    let mut h = std::hash::DefaultHasher::new();
+    (scenario_fp, p.url.as_str()).hash(&mut h);
+    h.finish()
+}
+
+/// Take a top-level `callback_url` out of a JSON object body: the body without it (member
+/// order and every other byte as sent) and its raw value. A body without the text
+/// `"callback_url"`, or that is not a JSON object, is passed through untouched (the scenario
+/// parser then reports what is wrong with it).
+pub fn split_callback(
+    body: Result<Bytes, BytesRejection>,
+) -> (Result<Bytes, BytesRejection>, Option<Box<RawValue>>) {
+    let Ok(bytes) = &body else {
+        return (body, None);
+    };
+    if !bytes.windows(FIELD.len()).any(|w| w == FIELD.as_bytes()) {
+        return (body, None);
+    }
+    let Ok(text) = std::str::from_utf8(bytes) else {
+        return (body, None);
+    };
+    let Ok(Members(members)) = serde_json::from_str::<Members>(text) else {
+        return (body, None);
+    };
+    let mut callback = None;
+    let mut out = String::with_capacity(text.len());
+    out.push('{');
+    for (k, v) in members {
+        if k == FIELD {
+            callback = Some(v.to_owned());
+            continue;
+        }
+        if out.len() > 1 {
+            out.push(',');
+        }
+        out.push_str(&serde_json::to_string(&k).unwrap_or_default());
+        out.push(':');
+        out.push_str(v.get());
+    }
+    out.push('}');
+    match callback {
+        Some(c) => (Ok(Bytes::from(out)), Some(c)),
+        None => (body, None),
+    }
+}
+
+/// A JSON object's members in order, values unparsed.
+struct Members<'a>(Vec<(String, &'a RawValue)>);
+
+impl<'de> Deserialize<'de> for Members<'de> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Members<'de>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut m: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some(e) = m.next_entry::<String, &'de RawValue>()? {
+                    v.push(e);
+                }
+                Ok(Members(v))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn split(s: &str) -> (String, Option<String>) {
+        let (b, c) = split_callback(Ok(Bytes::from(s.to_string())));
+        (
+            String::from_utf8(b.ok().unwrap().to_vec()).unwrap(),
+            c.map(|c| c.get().to_string()),
+        )
+    }
+
+    #[test]
+    fn takes_the_member_out_and_keeps_the_rest_as_sent() {
+        let (b, c) = split(r#"{"start":[0, 1e-3],"callback_url":"http://h/x","goal":[1,1]}"#);
+        assert_eq!(b, r#"{"start":[0, 1e-3],"goal":[1,1]}"#);
+        assert_eq!(c.as_deref(), Some(r#""http://h/x""#));
+        // Only at the top level; anything else passes through.
+        let nested = r#"{"metadata":{"callback_url":"x"}}"#;
+        assert_eq!(split(nested), (nested.to_string(), None));
+        assert_eq!(split("[1,2]"), ("[1,2]".to_string(), None));
+        assert_eq!(split(r#"{"callback_url":"#).1, None);
+        let (b, c) = split(r#"{"callback_url":5}"#);
+        assert_eq!((b.as_str(), c.as_deref()), ("{}", Some("5")));
+    }
+}
