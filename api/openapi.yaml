@@ -41,6 +41,18 @@ info:
       found by then is their `best_so_far`); every SSE stream receives its final event; the
       process has closed every connection by the grace period + 1 s, whatever clients do.
 
+    **Webhooks.** A `POST /v1/plans` body may carry `callback_url`: when the job ends (any
+    final status) the service POSTs its final event (the `FinalEvent`, the same bytes as the
+    last SSE event's data) there, signed as Standard Webhooks specifies (see `webhooks` below).
+    Off by default: the operator sets the signing secret (`--webhook-secret-file`,
+    `UAVPLAN_WEBHOOK_SECRET_FILE`) and the allowed destinations (`--webhook-allow HOST[:PORT]`,
+    `UAVPLAN_WEBHOOK_ALLOW`); any other `callback_url` is a 422 on `callback_url`. Redirects are
+    not followed. Attempts: at most 8 (`UAVPLAN_WEBHOOK_MAX_ATTEMPTS`), 10 s each
+    (`UAVPLAN_WEBHOOK_TIMEOUT`), full-jitter exponential backoff from 1 s capped at 60 s
+    (`UAVPLAN_WEBHOOK_BASE_DELAY`, `UAVPLAN_WEBHOOK_MAX_DELAY`); a 2xx ends it, so does a 410.
+    The job's `webhook` field shows the delivery. Deliveries still pending at shutdown get what
+    is left of the grace period, then are abandoned (the store is in memory).
+
     **Exports.** Once a job has finished: `/v1/plans/{id}/plot.svg` (any finished job),
     `trajectory.csv`, `trajectory.geojson` and `mission.plan` (QGroundControl; needs the
     scenario's `origin`) of a succeeded job. Before that they are a 409.
@@ -83,7 +95,7 @@ paths:
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
-        $ref: '#/components/requestBodies/Scenario'
+        $ref: '#/components/requestBodies/PlanRequest'
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -625,6 +637,38 @@ paths:
           content:
             application/yaml:
               schema: {type: string}
+webhooks:
+  planFinished:
+    post:
+      tags: [plans]
+      operationId: planFinished
+      summary: The service tells a job's callback_url that the job has ended.
+      description: |
+        Sent once the job has a final status, to the job's `callback_url`, with no redirect
+        followed. The body is the job's final event (`FinalEvent`, the same bytes as the
+        data of the last SSE event). Signed as the Standard Webhooks specification says: the
+        receiver base64-decodes the part of the secret after `whsec_`, computes HMAC-SHA256
+        over `{webhook-id}.{webhook-timestamp}.{raw body}`, and compares its base64 with each
+        space-separated `v1,` entry of `webhook-signature` (in constant time), rejecting a
+        timestamp far from its clock (e.g. over 5 minutes). Delivery is at least once: a retry
+        carries the same `webhook-id` (dedupe on it) with a fresh timestamp and signature.
+      parameters:
+        - {name: webhook-id, in: header, required: true, description: '`msg_` + the job id; the same on every attempt.', schema: {type: string}}
+        - {name: webhook-timestamp, in: header, required: true, description: Unix seconds of this attempt., schema: {type: string}}
+        - {name: webhook-signature, in: header, required: true, description: '`v1,` + base64 of the HMAC-SHA256.', schema: {type: string}}
+      requestBody:
+        required: true
+        description: The final event of the job.
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/FinalEvent'}
+      responses:
+        '200':
+          description: Any 2xx ends the delivery (delivered).
+        '410':
+          description: Gone ends it too (failed, no retry).
+        default:
+          description: 'Anything else, or no answer within the attempt time limit, is retried with backoff until the attempts run out (failed).'
 components:
   securitySchemes:
     bearerAuth:
@@ -668,6 +712,16 @@ components:
             ex4:
               summary: The paper's fourth example, 3D with ellipsoids (scenarios/ex4.json).
               value: {"name": "paper-example-4", "start": [0, 0, 0], "goal": [6, 6, 0], "speed": 1, "obstacles": [{"type": "ellipsoid", "center": [2, 3.5, -0.5], "semi_axes": [1, 1, 4]}, {"type": "ellipsoid", "center": [3, 2, -0.5], "semi_axes": [2.5, 1.25, 2]}, {"type": "ellipsoid", "center": [5.1, 4.4, -0.5], "semi_axes": [1, 1, 2]}]}
+    PlanRequest:
+      required: true
+      description: 'A scenario (`Content-Type: application/json`), at most 1 MiB by default, and optionally the job''s `callback_url`.'
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/PlanRequest'}
+          examples:
+            ex1: {$ref: '#/components/requestBodies/Scenario/content/application~1json/examples/ex1'}
+            minimal: {$ref: '#/components/requestBodies/Scenario/content/application~1json/examples/minimal'}
+            with_solver: {$ref: '#/components/requestBodies/Scenario/content/application~1json/examples/with_solver'}
   headers:
     ContentDisposition:
       description: '`inline` (the plot) or `attachment`, with `filename="<scenario name>-<first 8 characters of the id>.<ext>"`.'
@@ -745,6 +799,8 @@ components:
               value: {error: {code: invalid_scenario, field: solver.tolerance, message: 'must be in [1e-10, 0.01], got 1'}}
             idempotency:
               value: {error: {code: idempotency_key_reused, field: Idempotency-Key, message: the Idempotency-Key was already used with a different request body}}
+            callback_url:
+              value: {error: {code: invalid_parameter, field: callback_url, message: 'the host 10.0.0.7:80 is not an allowed webhook destination (--webhook-allow)'}}
     QueueFull:
       description: Workers and queue are full.
       headers:
@@ -822,7 +878,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal]
+              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, internal, webhooks_busy]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}
@@ -865,6 +921,27 @@ components:
             the start) and positions come back in lon/lat, each with its local_position; every
             position must lie within 100 km of the origin.
         metadata: {type: [object, 'null'], description: 'The client''s own JSON object (a vehicle, a mission id), at most 4096 bytes as compact JSON (else 422 on `metadata`); not used by the planner, echoed in the job, its listing and its final event.'}
+    PlanRequest:
+      description: 'A Scenario plus, for POST /v1/plans only, `callback_url` (taken out of the body before the scenario is read, so the Scenario schema itself has no such field; /v1/solve refuses it with a 422).'
+      allOf:
+        - $ref: '#/components/schemas/Scenario'
+      properties:
+        callback_url:
+          type: [string, 'null']
+          format: uri
+          maxLength: 2048
+          description: 'Where to POST the final job when it ends (see the webhooks section). An http URL (https only in a build with the webhooks-tls feature) without user information, whose host (and port) an operator allowed with --webhook-allow; the server must have a signing secret. Otherwise 422 with field callback_url; 429 webhooks_busy when too many deliveries are pending (UAVPLAN_WEBHOOK_MAX_PENDING, default 1024). `null` is no webhook. Part of the Idempotency-Key comparison.'
+    WebhookDelivery:
+      type: object
+      description: The completion webhook of a job that has a callback_url.
+      required: [url, webhook_id, state, attempts, last_status, last_error]
+      properties:
+        url: {type: string}
+        webhook_id: {type: string, description: 'The webhook-id header, `msg_` + the job id, the same on every attempt.'}
+        state: {type: string, enum: [pending, delivering, delivered, failed], description: 'pending: waiting for the job to end or for the next attempt; delivering: an attempt is in flight; delivered: a 2xx answered; failed: a 410, or the last attempt failed.'}
+        attempts: {type: integer, description: Attempts so far.}
+        last_status: {type: [integer, 'null'], description: HTTP status of the last attempt.}
+        last_error: {type: [string, 'null'], description: 'Why the last attempt got no status (connect error, timeout).'}
     Point:
       type: array
       description: '`[x, y]` (2D) or `[x, y, z]` (3D); finite, magnitude ≤ 1e9.'
@@ -985,6 +1062,7 @@ components:
         failure: {$ref: '#/components/schemas/Failure', description: When failed or cancelled.}
         metadata: {type: object, description: 'The request''s `metadata`, when it had one.'}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'When the job was stopped (cancelled, over its time limit, shut down, its /v1/solve client gone) after a feasible route was found.'}
+        webhook: {$ref: '#/components/schemas/WebhookDelivery', description: 'When the job has a callback_url. A finished job is cached (ETag, max-age) only once its webhook is delivered or failed.'}
         links: {$ref: '#/components/schemas/Links'}
     Progress:
       type: object
