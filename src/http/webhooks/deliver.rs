@@ -65,13 +65,16 @@ pub(super) async fn run(
             Attempt::Status(s) => (DeliveryState::Pending, Some(s), None, ""),
             Attempt::Error(e) => (DeliveryState::Pending, None, Some(e), ""),
         };
+        // Counted before the record is final: a reader that sees it final sees the count.
+        if state != DeliveryState::Pending {
+            hooks.metrics.webhook_delivery(metric);
+        }
         status.update(|r| {
             r.state = state;
             r.last_status = code;
             r.last_error = error.clone();
         });
         if state != DeliveryState::Pending {
-            hooks.metrics.webhook_delivery(metric);
             tracing::info!(job_id = %job.id, attempts = attempt, status = code, error = error.as_deref(), outcome = metric, "webhook delivery ended");
             return;
         }

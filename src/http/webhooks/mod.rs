@@ -434,6 +434,47 @@ impl<'de> Deserialize<'de> for Members<'de> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        hooks: WebhookArgs,
+    }
+
+    #[test]
+    fn flag_defaults_are_the_documented_ones() {
+        let c = Cli::try_parse_from(["uavplan"]).unwrap().hooks;
+        let d = WebhookArgs::default();
+        assert_eq!(format!("{c:?}"), format!("{d:?}"));
+        let v = d.validate().unwrap();
+        assert!(v.key.is_none() && v.allow.is_empty());
+        assert_eq!(
+            (v.max_attempts, v.concurrency, v.max_pending),
+            (8, 16, 1024)
+        );
+        assert_eq!(
+            (v.base_delay, v.max_delay, v.timeout),
+            (
+                Duration::from_secs(1),
+                Duration::from_secs(60),
+                Duration::from_secs(10)
+            )
+        );
+        let c = Cli::try_parse_from(["uavplan", "--webhook-allow", "a.example,b.example:8080"])
+            .unwrap()
+            .hooks
+            .validate()
+            .unwrap();
+        assert_eq!(c.allow.len(), 2);
+        assert_eq!(c.allow[1].port, Some(8080));
+        let e = Cli::try_parse_from(["uavplan", "--webhook-max-attempts", "0"])
+            .unwrap()
+            .hooks
+            .validate()
+            .unwrap_err();
+        assert_eq!(e.flag, "webhook-max-attempts");
+    }
 
     fn split(s: &str) -> (String, Option<String>) {
         let (b, c) = split_callback(Ok(Bytes::from(s.to_string())));
