@@ -400,6 +400,45 @@ async fn without_a_secret_or_an_allow_list_webhooks_are_off() {
     .await;
 }
 
+#[tokio::test]
+async fn pending_webhooks_are_bounded() {
+    bounded(async {
+        // One pending slot, held by a job that runs until cancelled.
+        let rx = Receiver::start(vec![], false).await;
+        let app = spawn_hooks(rx.port, |a| a.webhooks.webhook_max_pending = 1).await;
+        let slow = app.submit(&with_callback("slow", &rx.url)).await;
+        let r = app
+            .post_json("/v1/plans", &with_callback("fast", &rx.url))
+            .await;
+        assert_eq!(r.status(), 429);
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "webhooks_busy", "{v}");
+        // A job without a callback_url is not affected.
+        app.submit(&fake("fast")).await;
+        // Once the first delivery is over, its slot is free again.
+        let d = app
+            .client
+            .delete(app.at(&format!("/v1/plans/{slow}")))
+            .send()
+            .await
+            .unwrap();
+        assert!(d.status().is_success());
+        assert_eq!(
+            webhook_done(&app, &slow).await["webhook"]["state"],
+            "delivered"
+        );
+        assert_eq!(rx.hits()[0].verify()["status"], "cancelled");
+        let t0 = Instant::now();
+        while app.server.state.webhooks.pending() > 0 {
+            assert!(t0.elapsed() < Duration::from_secs(5));
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        app.submit(&with_callback("fast", &rx.url)).await;
+        assert!(m_has(&app, "refused", 1).await);
+    })
+    .await;
+}
+
 #[test]
 fn a_bad_secret_file_is_refused_naming_the_flag_not_the_secret() {
     for text in [
