@@ -51,7 +51,8 @@ info:
     (`UAVPLAN_WEBHOOK_TIMEOUT`), full-jitter exponential backoff from 1 s capped at 60 s
     (`UAVPLAN_WEBHOOK_BASE_DELAY`, `UAVPLAN_WEBHOOK_MAX_DELAY`); a 2xx ends it, so does a 410.
     The job's `webhook` field shows the delivery. Deliveries still pending at shutdown get what
-    is left of the grace period, then are abandoned (the store is in memory).
+    is left of the grace period, then are abandoned. Not yet with the Redis store: there a
+    `callback_url` is a 422.
 
     **Replicas.** With `--store redis://…` every replica shares the queue and the jobs: any
     replica answers `GET`, SSE (same event ids, exact resumption), `DELETE` and the exports for
@@ -939,7 +940,7 @@ components:
           type: [string, 'null']
           format: uri
           maxLength: 2048
-          description: 'Where to POST the final job when it ends (see the webhooks section). An http URL (https only in a build with the webhooks-tls feature) without user information, whose host (and port) an operator allowed with --webhook-allow; the server must have a signing secret. Otherwise 422 with field callback_url; 429 webhooks_busy when too many deliveries are pending (UAVPLAN_WEBHOOK_MAX_PENDING, default 1024). `null` is no webhook. Part of the Idempotency-Key comparison.'
+          description: 'Where to POST the final job when it ends (see the webhooks section). An http URL (https only in a build with the webhooks-tls feature) without user information, whose host (and port) an operator allowed with --webhook-allow; the server must have a signing secret. Otherwise 422 with field callback_url; 429 webhooks_busy when too many deliveries are pending (UAVPLAN_WEBHOOK_MAX_PENDING, default 1024). `null` is no webhook. Part of the Idempotency-Key comparison. Refused (422) for now with the Redis store (--store redis://…).'
     WebhookDelivery:
       type: object
       description: The completion webhook of a job that has a callback_url.

@@ -162,7 +162,8 @@ impl AppState {
         store: Arc<dyn JobStore>,
         metrics: Arc<Metrics>,
     ) -> Self {
-        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), metrics.clone());
+        let shared = config.redis_url.is_some();
+        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), shared, metrics.clone());
         Self {
             config: Arc::new(config),
             pool,

@@ -233,6 +233,8 @@ pub struct Webhooks {
     pending: Arc<AtomicUsize>,
     abandon: watch::Sender<bool>,
     metrics: Arc<Metrics>,
+    /// Jobs live in a shared store (`--store redis://…`): not supported yet (see `prepare`).
+    shared_store: bool,
 }
 
 /// A reserved pending slot and its checked URL; [`Pending::start`] turns it into a delivery.
@@ -251,8 +253,8 @@ impl Drop for Slot {
 }
 
 impl Webhooks {
-    /// The service for these settings.
-    pub fn new(config: WebhookConfig, metrics: Arc<Metrics>) -> Arc<Self> {
+    /// The service for these settings; `shared_store`: jobs live in Redis, shared by replicas.
+    pub fn new(config: WebhookConfig, shared_store: bool, metrics: Arc<Metrics>) -> Arc<Self> {
         let client = reqwest::Client::builder()
             // No redirects (a 3xx is a failed attempt): a redirect could lead anywhere.
             .redirect(reqwest::redirect::Policy::none())
@@ -273,6 +275,7 @@ impl Webhooks {
             pending: Arc::new(AtomicUsize::new(0)),
             abandon: watch::channel(false).0,
             metrics,
+            shared_store,
         })
     }
 
@@ -296,6 +299,12 @@ impl Webhooks {
             return Err(invalid(
                 "webhooks are off on this server: it has no signing secret (--webhook-secret-file)"
                     .into(),
+            ));
+        }
+        if self.shared_store {
+            // The delivery would live in the accepting replica only and die with it.
+            return Err(invalid(
+                "webhooks are not available yet with a shared store (--store redis://…)".into(),
             ));
         }
         let url = allow::check(&url, &self.config.allow).map_err(invalid)?;
@@ -440,6 +449,23 @@ mod tests {
     struct Cli {
         #[command(flatten)]
         hooks: WebhookArgs,
+    }
+
+    #[test]
+    fn a_shared_store_refuses_callbacks_and_a_memory_store_takes_them() {
+        let mut c = WebhookArgs::default().validate().unwrap();
+        c.key = Some(SigningKey::parse("whsec_MfKQ9r8GKYqrTwjUPD8ILPZIo2LaLaSw").unwrap());
+        c.allow = vec![Allowed::parse("127.0.0.1").unwrap()];
+        let url = || Some(RawValue::from_string(r#""http://127.0.0.1:9/h""#.into()).unwrap());
+        let m = Arc::new(Metrics::default());
+        let shared = Webhooks::new(c.clone(), true, m.clone());
+        let e = shared.prepare(url()).err().unwrap();
+        assert!(e.to_string().contains("--store"), "{e}");
+        let memory = Webhooks::new(c, false, m);
+        let p = memory.prepare(url()).unwrap().unwrap();
+        assert_eq!(memory.pending(), 1);
+        drop(p);
+        assert_eq!(memory.pending(), 0);
     }
 
     #[test]
