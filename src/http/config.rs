@@ -129,6 +129,9 @@ pub struct ServeArgs {
     /// concurrency 2: +8–13 % solves/s with 300. 0 sleeps at once. Valid 0–100000.
     #[arg(long, env = "UAVPLAN_WORKER_SPIN_US", default_value_t = 300)]
     pub worker_spin_us: u64,
+    /// Completion webhooks (`--webhook-*`).
+    #[command(flatten)]
+    pub webhooks: super::webhooks::WebhookArgs,
     /// Where jobs live: `memory` (this process only) or `redis://HOST:PORT[/DB]` (a queue,
     /// jobs and events shared by every replica pointed at the same Redis).
     #[arg(long, env = "UAVPLAN_STORE", default_value = "memory")]
@@ -174,6 +177,7 @@ impl Default for ServeArgs {
             http_threads: 1,
             http_sched: HttpSched::Adaptive,
             worker_spin_us: 300,
+            webhooks: Default::default(),
             store: "memory".into(),
             lease_timeout: 30.0,
             max_attempts: 3,
@@ -252,6 +256,8 @@ pub struct Config {
     /// How long a solver thread that finds the queue empty polls before it sleeps
     /// (`--worker-spin-us`, default 300 µs).
     pub worker_spin: Duration,
+    /// Completion webhooks (`--webhook-*`; off until a secret and allowed hosts are set).
+    pub webhooks: super::webhooks::WebhookConfig,
     /// The Redis store's URL (`--store redis://…`); `None`: the memory store.
     pub redis_url: Option<String>,
     /// Redis store: a lease's length (`--lease-timeout`, default 30 s).
@@ -387,6 +393,7 @@ impl ServeArgs {
                 0,
                 100_000,
             )? as u64),
+            webhooks: self.webhooks.validate()?,
             redis_url: match self.store.trim() {
                 "memory" => None,
                 u if u.starts_with("redis://") || u.starts_with("rediss://") => Some(u.into()),

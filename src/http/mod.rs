@@ -23,6 +23,7 @@ pub mod serve;
 pub mod solve;
 pub mod store;
 pub mod telemetry;
+pub mod webhooks;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -112,6 +113,8 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     /// The handle that triggers and observes the graceful shutdown.
     pub shutdown: ShutdownHandle,
+    /// The completion-webhook deliveries.
+    pub webhooks: Arc<webhooks::Webhooks>,
 }
 
 impl AppState {
@@ -159,12 +162,15 @@ impl AppState {
         store: Arc<dyn JobStore>,
         metrics: Arc<Metrics>,
     ) -> Self {
+        let shared = config.redis_url.is_some();
+        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), shared, metrics.clone());
         Self {
             config: Arc::new(config),
             pool,
             store,
             metrics,
             shutdown: ShutdownHandle::default(),
+            webhooks,
         }
     }
 }
@@ -420,6 +426,12 @@ impl Server {
             // (Margin left for the runtime's own stop, 0.2 s, within the 1 s.)
             let hard = t0 + st.config.shutdown_grace + Duration::from_millis(500);
             drain(&st).await;
+            // Webhooks of the jobs just ended get what is left of the grace (at least 0.2 s).
+            let grace_end = t0 + st.config.shutdown_grace;
+            let now = tokio::time::Instant::now();
+            st.webhooks
+                .drain(grace_end.max(now + Duration::from_millis(200)).min(hard))
+                .await;
             sweeper.abort();
             let deadline = (tokio::time::Instant::now() + Duration::from_millis(300)).min(hard);
             edge.close(deadline).await;

@@ -76,6 +76,7 @@ impl Job {
             state: Mutex::new(JobState::default()),
             events_tx: watch::channel(0).0,
             final_tx: watch::channel(false).0,
+            webhook: Default::default(),
         })
     }
 
