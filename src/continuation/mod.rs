@@ -10,8 +10,8 @@
 //!     if N_i is a multiple of n_multiple: k_i += k_increment; solve problem n again
 //! ```
 //!
-//! * [`Strategy::Simultaneous`] (the paper's first): all obstacles grow together, `n = 0..max N_i`.
-//! * [`Strategy::Sequential`] (the paper's second): one obstacle at a time, largest first (a
+//! * [`Growth::Simultaneous`] (the paper's first): all obstacles grow together, `n = 0..max N_i`.
+//! * [`Growth::Sequential`] (the paper's second): one obstacle at a time, largest first (a
 //!   selection sort on the largest semi-axis, which swaps the largest into place, as the paper's
 //!   reported `N` imply); the obstacles already grown are kept at full size, the later ones absent.
 //!
@@ -27,7 +27,57 @@ use crate::bvp::{self, Guess, Problem, Solution, Statistics, Status};
 use crate::model::clearance::PathPolynomials;
 use crate::model::ocp::{PenaltyTerm, UavProblem};
 use crate::model::Model;
-pub use settings::{Settings, Strategy};
+pub use settings::{Growth, Settings, SettingsError};
+
+/// What every solve of a continuation needs: the model, the settings of the continuation and
+/// of its BVP solves, the cancel flag (polled between solves and inside Newton) and the
+/// observer (called after every BVP solve).
+pub struct Context<'a> {
+    /// The UAV problem.
+    pub model: &'a Model,
+    /// The continuation's settings.
+    pub settings: &'a Settings,
+    /// The settings of every BVP solve.
+    pub bvp: &'a bvp::Settings,
+    /// Raised to stop.
+    pub cancel: &'a AtomicBool,
+    /// Told about every BVP solve.
+    pub observer: &'a mut dyn FnMut(&StepReport),
+}
+
+impl Context<'_> {
+    /// The same context, borrowed for a shorter while (to pass it on and use it again).
+    pub fn reborrow(&mut self) -> Context<'_> {
+        Context {
+            model: self.model,
+            settings: self.settings,
+            bvp: self.bvp,
+            cancel: self.cancel,
+            observer: &mut *self.observer,
+        }
+    }
+
+    /// The same context on another model (e.g. a subset of the obstacles).
+    pub fn with_model<'b>(&'b mut self, model: &'b Model) -> Context<'b> {
+        Context {
+            model,
+            ..self.reborrow()
+        }
+    }
+
+    /// The same context with other BVP settings (e.g. a smaller budget).
+    pub fn with_bvp<'b>(&'b mut self, bvp: &'b bvp::Settings) -> Context<'b> {
+        Context {
+            bvp,
+            ..self.reborrow()
+        }
+    }
+
+    /// Whether the cancel flag is raised.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
 
 /// Parameters of one problem of the continuation: per obstacle its shrink `σ_i ∈ [0, 1]`
 /// (`None`: absent) and weight `k_i`.
@@ -100,8 +150,9 @@ impl Parameters {
 /// What the continuation tells its observer after every BVP solve.
 #[derive(Debug)]
 pub struct StepReport<'a> {
-    /// Strategy of the continuation.
-    pub strategy: Strategy,
+    /// How the obstacles grow; `None` for a solve outside a continuation run ([`refine_k`],
+    /// [`solve_from_guess`]).
+    pub growth: Option<Growth>,
     /// Obstacle being grown (sequential), input index.
     pub obstacle: Option<usize>,
     /// Continuation step `n`.
@@ -231,12 +282,8 @@ type SigmaRule = dyn Fn(&[u32], usize, u32) -> Option<f64>;
 
 /// Runs a continuation: owns the current solution, the counters and the observer.
 struct Runner<'a> {
-    model: &'a Model,
-    settings: &'a Settings,
-    bvp: bvp::Settings,
-    cancel: &'a AtomicBool,
-    observer: &'a mut dyn FnMut(&StepReport),
-    strategy: Strategy,
+    cx: Context<'a>,
+    growth: Option<Growth>,
     started: Instant,
     totals: Totals,
     last: Statistics,
@@ -254,24 +301,17 @@ struct Runner<'a> {
 
 impl<'a> Runner<'a> {
     /// A runner whose current solution is `current` (solving `params` when `solved`).
-    #[allow(clippy::too_many_arguments)]
     fn new(
-        model: &'a Model,
-        settings: &'a Settings,
-        strategy: Strategy,
-        cancel: &'a AtomicBool,
-        observer: &'a mut dyn FnMut(&StepReport),
+        cx: Context<'a>,
+        growth: Option<Growth>,
         current: Solution,
         params: Parameters,
         solved: bool,
     ) -> Self {
+        let n_steps = vec![cx.settings.initial_steps; cx.model.obstacles.len()];
         Self {
-            model,
-            settings,
-            bvp: settings.bvp(),
-            cancel,
-            observer,
-            strategy,
+            cx,
+            growth,
             started: Instant::now(),
             totals: Totals::default(),
             last: Statistics::default(),
@@ -279,7 +319,7 @@ impl<'a> Runner<'a> {
             current_params: params,
             solved_any: solved,
             previous: None,
-            n_steps: vec![settings.initial_steps; model.obstacles.len()],
+            n_steps,
             workspace: bvp::Workspace::default(),
         }
     }
@@ -297,11 +337,11 @@ impl<'a> Runner<'a> {
             step,
             obstacle,
         };
-        let mut budget = self.settings.max_bisections;
+        let mut budget = self.cx.settings.max_bisections;
         // Stack of targets still to reach; the last one is tried first.
         let mut pending = vec![target.clone()];
         while let Some(p) = pending.last().cloned() {
-            if self.cancel.load(Ordering::Relaxed) {
+            if self.cx.cancelled() {
                 return Err(fail(FailureKind::Cancelled));
             }
             let status = self.solve_once(&p, step, obstacle);
@@ -326,13 +366,13 @@ impl<'a> Runner<'a> {
 
     /// One BVP solve from the current solution; reports to the observer.
     fn solve_once(&mut self, params: &Parameters, step: u32, obstacle: Option<usize>) -> Status {
-        let problem = params.problem(self.model);
+        let problem = params.problem(self.cx.model);
         let guess = self.predict(params, &problem);
         let outcome = match bvp::solve_in(
             &problem,
             guess,
-            &self.bvp,
-            Some(self.cancel),
+            self.cx.bvp,
+            Some(self.cx.cancel),
             &mut self.workspace,
         ) {
             Ok(o) => o,
@@ -344,15 +384,15 @@ impl<'a> Runner<'a> {
         self.last = outcome.stats.clone();
         let sol = &outcome.solution;
         let min_clearance = (0..sol.mesh.len())
-            .map(|j| problem.min_margin(&sol.at_mesh(j)[..self.model.d]))
+            .map(|j| problem.min_margin(&sol.at_mesh(j)[..self.cx.model.d]))
             .fold(f64::INFINITY, f64::min);
         let mut status = outcome.status;
         // The mirror solution (x, −λ, −tf) solves the same equations: never accept tf ≤ 0.
         if status == Status::Converged && Model::tf(sol) <= 0.0 {
             status = Status::NewtonFailure;
         }
-        (self.observer)(&StepReport {
-            strategy: self.strategy,
+        (self.cx.observer)(&StepReport {
+            growth: self.growth,
             obstacle,
             step,
             n_steps: &self.n_steps,
@@ -378,7 +418,7 @@ impl<'a> Runner<'a> {
     /// (`y = y_n + θ (y_n − y_{n−1})` on the current mesh, `θ` the ratio of the parameter
     /// steps), and only if the extrapolated path stays in the new problem's domain.
     fn predict(&self, params: &Parameters, problem: &UavProblem) -> Guess {
-        let plain = match self.model.resolving_mesh(&self.current, &params.sigma) {
+        let plain = match self.cx.model.resolving_mesh(&self.current, &params.sigma) {
             Some(mesh) => Guess::from_fn(self.current.n, mesh, |s, y| self.current.eval(s, y)),
             None => Guess::from_solution(&self.current),
         };
@@ -426,7 +466,7 @@ impl<'a> Runner<'a> {
     /// mesh points elsewhere (the paper's check, where the mesh resolves the obstacle).
     fn check(&self, i: usize, n: u32) -> f64 {
         let sigma_next = (f64::from(n + 1) / f64::from(self.n_steps[i])).min(1.0);
-        let (q, d, sol) = (&self.model.obstacles[i], self.model.d, &self.current);
+        let (q, d, sol) = (&self.cx.model.obstacles[i], self.cx.model.d, &self.current);
         let radius2 = q.smallest_axis().powi(2);
         (0..sol.mesh.len() - 1)
             .map(|j| {
@@ -452,17 +492,18 @@ impl<'a> Runner<'a> {
         sigma_of: &SigmaRule,
         obstacle: Option<usize>,
     ) -> Result<(), Failure> {
-        while n < self.n_steps[i] && self.check(i, n) < self.settings.clearance_threshold {
+        let settings = self.cx.settings;
+        while n < self.n_steps[i] && self.check(i, n) < settings.clearance_threshold {
             self.n_steps[i] += 1;
-            if self.n_steps[i] > self.settings.max_steps {
+            if self.n_steps[i] > settings.max_steps {
                 return Err(Failure {
                     kind: FailureKind::StepLimit,
                     step: n,
                     obstacle: Some(i),
                 });
             }
-            if self.n_steps[i].is_multiple_of(self.settings.n_multiple) {
-                params.k[i] += self.settings.k_increment;
+            if self.n_steps[i].is_multiple_of(settings.n_multiple) {
+                params.k[i] += settings.k_increment;
                 for (j, s) in params.sigma.iter_mut().enumerate() {
                     if s.is_some() {
                         *s = sigma_of(&self.n_steps, j, n);
@@ -475,40 +516,20 @@ impl<'a> Runner<'a> {
     }
 }
 
-/// Run the paper's continuation (`Simultaneous` or `Sequential`) on a model.
-///
-/// `observer` is called after every BVP solve; `cancel` is polled between solves and inside
-/// Newton. `Strategy::Global` is not a continuation of its own and runs as `Sequential` here.
-pub fn run(
-    model: &Model,
-    settings: &Settings,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
-) -> Outcome {
+/// Run the paper's continuation on `cx.model`, its obstacles growing as `growth` says.
+pub fn run(cx: &mut Context, growth: Growth) -> Outcome {
+    let (model, settings) = (cx.model, cx.settings);
     let p = model.obstacles.len();
-    let strategy = match settings.strategy {
-        Strategy::Simultaneous => Strategy::Simultaneous,
-        _ => Strategy::Sequential,
-    };
     let guess = model.straight_line_guess(settings.initial_mesh_points);
     let start_params = Parameters {
         sigma: vec![None; p],
         k: vec![settings.initial_k; p],
     };
     let current = solution_from_guess(&start_params.problem(model), guess);
-    let mut runner = Runner::new(
-        model,
-        settings,
-        strategy,
-        cancel,
-        observer,
-        current,
-        start_params,
-        false,
-    );
-    let result = match strategy {
-        Strategy::Simultaneous => simultaneous(&mut runner),
-        _ => sequential(&mut runner),
+    let mut runner = Runner::new(cx.reborrow(), Some(growth), current, start_params, false);
+    let result = match growth {
+        Growth::Simultaneous => simultaneous(&mut runner),
+        Growth::Sequential => sequential(&mut runner),
     };
     Outcome {
         failure: result.err(),
@@ -543,9 +564,9 @@ fn solution_from_guess(problem: &UavProblem, g: Guess) -> Solution {
 }
 
 fn simultaneous(r: &mut Runner) -> Result<(), Failure> {
-    let p = r.model.obstacles.len();
+    let p = r.cx.model.obstacles.len();
     let sigma_of = |ns: &[u32], i: usize, n: u32| Some((f64::from(n) / f64::from(ns[i])).min(1.0));
-    let mut k = vec![r.settings.initial_k; p];
+    let mut k = vec![r.cx.settings.initial_k; p];
     let mut n: u32 = 0;
     loop {
         let mut params = Parameters {
@@ -566,13 +587,13 @@ fn simultaneous(r: &mut Runner) -> Result<(), Failure> {
 }
 
 fn sequential(r: &mut Runner) -> Result<(), Failure> {
-    let p = r.model.obstacles.len();
-    let order = sequential_order(r.model);
+    let p = r.cx.model.obstacles.len();
+    let order = sequential_order(r.cx.model);
     if p == 0 {
         let params = r.current_params.clone();
         return r.solve(&params, 0, None);
     }
-    let mut k = vec![r.settings.initial_k; p];
+    let mut k = vec![r.cx.settings.initial_k; p];
     for (pos, &i) in order.iter().enumerate() {
         let done: Vec<usize> = order[..pos].to_vec();
         let sigma_of = move |ns: &[u32], j: usize, n: u32| {
@@ -611,31 +632,19 @@ pub fn certified_clearance(model: &Model, sol: &Solution) -> f64 {
 }
 
 /// k-refinement (beyond the paper): from a converged solution of the full-size problem, lower
-/// every `k_i` toward `settings.k_floor` (dividing by 4 each time, by less when a step
+/// every `k_i` toward [`Settings::k_floor`] (dividing by 4 each time, by less when a step
 /// fails) while the BVP converges and the dense clearance against the obstacles as given stays
 /// `≥ 0`, so that the flight time approaches the true minimum. Returns the best solution found
 /// (possibly the input), its parameters, the work totals and the statistics of the last solve.
 pub fn refine_k(
-    model: &Model,
-    settings: &Settings,
+    cx: &mut Context,
     solution: Solution,
     parameters: Parameters,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> (Solution, Parameters, Totals, Statistics) {
-    let mut runner = Runner::new(
-        model,
-        settings,
-        settings.strategy,
-        cancel,
-        observer,
-        solution,
-        parameters,
-        true,
-    );
-    let floor = settings.k_floor;
+    let (model, floor) = (cx.model, cx.settings.k_floor);
+    let mut runner = Runner::new(cx.reborrow(), None, solution, parameters, true);
     let mut factor: f64 = 0.25;
-    while factor < 0.99 && !cancel.load(Ordering::Relaxed) {
+    while factor < 0.99 && !runner.cx.cancelled() {
         let current = runner.current_params.clone();
         if current.k.iter().all(|&k| k <= floor * (1.0 + 1e-12)) {
             break;
@@ -666,24 +675,12 @@ pub fn refine_k(
 /// if it converged, apply the same bisection safety net as the continuation from there on.
 /// Returns the converged solution with the statistics of its last solve and the totals.
 pub fn solve_from_guess(
-    model: &Model,
-    settings: &Settings,
+    cx: &mut Context,
     guess: Guess,
     parameters: &Parameters,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> Option<(Solution, Statistics, Totals)> {
-    let current = solution_from_guess(&parameters.problem(model), guess);
-    let mut runner = Runner::new(
-        model,
-        settings,
-        settings.strategy,
-        cancel,
-        observer,
-        current,
-        parameters.clone(),
-        false,
-    );
+    let current = solution_from_guess(&parameters.problem(cx.model), guess);
+    let mut runner = Runner::new(cx.reborrow(), None, current, parameters.clone(), false);
     if runner.solve_once(parameters, 0, None) == Status::Converged {
         Some((runner.current, runner.last, runner.totals))
     } else {
@@ -706,6 +703,18 @@ mod tests {
             })
             .collect();
         Model::new(&[0.0, 0.0], &[10.0, 10.0], 1.0, &specs, 0.05)
+    }
+
+    /// `run` with simultaneous growth, the default BVP settings and no observer.
+    fn run_on(m: &Model, settings: &Settings, cancel: &AtomicBool) -> Outcome {
+        let cx = &mut Context {
+            model: m,
+            settings,
+            bvp: &bvp::Settings::default(),
+            cancel,
+            observer: &mut |_| {},
+        };
+        run(cx, Growth::Simultaneous)
     }
 
     #[test]
@@ -747,11 +756,7 @@ mod tests {
         // One circle near the line: after problem 0 the path passes close to where the circle
         // will be at step 1, so N must grow until min g^(1) ≥ 0.02 on the mesh.
         let m = model(&[(5.0, 4.2, 1.5, 1.5)]);
-        let s = Settings {
-            strategy: Strategy::Simultaneous,
-            ..Settings::default()
-        };
-        let out = run(&m, &s, &AtomicBool::new(false), &mut |_| {});
+        let out = run_on(&m, &Settings::default(), &AtomicBool::new(false));
         assert!(out.failure.is_none(), "{:?}", out.failure);
         let n = out.n_steps[0];
         assert!(n > 1, "N = {n}");
@@ -766,7 +771,7 @@ mod tests {
     fn cancellation_is_reported_as_such() {
         let m = model(&[(5.0, 4.2, 1.5, 1.5)]);
         let cancel = AtomicBool::new(true);
-        let out = run(&m, &Settings::default(), &cancel, &mut |_| {});
+        let out = run_on(&m, &Settings::default(), &cancel);
         assert_eq!(out.failure.unwrap().kind, FailureKind::Cancelled);
     }
 
@@ -775,10 +780,9 @@ mod tests {
         let m = model(&[(5.0, 4.2, 1.5, 1.5)]);
         let s = Settings {
             max_steps: 1,
-            strategy: Strategy::Simultaneous,
             ..Settings::default()
         };
-        let out = run(&m, &s, &AtomicBool::new(false), &mut |_| {});
+        let out = run_on(&m, &s, &AtomicBool::new(false));
         let f = out.failure.unwrap();
         assert_eq!((f.kind, f.obstacle), (FailureKind::StepLimit, Some(0)));
     }

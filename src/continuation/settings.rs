@@ -1,193 +1,110 @@
-//! Settings of the whole solve: the strategy, the BVP limits and the paper's continuation
-//! parameters (section 3.3), in one struct: the `solver` object of a scenario.
-use serde::{Deserialize, Serialize};
+//! Settings of the continuation (the paper's section 3.3 parameters and the retries beyond it).
+//! Each field: meaning, default, valid range; [`Settings::validate`] checks the ranges.
 
-use crate::model::scenario::ScenarioError;
-
-/// Continuation strategy.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Strategy {
+/// How the obstacles grow: the paper's two strategies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Growth {
     /// The paper's first strategy: all obstacles grow together.
     Simultaneous,
     /// The paper's second strategy: one obstacle at a time, largest first.
     Sequential,
-    /// Seeded from exact geometric shortest paths (beyond the paper), never worse than the
-    /// paper's strategies (the default).
-    #[default]
-    Global,
 }
 
-impl Strategy {
-    /// The strategy's name in the JSON (`"simultaneous"`, `"sequential"`, `"global"`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Simultaneous => "simultaneous",
-            Self::Sequential => "sequential",
-            Self::Global => "global",
-        }
-    }
-}
-
-/// The `solver` object of a scenario. Every field optional; defaults are the paper's values
-/// (except the strategy: `global`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+/// Settings of a continuation run. Defaults are the paper's values.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    /// `simultaneous`, `sequential` or `global` (default).
-    pub strategy: Strategy,
-    /// BVP tolerance. Default `1e-6`; valid `[1e-10, 1e-2]`.
-    pub tolerance: f64,
     /// Initial penalty weight `k_i`. Default `0.01` (paper); valid `(0, 1]`.
     pub initial_k: f64,
-    /// Increment of `k_i` whenever `N_i` reaches a multiple of `n_multiple`. Default `0.0045`; valid `[0, 1]`.
+    /// Increment of `k_i` whenever `N_i` reaches a multiple of `n_multiple`. Default `0.0045`;
+    /// valid `[0, 1]`.
     pub k_increment: f64,
     /// Initial number of continuation steps `N_i`. Default `1`; valid `[1, max_steps]`.
     pub initial_steps: u32,
     /// `N_i` multiple that triggers a `k_i` increase and a re-solve. Default `10`; valid `≥ 1`.
     pub n_multiple: u32,
-    /// Threshold on `min_j g_i^(n+1)` over the discrete trajectory. Default `0.02`; valid `(0, 1)`.
+    /// Threshold on `min_j g_i^(n+1)` over the discrete trajectory. Default `0.02`; valid `(0, 1]`.
     pub clearance_threshold: f64,
-    /// Largest `N_i` before the continuation gives up. Default `200`; valid `[1, 10000]`.
+    /// Largest `N_i` before the continuation gives up. Default `200`; valid `≥ 1`.
     pub max_steps: u32,
-    /// Largest BVP mesh. Default `10000`; valid `[10, 1000000]`.
-    pub max_mesh_points: usize,
-    /// Newton iterations per BVP. Default `40`; valid `[1, 1000]`.
-    pub max_newton_iterations: usize,
-    /// Normalised distance below which an obstacle centre counts as "on the initial straight
-    /// line" and is moved orthogonally (then enlarged to contain the original). Default `0.05`;
-    /// valid `[0, 1]` (0 disables the remedy).
-    pub center_offset: f64,
-    /// Beyond the paper: when a BVP of the continuation fails, retry it through intermediate
-    /// problems (halving the change of every σ_i and k_i from the last solved problem) up to this
-    /// many times before reporting the failure. `0` is the paper's behaviour. Default `6`; valid `[0, 20]`.
+    /// Beyond the paper: retries of a failed BVP through intermediate problems (halving the
+    /// change of every σ_i and k_i since the last solved problem). `0` is the paper's
+    /// behaviour. Default `6`; valid any.
     pub max_bisections: u32,
-    /// Points of the uniform mesh of the initial straight-line guess. Default `21`; valid `[3, 10000]`.
+    /// Points of the uniform mesh of the initial straight-line guess. Default `21`; valid `≥ 3`.
     pub initial_mesh_points: usize,
-    /// After convergence, decrease `k_i` toward `k_floor` while the dense clearance stays ≥ 0.
-    /// Default: on for `global`, off otherwise (`null` = strategy default).
-    pub k_refinement: Option<bool>,
-    /// Floor for k-refinement. Default `1e-5`; valid `(0, initial_k]`.
+    /// Floor of k-refinement ([`super::refine_k`]). Default `1e-5`; valid `(0, initial_k]`.
     pub k_floor: f64,
-    /// Number of homotopy classes to try / report for `global`. Default `4`; valid `[1, 32]`.
-    pub candidates: usize,
-    /// Include the alternatives (one per homotopy class) in a `global` result. Default `false`.
-    pub alternatives: bool,
-    /// Per-job time limit requested from the service, seconds (the service caps it). Default: service default.
-    pub time_limit_s: Option<f64>,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            strategy: Strategy::Global,
-            tolerance: 1e-6,
             initial_k: 0.01,
             k_increment: 0.0045,
             initial_steps: 1,
             n_multiple: 10,
             clearance_threshold: 0.02,
             max_steps: 200,
-            max_mesh_points: 10_000,
-            max_newton_iterations: 40,
-            center_offset: 0.05,
             max_bisections: 6,
             initial_mesh_points: 21,
-            k_refinement: None,
             k_floor: 1e-5,
-            candidates: 4,
-            alternatives: false,
-            time_limit_s: None,
         }
     }
 }
 
+/// A continuation setting outside its valid range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("continuation setting `{field}` is invalid: {reason}")]
+pub struct SettingsError {
+    /// The setting's name.
+    pub field: &'static str,
+    /// Why its value is refused.
+    pub reason: String,
+}
+
 impl Settings {
-    /// Check every field against its documented range; the error names the field.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
-        fn range(name: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), ScenarioError> {
-            let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
-            if ok {
-                Ok(())
-            } else {
-                let l = if lo_open { "(" } else { "[" };
-                Err(ScenarioError::new(
-                    format!("solver.{name}"),
-                    format!("must be in {l}{lo}, {hi}], got {v}"),
-                ))
-            }
+    /// Check every field against its documented range; the error names the first violation.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let bad = |field: &'static str, reason: String| Err(SettingsError { field, reason });
+        if !(self.initial_k > 0.0 && self.initial_k <= 1.0) {
+            return bad("initial_k", format!("{} is outside (0, 1]", self.initial_k));
         }
-        fn irange(name: &str, v: u64, lo: u64, hi: u64) -> Result<(), ScenarioError> {
-            if (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(ScenarioError::new(
-                    format!("solver.{name}"),
-                    format!("must be an integer in [{lo}, {hi}], got {v}"),
-                ))
-            }
+        if !(0.0..=1.0).contains(&self.k_increment) {
+            return bad(
+                "k_increment",
+                format!("{} is outside [0, 1]", self.k_increment),
+            );
         }
-        range("tolerance", self.tolerance, 1e-10, 1e-2, false)?;
-        range("initial_k", self.initial_k, 0.0, 1.0, true)?;
-        range("k_increment", self.k_increment, 0.0, 1.0, false)?;
-        irange("max_steps", self.max_steps as u64, 1, 10_000)?;
-        irange(
-            "initial_steps",
-            self.initial_steps as u64,
-            1,
-            self.max_steps as u64,
-        )?;
-        irange("n_multiple", self.n_multiple as u64, 1, 10_000)?;
-        range(
-            "clearance_threshold",
-            self.clearance_threshold,
-            0.0,
-            1.0,
-            true,
-        )?;
-        irange(
-            "max_mesh_points",
-            self.max_mesh_points as u64,
-            10,
-            1_000_000,
-        )?;
-        irange(
-            "max_newton_iterations",
-            self.max_newton_iterations as u64,
-            1,
-            1000,
-        )?;
-        range("center_offset", self.center_offset, 0.0, 1.0, false)?;
-        irange("max_bisections", self.max_bisections as u64, 0, 20)?;
-        irange(
-            "initial_mesh_points",
-            self.initial_mesh_points as u64,
-            3,
-            10_000,
-        )?;
-        range("k_floor", self.k_floor, 0.0, self.initial_k, true)?;
-        irange("candidates", self.candidates as u64, 1, 32)?;
-        if let Some(t) = self.time_limit_s {
-            range("time_limit_s", t, 0.0, 86_400.0, true)?;
+        if self.max_steps < 1 {
+            return bad("max_steps", "must be at least 1".into());
+        }
+        if !(1..=self.max_steps).contains(&self.initial_steps) {
+            return bad(
+                "initial_steps",
+                format!("{} is outside [1, max_steps]", self.initial_steps),
+            );
+        }
+        if self.n_multiple < 1 {
+            return bad("n_multiple", "must be at least 1".into());
+        }
+        if !(self.clearance_threshold > 0.0 && self.clearance_threshold <= 1.0) {
+            return bad(
+                "clearance_threshold",
+                format!("{} is outside (0, 1]", self.clearance_threshold),
+            );
+        }
+        if self.initial_mesh_points < 3 {
+            return bad(
+                "initial_mesh_points",
+                format!("{} is below the minimum 3", self.initial_mesh_points),
+            );
+        }
+        if !(self.k_floor > 0.0 && self.k_floor <= self.initial_k) {
+            return bad(
+                "k_floor",
+                format!("{} is outside (0, initial_k]", self.k_floor),
+            );
         }
         Ok(())
-    }
-}
-
-impl Settings {
-    /// The BVP solver settings these imply.
-    pub fn bvp(&self) -> crate::bvp::Settings {
-        crate::bvp::Settings {
-            tolerance: self.tolerance,
-            max_mesh_points: self.max_mesh_points,
-            max_newton_iterations: self.max_newton_iterations,
-            ..crate::bvp::Settings::default()
-        }
-    }
-
-    /// Whether k-refinement runs after convergence.
-    pub fn k_refinement_enabled(&self) -> bool {
-        self.k_refinement
-            .unwrap_or(self.strategy == Strategy::Global)
     }
 }

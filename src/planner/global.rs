@@ -17,16 +17,14 @@
 //! between the obstacles), computed around the obstacles inflated to `g = seed_margin`,
 //! each turned into a BVP guess the same way, solved at full size and k-refined; plus the
 //! results of both paper strategies, each k-refined. The best feasible answer wins.
-use std::sync::atomic::AtomicBool;
-
 use crate::bvp::{Guess, Solution, Statistics};
-use crate::continuation::{self, Parameters, Settings, StepReport, Strategy, Totals};
+use crate::continuation::{self, Context, Growth, Parameters, StepReport, Totals};
 use crate::geometry::roadmap3d::{self, Obstacle3, Route3};
 use crate::geometry::{self, Ellipse, GeoPath};
 use crate::model::clearance::PathPolynomials;
 use crate::model::Model;
 
-use super::{CandidateInfo, CandidateSource};
+use super::{CandidateInfo, CandidateSource, Settings};
 
 /// Seeds are computed around the obstacles inflated to these values of `g` (axes × `sqrt(1 + m)`),
 /// so that the guess lies strictly inside the penalty's domain. The tight margin keeps narrow
@@ -186,29 +184,30 @@ fn info(source: CandidateSource, index: usize, sides: Vec<i8>) -> CandidateInfo 
 /// not come within [`PAPER_FALLBACK_GAP`] of the exact lower bound (or there is none, or the
 /// case is 3D with ellipsoids, which has no exact bound): the answer is never worse than
 /// theirs. The cancel flag is polled between candidates (and inside every solve).
-pub fn run(
-    model: &Model,
-    settings: &Settings,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
-) -> (Vec<Candidate>, Totals, Option<f64>) {
-    run_with(model, settings, PAPER_FALLBACK_GAP, cancel, observer)
+pub fn run(settings: &Settings, cx: &mut Context) -> (Vec<Candidate>, Totals, Option<f64>) {
+    run_with(settings, PAPER_FALLBACK_GAP, cx)
 }
 
 /// [`run`] with the gap above which the paper's strategies join.
 fn run_with(
-    model: &Model,
     settings: &Settings,
     fallback_gap: f64,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
+    cx: &mut Context,
 ) -> (Vec<Candidate>, Totals, Option<f64>) {
+    let model = cx.model;
     let mut all = Totals::default();
+    let observer = &mut *cx.observer;
     let mut counting = |r: &StepReport| {
         all.add(r.stats);
         observer(r);
     };
-    let observer: &mut dyn FnMut(&StepReport) = &mut counting;
+    let cx = &mut Context {
+        model,
+        settings: cx.settings,
+        bvp: cx.bvp,
+        cancel: cx.cancel,
+        observer: &mut counting,
+    };
     let planar = planar(model);
     let p = model.obstacles.len();
     // Obstacles in the penalty of the paper's strategies: those near a seed (planar case).
@@ -222,10 +221,10 @@ fn run_with(
         ..model.clone()
     };
     let (mut out, bound) = if planar {
-        planar_candidates(&own, settings, cancel, observer, &mut union)
+        planar_candidates(settings, &mut cx.with_model(&own), &mut union)
     } else {
         // 3D with ellipsoids: seeds from the 3D roadmap, solved at full size and k-refined.
-        (roadmap_candidates(&own, settings, cancel, observer), None)
+        (roadmap_candidates(settings, &mut cx.with_model(&own)), None)
     };
     let best = out
         .iter()
@@ -237,11 +236,11 @@ fn run_with(
             // No seed worked: the paper's strategies see every obstacle.
             union = vec![true; p];
         }
-        for strategy in [Strategy::Sequential, Strategy::Simultaneous] {
-            if cancelled(cancel) {
+        for growth in [Growth::Sequential, Growth::Simultaneous] {
+            if cx.cancelled() {
                 break;
             }
-            if let Some(c) = paper_candidate(model, settings, strategy, &union, cancel, observer) {
+            if let Some(c) = paper_candidate(settings, cx, growth, &union) {
                 out.push(c);
             }
         }
@@ -273,41 +272,33 @@ fn run_with(
     (out, all, bound)
 }
 
-fn cancelled(cancel: &AtomicBool) -> bool {
-    cancel.load(std::sync::atomic::Ordering::Relaxed)
-}
-
 /// One of the paper's strategies as a candidate of `global`: run on the obstacles of `keep`
 /// (the others are left out of the penalty), k-refined; certified against every obstacle, and
 /// re-run with any left-out obstacle that the result approaches put back.
 fn paper_candidate(
-    model: &Model,
     settings: &Settings,
-    strategy: Strategy,
+    cx: &mut Context,
+    growth: Growth,
     keep: &[bool],
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> Option<Candidate> {
-    let source = match strategy {
-        Strategy::Simultaneous => CandidateSource::Simultaneous,
-        _ => CandidateSource::Sequential,
-    };
-    let s = Settings {
-        strategy,
-        ..settings.clone()
+    let model = cx.model;
+    let source = match growth {
+        Growth::Simultaneous => CandidateSource::Simultaneous,
+        Growth::Sequential => CandidateSource::Sequential,
     };
     let mut keep = keep.to_vec();
     loop {
-        if cancelled(cancel) {
+        if cx.cancelled() {
             return None;
         }
         let index: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
         let sub = sub_model(model, &index);
-        let o = continuation::run(&sub, &s, cancel, observer);
+        let cx = &mut cx.with_model(&sub);
+        let o = continuation::run(cx, growth);
         if o.failure.is_some() {
             return None;
         }
-        let o = refine(&sub, settings, o, cancel, observer)?;
+        let o = refine(settings, cx, o)?;
         let o = widen(model, &index, o);
         let sol = o.solution.as_ref()?;
         let near = approached(model, sol, &o.parameters);
@@ -424,13 +415,12 @@ fn tf_of(o: &continuation::Outcome) -> f64 {
 }
 
 fn planar_candidates(
-    model: &Model,
     settings: &Settings,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
+    cx: &mut Context,
     union: &mut [bool],
 ) -> (Vec<Candidate>, Option<f64>) {
-    if cancelled(cancel) {
+    let model = cx.model;
+    if cx.cancelled() {
         return (Vec::new(), None);
     }
     // A lower bound per class: the exact shortest path of the class (around the obstacles as
@@ -498,7 +488,7 @@ fn planar_candidates(
     let mut out: Vec<Candidate> = Vec::new();
     let mut best: Option<(f64, f64)> = None; // (refined tf, gain)
     for (index, bound) in order {
-        if cancelled(cancel) {
+        if cx.cancelled() {
             break;
         }
         if !settings.alternatives && best.is_some_and(|(tf, _)| bound >= tf) {
@@ -506,8 +496,8 @@ fn planar_candidates(
         }
         let (sides, seeds) = &classes[index];
         let mut mask = near_seeds(model, seeds);
-        let mut solved = solve_class(model, settings, seeds, &mut mask, cancel, observer);
-        if solved.is_none() && !cancelled(cancel) {
+        let mut solved = solve_class(cx, seeds, &mut mask);
+        if solved.is_none() && !cx.cancelled() {
             let wide = wide.get_or_insert_with(|| {
                 SEED_MARGINS[1..]
                     .iter()
@@ -519,7 +509,7 @@ fn planar_candidates(
                 for (m, n) in mask.iter_mut().zip(near_seeds(model, &seeds)) {
                     *m |= n;
                 }
-                solved = solve_class(model, settings, &seeds, &mut mask, cancel, observer);
+                solved = solve_class(cx, &seeds, &mut mask);
             }
         }
         for (u, m) in union.iter_mut().zip(&mask) {
@@ -528,13 +518,13 @@ fn planar_candidates(
         let Some(o) = solved else {
             continue;
         };
-        let o = refine_if_it_can_win(model, settings, o, &mut best, cancel, observer);
+        let o = refine_if_it_can_win(settings, cx, o, &mut best);
         out.push(Candidate {
             outcome: o,
             info: info(CandidateSource::Homotopy, index, sides.clone()),
         });
     }
-    if out.is_empty() && !cancelled(cancel) {
+    if out.is_empty() && !cx.cancelled() {
         // No class worked: the classes that only the wide margin has, each k-refined.
         let wide = wide.unwrap_or_else(|| {
             SEED_MARGINS[1..]
@@ -555,7 +545,7 @@ fn planar_candidates(
         let mut solved = Vec::new();
         for (j, (sides, seeds)) in extra.into_iter().enumerate() {
             let mut mask = near_seeds(model, &seeds);
-            if let Some(o) = solve_class(model, settings, &seeds, &mut mask, cancel, observer) {
+            if let Some(o) = solve_class(cx, &seeds, &mut mask) {
                 let index = classes.len() + j;
                 solved.push((o, info(CandidateSource::Homotopy, index, sides)));
             }
@@ -563,7 +553,7 @@ fn planar_candidates(
                 *u |= *m;
             }
         }
-        out = refine_winners(model, settings, solved, cancel, observer);
+        out = refine_winners(settings, cx, solved);
     }
     (out, exact.first().map(|p| lift(p.length)))
 }
@@ -573,28 +563,25 @@ fn planar_candidates(
 /// every obstacle. A left-out obstacle that it approaches joins `mask` and the class is
 /// solved again.
 fn solve_class(
-    model: &Model,
-    settings: &Settings,
+    cx: &mut Context,
     seeds: &[GeoPath],
     mask: &mut [bool],
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> Option<continuation::Outcome> {
+    let model = cx.model;
     let p = model.obstacles.len();
     'again: loop {
         for seed in seeds {
             for factor in SEED_K_FACTORS {
-                if cancelled(cancel) {
+                if cx.cancelled() {
                     return None;
                 }
                 let params = Parameters {
                     sigma: mask.iter().map(|&a| a.then_some(1.0)).collect(),
-                    k: vec![settings.initial_k * factor; p],
+                    k: vec![cx.settings.initial_k * factor; p],
                 };
                 let guess = seed_guess(model, seed, &params);
-                let Some((sol, last, totals)) = continuation::solve_from_guess(
-                    model, settings, guess, &params, cancel, observer,
-                ) else {
+                let Some((sol, last, totals)) = continuation::solve_from_guess(cx, guess, &params)
+                else {
                     continue;
                 };
                 let near = approached(model, &sol, &params);
@@ -618,18 +605,16 @@ fn solve_class(
 /// amount in every class, so an unrefined time above the best refined one by more than 1.5×
 /// that one's own gain is kept as it is. `best` is (refined tf, its gain) so far.
 fn refine_if_it_can_win(
-    model: &Model,
     settings: &Settings,
+    cx: &mut Context,
     o: continuation::Outcome,
     best: &mut Option<(f64, f64)>,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> continuation::Outcome {
     let tf0 = tf_of(&o);
     if !best.is_none_or(|(tf, gain)| tf0 - tf < 1.5 * gain) {
         return o;
     }
-    let r = refine_checked(model, settings, o, cancel, observer);
+    let r = refine_checked(settings, cx, o);
     let tf = tf_of(&r);
     if best.is_none_or(|(b, _)| tf < b) {
         *best = Some((tf, tf0 - tf));
@@ -642,17 +627,15 @@ fn refine_if_it_can_win(
 /// the best refined time by more than 1.5× the best one's own gain cannot win and is kept
 /// unrefined (as an alternative).
 fn refine_winners(
-    model: &Model,
     settings: &Settings,
+    cx: &mut Context,
     mut solved: Vec<(continuation::Outcome, CandidateInfo)>,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> Vec<Candidate> {
     solved.sort_by(|a, b| tf_of(&a.0).total_cmp(&tf_of(&b.0)));
     let mut out: Vec<Candidate> = Vec::new();
     let mut best: Option<(f64, f64)> = None; // (refined tf, gain)
     for (o, info) in solved {
-        let o = refine_if_it_can_win(model, settings, o, &mut best, cancel, observer);
+        let o = refine_if_it_can_win(settings, cx, o, &mut best);
         out.push(Candidate { outcome: o, info });
     }
     out
@@ -662,14 +645,13 @@ fn refine_winners(
 /// the refined path approach one, it joins the penalty (the unrefined path is clear of it, so
 /// it is a valid guess) and the refinement is repeated; if that fails, the unrefined outcome.
 fn refine_checked(
-    model: &Model,
     settings: &Settings,
+    cx: &mut Context,
     mut o: continuation::Outcome,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> continuation::Outcome {
+    let model = cx.model;
     loop {
-        let r = refine_outcome(model, settings, o.clone(), cancel, observer);
+        let r = refine_outcome(settings, cx, o.clone());
         let Some(sol) = r.solution.as_ref() else {
             return o;
         };
@@ -681,15 +663,17 @@ fn refine_checked(
             return o;
         };
         let mut params = o.parameters.clone();
-        let k = params.k.iter().copied().fold(settings.initial_k, f64::max);
+        let k = params
+            .k
+            .iter()
+            .copied()
+            .fold(cx.settings.initial_k, f64::max);
         for i in near {
             params.sigma[i] = Some(1.0);
             params.k[i] = k;
         }
         let guess = Guess::from_solution(base);
-        let Some((sol, last, totals)) =
-            continuation::solve_from_guess(model, settings, guess, &params, cancel, observer)
-        else {
+        let Some((sol, last, totals)) = continuation::solve_from_guess(cx, guess, &params) else {
             return o;
         };
         if continuation::certified_clearance(model, &sol) < 0.0 {
@@ -729,31 +713,26 @@ fn outcome(
 
 /// k-refinement of a converged continuation outcome (used by every strategy when enabled).
 pub fn refine_outcome(
-    model: &Model,
     settings: &Settings,
+    cx: &mut Context,
     o: continuation::Outcome,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> continuation::Outcome {
     let fallback = o.clone();
-    refine(model, settings, o, cancel, observer).unwrap_or(fallback)
+    refine(settings, cx, o).unwrap_or(fallback)
 }
 
 /// k-refinement of a converged outcome when enabled (it is by default for `global`).
 fn refine(
-    model: &Model,
     settings: &Settings,
+    cx: &mut Context,
     mut o: continuation::Outcome,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
 ) -> Option<continuation::Outcome> {
     let sol = o.solution.take()?;
-    if !settings.k_refinement_enabled() {
+    if !settings.k_refinement {
         o.solution = Some(sol);
         return Some(o);
     }
-    let (sol, params, t, last) =
-        continuation::refine_k(model, settings, sol, o.parameters.clone(), cancel, observer);
+    let (sol, params, t, last) = continuation::refine_k(cx, sol, o.parameters.clone());
     o.parameters = params;
     if t.bvp_solves > 0 {
         o.last = last;
@@ -827,27 +806,24 @@ fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
 /// the routes of every seed margin, grouped by [`Route3::passes`], each class from its first
 /// seed that converges to a feasible answer, from `k = initial_k`, then larger, with the full
 /// budget. Then k-refinement best first, with the planar case's pruning rule.
-fn roadmap_candidates(
-    model: &Model,
-    settings: &Settings,
-    cancel: &AtomicBool,
-    observer: &mut dyn FnMut(&StepReport),
-) -> Vec<Candidate> {
-    if model.d != 3 || cancelled(cancel) {
+fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
+    let model = cx.model;
+    if model.d != 3 || cx.cancelled() {
         return Vec::new();
     }
     let p = model.obstacles.len();
-    let mut attempt = |route: &Route3, factor: f64, s: &Settings| {
-        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+    let full = cx.bvp.clone();
+    let attempt = |cx: &mut Context, route: &Route3, factor: f64, bvp: &crate::bvp::Settings| {
+        if cx.cancelled() {
             return None;
         }
         let params = Parameters {
             sigma: vec![Some(1.0); p],
-            k: vec![settings.initial_k * factor; p],
+            k: vec![cx.settings.initial_k * factor; p],
         };
         let guess = route_guess(model, route, &params);
         let (sol, last, totals) =
-            continuation::solve_from_guess(model, s, guess, &params, cancel, observer)?;
+            continuation::solve_from_guess(&mut cx.with_bvp(bvp), guess, &params)?;
         if continuation::certified_clearance(model, &sol) < 0.0 {
             return None;
         }
@@ -862,15 +838,15 @@ fn roadmap_candidates(
         )
     };
     let tight = routes_of(SEED_MARGINS[0]);
-    let cheap = Settings {
-        max_mesh_points: settings.max_mesh_points.min(2 * SEED_POINTS - 2),
-        max_newton_iterations: settings.max_newton_iterations.min(20),
-        ..settings.clone()
+    let cheap = crate::bvp::Settings {
+        max_mesh_points: full.max_mesh_points.min(2 * SEED_POINTS - 2),
+        max_newton_iterations: full.max_newton_iterations.min(20),
+        ..full.clone()
     };
     let mut solved: Vec<(continuation::Outcome, usize)> = tight
         .iter()
         .enumerate()
-        .filter_map(|(j, r)| attempt(r, 1.0, &cheap).map(|o| (o, j)))
+        .filter_map(|(j, r)| attempt(cx, r, 1.0, &cheap).map(|o| (o, j)))
         .collect();
     if solved.is_empty() {
         let mut classes: Vec<(Vec<i8>, Vec<Route3>)> = Vec::new();
@@ -886,7 +862,7 @@ fn roadmap_candidates(
         'class: for (j, (_, routes)) in classes.iter().enumerate() {
             for route in routes {
                 for factor in SEED_K_FACTORS {
-                    if let Some(o) = attempt(route, factor, settings) {
+                    if let Some(o) = attempt(cx, route, factor, &full) {
                         solved.push((o, j));
                         continue 'class;
                     }
@@ -901,7 +877,7 @@ fn roadmap_candidates(
         .into_iter()
         .map(|(o, j)| (o, info(CandidateSource::Roadmap, j, Vec::new())))
         .collect();
-    refine_winners(model, settings, solved, cancel, observer)
+    refine_winners(settings, cx, solved)
 }
 
 /// A BVP guess from a 3D polyline: `x` uniform in arc length, `λ = −(1 + P(x)) · direction`,
@@ -929,6 +905,18 @@ fn route_guess(model: &Model, route: &Route3, params: &Parameters) -> Guess {
 mod tests {
     use super::*;
     use crate::scenario::Scenario;
+    use std::sync::atomic::AtomicBool;
+
+    /// `f` with a context on `model` with the default settings and no observer.
+    fn with_context<T>(model: &Model, f: impl FnOnce(&mut Context) -> T) -> T {
+        f(&mut Context {
+            model,
+            settings: &continuation::Settings::default(),
+            bvp: &crate::bvp::Settings::default(),
+            cancel: &AtomicBool::new(false),
+            observer: &mut |_| {},
+        })
+    }
 
     fn ex1() -> Model {
         let text =
@@ -944,7 +932,6 @@ mod tests {
     #[test]
     fn left_out_obstacles_that_the_path_approaches_are_put_back() {
         let model = ex1();
-        let settings = Settings::default();
         let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
         let reach = 1.1 * dist(start, goal);
         let seeds = best_paths(start, goal, &ellipses(&model, SEED_MARGINS[0]), 1, reach);
@@ -954,8 +941,7 @@ mod tests {
             "ex1's shortest path passes near obstacles"
         );
         let mut mask = vec![false; model.obstacles.len()];
-        let cancel = AtomicBool::new(false);
-        let o = solve_class(&model, &settings, &seeds, &mut mask, &cancel, &mut |_| {})
+        let o = with_context(&model, |cx| solve_class(cx, &seeds, &mut mask))
             .expect("ex1's best class converges");
         let sol = o.solution.as_ref().unwrap();
         assert!(mask.iter().any(|&m| m), "some obstacle was put back");
@@ -998,13 +984,12 @@ mod tests {
     fn the_paper_strategies_join_when_the_own_candidates_are_not_close() {
         let model = ex1();
         let settings = Settings::default();
-        let cancel = AtomicBool::new(false);
-        let (close, _, bound) = run(&model, &settings, &cancel, &mut |_| {});
+        let (close, _, bound) = with_context(&model, |cx| run(&settings, cx));
         assert_eq!(bound, shortest_length(&model));
         assert!(close
             .iter()
             .all(|c| c.info.source == CandidateSource::Homotopy));
-        let (all, _, _) = run_with(&model, &settings, -1.0, &cancel, &mut |_| {});
+        let (all, _, _) = with_context(&model, |cx| run_with(&settings, -1.0, cx));
         for source in [CandidateSource::Sequential, CandidateSource::Simultaneous] {
             let c = all.iter().find(|c| c.info.source == source).expect("ran");
             let sol = c.outcome.solution.as_ref().unwrap();

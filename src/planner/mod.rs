@@ -9,16 +9,19 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::bvp::Solution;
-use crate::continuation::{self, FailureKind, StepReport};
+use crate::continuation::{self, Context, FailureKind, Growth, StepReport};
 use crate::geofence::FittedGeofence;
 use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
 mod global;
+mod settings;
 
 use crate::scenario::{Scenario, ScenarioError};
+use settings::Layers;
 
-pub use crate::continuation::settings::{Settings as SolverSettings, Strategy};
+pub use crate::scenario::{SolverSettings, Strategy};
+pub use settings::{Settings, SettingsError};
 
 /// Outcome of a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -364,19 +367,32 @@ fn plan_inner(
     let scenario = expanded.as_ref();
     scenario.validate()?;
     let started = Instant::now();
-    let settings = &scenario.solver;
+    let layers = Layers::of(&scenario.solver)?;
+    let settings = &layers.planner;
+    let strategy = settings.strategy;
     let model = Model::new(
         &scenario.start,
         &scenario.goal,
         scenario.speed,
         &scenario.obstacles,
-        settings.center_offset,
+        layers.center_offset,
     );
-    let mut observer = |r: &StepReport| progress(&progress_of(&model, r));
+    let mut observer = |r: &StepReport| progress(&progress_of(&model, strategy, r));
+    let cx = &mut Context {
+        model: &model,
+        settings: &layers.continuation,
+        bvp: &layers.bvp,
+        cancel,
+        observer: &mut observer,
+    };
     let mut alternatives = Vec::new();
-    let source = match settings.strategy {
-        Strategy::Simultaneous => CandidateSource::Simultaneous,
-        _ => CandidateSource::Sequential,
+    let growth = match strategy {
+        Strategy::Simultaneous => Growth::Simultaneous,
+        _ => Growth::Sequential,
+    };
+    let source = match growth {
+        Growth::Simultaneous => CandidateSource::Simultaneous,
+        Growth::Sequential => CandidateSource::Sequential,
     };
     let mut candidate = Some(CandidateInfo {
         source,
@@ -384,8 +400,8 @@ fn plan_inner(
         sides: Vec::new(),
     });
     let shortest;
-    let outcome = if settings.strategy == Strategy::Global {
-        let (mut candidates, totals, bound) = global::run(&model, settings, cancel, &mut observer);
+    let outcome = if strategy == Strategy::Global {
+        let (mut candidates, totals, bound) = global::run(settings, cx);
         shortest = bound;
         if candidates.is_empty() {
             candidate = None;
@@ -400,16 +416,16 @@ fn plan_inner(
         }
     } else {
         shortest = global::shortest_length(&model);
-        let o = continuation::run(&model, settings, cancel, &mut observer);
-        Some(if o.failure.is_none() && settings.k_refinement_enabled() {
-            global::refine_outcome(&model, settings, o, cancel, &mut observer)
+        let o = continuation::run(cx, growth);
+        Some(if o.failure.is_none() && settings.k_refinement {
+            global::refine_outcome(settings, cx, o)
         } else {
             o
         })
     };
     let mut result = match &outcome {
-        Some(o) => assemble(scenario, &model, o),
-        None => no_candidate(scenario, &model),
+        Some(o) => assemble(scenario, strategy, &model, o),
+        None => no_candidate(scenario, strategy, &model, layers.continuation.initial_k),
     };
     if result.flight_time.is_some() {
         result.candidate = candidate;
@@ -486,17 +502,23 @@ fn polyline_length(t: &[TrajectoryPoint]) -> f64 {
         .sum()
 }
 
-/// The result when strategy `global` found no feasible candidate.
-fn no_candidate(scenario: &Scenario, model: &Model) -> PlanResult {
+/// The result when strategy `global` found no feasible candidate (`k_i = initial_k`).
+fn no_candidate(
+    scenario: &Scenario,
+    strategy: Strategy,
+    model: &Model,
+    initial_k: f64,
+) -> PlanResult {
     let mut r = assemble(
         scenario,
+        strategy,
         model,
         &continuation::Outcome {
             failure: None,
             solution: None,
             parameters: continuation::Parameters {
                 sigma: vec![None; model.obstacles.len()],
-                k: vec![scenario.solver.initial_k; model.obstacles.len()],
+                k: vec![initial_k; model.obstacles.len()],
             },
             n_steps: vec![0; model.obstacles.len()],
             last: Default::default(),
@@ -513,7 +535,9 @@ fn no_candidate(scenario: &Scenario, model: &Model) -> PlanResult {
 /// Number of points of the dense resampling that measures the path length.
 pub const DENSE_CHECK_POINTS: usize = 4000;
 
-fn progress_of(model: &Model, r: &StepReport) -> Progress {
+/// The progress of a solve of the plan with `strategy` (a solve of a continuation run reports
+/// that run's strategy).
+fn progress_of(model: &Model, strategy: Strategy, r: &StepReport) -> Progress {
     let d = model.d;
     let sol = r.solution;
     let mut x = [0.0; 3];
@@ -524,7 +548,11 @@ fn progress_of(model: &Model, r: &StepReport) -> Progress {
         })
         .collect();
     Progress {
-        strategy: r.strategy,
+        strategy: match r.growth {
+            Some(Growth::Simultaneous) => Strategy::Simultaneous,
+            Some(Growth::Sequential) => Strategy::Sequential,
+            None => strategy,
+        },
         obstacle: r.obstacle,
         step: r.step,
         n: r.n_steps.to_vec(),
@@ -565,9 +593,13 @@ fn controls(d: usize, lam: &[f64]) -> (f64, Option<f64>) {
     (yaw, pitch)
 }
 
-fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome) -> PlanResult {
+fn assemble(
+    scenario: &Scenario,
+    strategy: Strategy,
+    model: &Model,
+    outcome: &continuation::Outcome,
+) -> PlanResult {
     let d = model.d;
-    let strategy = scenario.solver.strategy;
     let mut result = PlanResult {
         name: scenario.name.clone(),
         status: PlanStatus::Failed,
