@@ -214,6 +214,22 @@ pub struct Statistics {
     pub wall_time_s: f64,
 }
 
+impl std::ops::AddAssign<&Statistics> for Statistics {
+    /// Sum every counter and the wall time (`mesh_points` too: then the final meshes' points
+    /// together), as a sequence of solves totals its work.
+    fn add_assign(&mut self, s: &Statistics) {
+        self.mesh_points += s.mesh_points;
+        self.ode_evals += s.ode_evals;
+        self.jacobian_evals += s.jacobian_evals;
+        self.bc_evals += s.bc_evals;
+        self.newton_iterations += s.newton_iterations;
+        self.factorizations += s.factorizations;
+        self.mesh_changes += s.mesh_changes;
+        self.correction_iterations += s.correction_iterations;
+        self.wall_time_s += s.wall_time_s;
+    }
+}
+
 /// The computed solution, with dense output.
 #[derive(Clone, Debug)]
 pub struct Solution {

@@ -65,6 +65,8 @@ pub fn run(
         let r = last.expect("at least one run");
         let status = serde_json::to_value(r.status).unwrap();
         if json {
+            // `totals` as in the result's JSON (its `WorkTotals` fields).
+            let stats = serde_json::to_value(&r.stats).unwrap();
             println!(
                 "{}",
                 serde_json::json!({
@@ -72,7 +74,7 @@ pub fn run(
                     "flight_time": r.flight_time, "median_ms": median, "min_ms": times[0],
                     "solves_per_second": 1e3 / median, "mesh_points": r.stats.mesh_points,
                     "ode_evals": r.stats.ode_evals, "bc_evals": r.stats.bc_evals,
-                    "bvp_solves": r.stats.bvp_solves, "totals": r.stats.totals,
+                    "bvp_solves": r.stats.bvp_solves, "totals": stats["totals"],
                     "N": r.obstacles.iter().map(|o| o.n).collect::<Vec<_>>(),
                     "k": r.obstacles.iter().map(|o| o.k).collect::<Vec<_>>(),
                 })

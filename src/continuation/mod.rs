@@ -197,49 +197,32 @@ pub struct Failure {
     pub obstacle: Option<usize>,
 }
 
-/// Work totals over a continuation.
+/// Work totals over a continuation: the BVP solves' [`Statistics`] summed, with the number
+/// of solves and of retries.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Totals {
     /// BVP solves.
     pub bvp_solves: usize,
-    /// Right-hand side evaluations (per point).
-    pub ode_evals: usize,
-    /// Jacobian evaluations (per point).
-    pub jacobian_evals: usize,
-    /// Boundary-condition evaluations.
-    pub bc_evals: usize,
-    /// Newton iterations.
-    pub newton_iterations: usize,
-    /// Factorisations of the Newton matrix.
-    pub factorizations: usize,
-    /// Mesh refinements and coarsenings.
-    pub mesh_changes: usize,
     /// Retries through intermediate problems (beyond the paper).
     pub bisections: usize,
+    /// The statistics of every BVP solve, summed.
+    pub work: Statistics,
 }
 
 impl Totals {
     /// Count one BVP solve.
     pub fn add(&mut self, s: &Statistics) {
         self.bvp_solves += 1;
-        self.ode_evals += s.ode_evals;
-        self.jacobian_evals += s.jacobian_evals;
-        self.bc_evals += s.bc_evals;
-        self.newton_iterations += s.newton_iterations;
-        self.factorizations += s.factorizations;
-        self.mesh_changes += s.mesh_changes;
+        self.work += s;
     }
+}
 
+impl std::ops::AddAssign<&Totals> for Totals {
     /// Add another run's totals.
-    pub fn merge(&mut self, t: &Totals) {
+    fn add_assign(&mut self, t: &Totals) {
         self.bvp_solves += t.bvp_solves;
-        self.ode_evals += t.ode_evals;
-        self.jacobian_evals += t.jacobian_evals;
-        self.bc_evals += t.bc_evals;
-        self.newton_iterations += t.newton_iterations;
-        self.factorizations += t.factorizations;
-        self.mesh_changes += t.mesh_changes;
         self.bisections += t.bisections;
+        self.work += &t.work;
     }
 }
 

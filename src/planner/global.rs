@@ -680,7 +680,7 @@ fn refine_checked(
             return o;
         }
         let mut next = outcome(model, sol, params, last, totals);
-        next.totals.merge(&o.totals);
+        next.totals += &o.totals;
         if !approached(
             model,
             next.solution.as_ref().expect("set"),
@@ -737,7 +737,7 @@ fn refine(
     if t.bvp_solves > 0 {
         o.last = last;
     }
-    o.totals.merge(&t);
+    o.totals += &t;
     o.solution = Some(sol);
     Some(o)
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::bvp::Solution;
+use crate::bvp::{Solution, Statistics};
 use crate::continuation::{self, Context, FailureKind, Growth, StepReport};
 use crate::geofence::FittedGeofence;
 use crate::model::clearance::{Clearance, PathPolynomials};
@@ -73,21 +73,46 @@ pub struct ObstacleReport {
     pub clearance: Option<f64>,
 }
 
-/// Work totals over the whole continuation.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct WorkTotals {
-    /// Right-hand side evaluations (per point).
-    pub ode_evals: usize,
-    /// Jacobian evaluations (per point).
-    pub jacobian_evals: usize,
-    /// Boundary-condition evaluations.
-    pub bc_evals: usize,
-    /// Newton iterations.
-    pub newton_iterations: usize,
-    /// Factorisations of the Newton matrix.
-    pub factorizations: usize,
-    /// Mesh refinements and coarsenings.
-    pub mesh_changes: usize,
+/// The JSON of [`PlanStats::totals`] (schema `WorkTotals`): the counters of [`Statistics`]
+/// that a plan reports summed over its BVP solves.
+mod work_totals {
+    use super::Statistics;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    struct Wire {
+        ode_evals: usize,
+        jacobian_evals: usize,
+        bc_evals: usize,
+        newton_iterations: usize,
+        factorizations: usize,
+        mesh_changes: usize,
+    }
+
+    pub fn serialize<S: Serializer>(s: &Statistics, ser: S) -> Result<S::Ok, S::Error> {
+        Wire {
+            ode_evals: s.ode_evals,
+            jacobian_evals: s.jacobian_evals,
+            bc_evals: s.bc_evals,
+            newton_iterations: s.newton_iterations,
+            factorizations: s.factorizations,
+            mesh_changes: s.mesh_changes,
+        }
+        .serialize(ser)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<Statistics, D::Error> {
+        let w = Wire::deserialize(de)?;
+        Ok(Statistics {
+            ode_evals: w.ode_evals,
+            jacobian_evals: w.jacobian_evals,
+            bc_evals: w.bc_evals,
+            newton_iterations: w.newton_iterations,
+            factorizations: w.factorizations,
+            mesh_changes: w.mesh_changes,
+            ..Statistics::default()
+        })
+    }
 }
 
 /// Solver statistics: mesh and evaluations of the last BVP (as the paper's Table 2), totals alongside.
@@ -105,8 +130,10 @@ pub struct PlanStats {
     pub bvp_solves: usize,
     /// Wall time of the whole plan, milliseconds (the solver's own measurement).
     pub wall_time_ms: f64,
-    /// Totals over the whole continuation.
-    pub totals: WorkTotals,
+    /// Totals over the whole continuation (in the JSON: the evaluation, iteration,
+    /// factorisation and mesh-change counts).
+    #[serde(with = "work_totals")]
+    pub totals: Statistics,
 }
 
 /// Machine-readable failure kind.
@@ -622,16 +649,15 @@ fn assemble(
             mesh_points: outcome.last.mesh_points,
             ode_evals: outcome.last.ode_evals,
             bc_evals: outcome.last.bc_evals,
-            newton_iterations: outcome.totals.newton_iterations,
+            newton_iterations: outcome.totals.work.newton_iterations,
             bvp_solves: outcome.totals.bvp_solves,
             wall_time_ms: 0.0,
-            totals: WorkTotals {
-                ode_evals: outcome.totals.ode_evals,
-                jacobian_evals: outcome.totals.jacobian_evals,
-                bc_evals: outcome.totals.bc_evals,
-                newton_iterations: outcome.totals.newton_iterations,
-                factorizations: outcome.totals.factorizations,
-                mesh_changes: outcome.totals.mesh_changes,
+            // Only the counters the JSON carries, so that a result equals its JSON round trip.
+            totals: Statistics {
+                mesh_points: 0,
+                correction_iterations: 0,
+                wall_time_s: 0.0,
+                ..outcome.totals.work.clone()
             },
         },
         failure: None,
