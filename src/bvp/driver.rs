@@ -23,8 +23,10 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use super::collocation::{defect6, defect8, eval_f_mesh, residual};
-use super::mesh::{interpolate, piece_counts_order, regrid, regrid_clamped, select, MAX_SPLIT};
-use super::newton::{newton, norms, NewtonEnd, Workspace};
+use super::mesh::{
+    interpolate, piece_counts_order, regrid, regrid_clamped, select, Dense, MAX_SPLIT,
+};
+use super::newton::{newton, norms, NewtonEnd, Stop, Workspace};
 use super::settings::validate_guess;
 use super::{Guess, Outcome, Problem, Settings, SettingsError, Solution, Statistics, Status};
 
@@ -117,9 +119,11 @@ pub(super) fn solve<P: Problem + ?Sized>(
             &grid,
             &mut y,
             ws,
-            settings.max_newton_iterations,
-            NEWTON_TOL_FACTOR * tol,
-            cancel,
+            Stop {
+                max_iter: settings.max_newton_iterations,
+                tol: NEWTON_TOL_FACTOR * tol,
+                cancel,
+            },
             &mut stats,
         );
         match end {
@@ -155,7 +159,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
                 new_grid.push(grid[m]);
                 y.resize(new_grid.len() * n, 0.0);
                 for (j, &s) in new_grid.iter().enumerate() {
-                    interpolate(&grid, &y0, &[], &[], n, s, &mut y[j * n..(j + 1) * n]);
+                    interpolate(Dense::linear(&grid, &y0, n), s, &mut y[j * n..(j + 1) * n]);
                 }
                 std::mem::swap(&mut grid, &mut new_grid);
                 stats.mesh_changes += 1;
@@ -303,7 +307,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
             // the caller's guess.
             y.resize(new_grid.len() * n, 0.0);
             for (j, &s) in new_grid.iter().enumerate() {
-                interpolate(&grid0, &y0, &[], &[], n, s, &mut y[j * n..(j + 1) * n]);
+                interpolate(Dense::linear(&grid0, &y0, n), s, &mut y[j * n..(j + 1) * n]);
             }
         } else {
             transfer(&sol, &new_grid, &mut y);

@@ -141,7 +141,36 @@ fn locate(mesh: &[f64], s: f64) -> usize {
     }
 }
 
-/// Dense interpolant at `s` (clamped) into `out`.
+/// The data of a dense interpolant: a mesh and, point-major with `n` components, the values
+/// there, optionally the derivatives and the midpoint data (see [`interpolate`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Dense<'a> {
+    /// Mesh points.
+    pub mesh: &'a [f64],
+    /// Values at the mesh points (`len · n`).
+    pub values: &'a [f64],
+    /// Derivatives at the mesh points, or empty.
+    pub derivs: &'a [f64],
+    /// Midpoint values (`m × n`), optionally followed by the midpoint derivatives, or empty.
+    pub mids: &'a [f64],
+    /// Components per point.
+    pub n: usize,
+}
+
+impl<'a> Dense<'a> {
+    /// Piecewise-linear data: values only.
+    pub fn linear(mesh: &'a [f64], values: &'a [f64], n: usize) -> Self {
+        Self {
+            mesh,
+            values,
+            derivs: &[],
+            mids: &[],
+            n,
+        }
+    }
+}
+
+/// Dense interpolant of `d` at `s` (clamped) into `out`.
 ///
 /// * `derivs` and `mids` (`m × n` midpoint values) given: quartic
 ///   `p(t) = H(t) + 16 (y_{i+1/2} − H(½)) t²(1−t)²`, `H` the cubic Hermite interpolant of
@@ -152,30 +181,19 @@ fn locate(mesh: &[f64], s: f64) -> usize {
 ///   order-6 midpoint stage of [`super::collocation::defect8`]).
 /// * only `derivs`: cubic Hermite, `O(h⁴)`.
 /// * neither: piecewise linear (used for raw guesses).
-pub fn interpolate(
-    mesh: &[f64],
-    values: &[f64],
-    derivs: &[f64],
-    mids: &[f64],
-    n: usize,
-    s: f64,
-    out: &mut [f64],
-) {
-    interpolate_first(mesh, values, derivs, mids, n, n, s, out);
+pub fn interpolate(d: Dense, s: f64, out: &mut [f64]) {
+    interpolate_first(d, d.n, s, out);
 }
 
 /// [`interpolate`] of the first `k ≤ n` components only (into `out[..k]`).
-#[allow(clippy::too_many_arguments)]
-pub fn interpolate_first(
-    mesh: &[f64],
-    values: &[f64],
-    derivs: &[f64],
-    mids: &[f64],
-    n: usize,
-    k: usize,
-    s: f64,
-    out: &mut [f64],
-) {
+pub fn interpolate_first(d: Dense, k: usize, s: f64, out: &mut [f64]) {
+    let Dense {
+        mesh,
+        values,
+        derivs,
+        mids,
+        n,
+    } = d;
     small_dim!(n, |n| {
         let m = mesh.len();
         let s = s.clamp(mesh[0], mesh[m - 1]);
@@ -240,17 +258,14 @@ fn hermite_mid_slope(y0: f64, y1: f64, f0: f64, f1: f64, h: f64) -> f64 {
 /// [`interpolate_first`] on interval `j` for the first `k` components: `out[i][p]` multiplies
 /// `t^p`. The same polynomial as the point evaluation (up to rounding), for callers that need
 /// derivatives or rigorous bounds of the continuous output.
-#[allow(clippy::too_many_arguments)]
-pub fn interval_coefficients(
-    mesh: &[f64],
-    values: &[f64],
-    derivs: &[f64],
-    mids: &[f64],
-    n: usize,
-    k: usize,
-    j: usize,
-    out: &mut [[f64; 6]],
-) {
+pub fn interval_coefficients(d: Dense, k: usize, j: usize, out: &mut [[f64; 6]]) {
+    let Dense {
+        mesh,
+        values,
+        derivs,
+        mids,
+        n,
+    } = d;
     // Monomial forms of the Hermite basis and of the midpoint corrections.
     const H00: [f64; 6] = [1.0, 0.0, -3.0, 2.0, 0.0, 0.0];
     const H10: [f64; 6] = [0.0, 1.0, -2.0, 1.0, 0.0, 0.0];
@@ -308,12 +323,19 @@ mod tests {
                 };
                 for j in 0..2 {
                     let mut c = [[0.0; 6]; 2];
-                    interval_coefficients(&mesh, &values, derivs, mids, n, n, j, &mut c);
+                    let d = Dense {
+                        mesh: &mesh,
+                        values: &values,
+                        derivs,
+                        mids,
+                        n,
+                    };
+                    interval_coefficients(d, n, j, &mut c);
                     for step in 0..=10 {
                         let t = f64::from(step) / 10.0;
                         let s = mesh[j] + t * (mesh[j + 1] - mesh[j]);
                         let mut out = [0.0; 2];
-                        interpolate(&mesh, &values, derivs, mids, n, s, &mut out);
+                        interpolate(d, s, &mut out);
                         for i in 0..n {
                             let p: f64 = (0..6).rev().fold(0.0, |acc, k| acc * t + c[i][k]);
                             assert!((p - out[i]).abs() < 1e-13, "j={j} t={t}: {p} vs {}", out[i]);

@@ -266,16 +266,18 @@ impl Solution {
 
     /// [`Solution::eval`] of the first `k ≤ n` components (into `out[..k]`).
     pub fn eval_first(&self, s: f64, k: usize, out: &mut [f64]) {
-        mesh::interpolate_first(
-            &self.mesh,
-            &self.values,
-            &self.derivatives,
-            &self.midpoint_values,
-            self.n,
-            k.min(self.n),
-            s,
-            out,
-        );
+        mesh::interpolate_first(self.dense(), k.min(self.n), s, out);
+    }
+
+    /// The dense-output data of this solution.
+    pub fn dense(&self) -> mesh::Dense<'_> {
+        mesh::Dense {
+            mesh: &self.mesh,
+            values: &self.values,
+            derivs: &self.derivatives,
+            mids: &self.midpoint_values,
+            n: self.n,
+        }
     }
 }
 
@@ -283,16 +285,7 @@ impl Solution {
     /// Monomial coefficients in `t ∈ [0, 1]` of the dense output of the first `k` components on
     /// mesh interval `j` (`s = mesh[j] + t (mesh[j+1] − mesh[j])`), into `out[..k]`.
     pub fn interval_coefficients(&self, j: usize, k: usize, out: &mut [[f64; 6]]) {
-        mesh::interval_coefficients(
-            &self.mesh,
-            &self.values,
-            &self.derivatives,
-            &self.midpoint_values,
-            self.n,
-            k.min(self.n),
-            j,
-            out,
-        );
+        mesh::interval_coefficients(self.dense(), k.min(self.n), j, out);
     }
 }
 

@@ -152,23 +152,36 @@ fn correction(abd: &Abd, r: &[f64], out: &mut [f64]) {
     }
 }
 
-/// Damped Newton from `y` (updated in place). `tol`: weighted max-norm of the last correction.
+/// When [`newton`] stops.
+#[derive(Clone, Copy, Debug)]
+pub struct Stop<'a> {
+    /// Iterations allowed.
+    pub max_iter: usize,
+    /// Converged when the weighted max-norm of the correction is `≤ tol`.
+    pub tol: f64,
+    /// Polled once per iteration: raised, Newton ends `Cancelled`.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+/// Damped Newton from `y` (updated in place) until `stop` says so.
 ///
 /// On `Converged`: `ws.res = F(y)` and `ws.bufs` hold `f`, midpoints at `y`; `ws.dx` is the
 /// last correction (`≤ tol`, not yet added: the converged iterate is `y + ws.dx`), and
 /// `ws.abd` holds the factorisation it was computed with. The caller thus gets the residual
 /// and the correction for free.
-#[allow(clippy::too_many_arguments)]
 pub fn newton<P: Problem + ?Sized>(
     p: &P,
     mesh: &[f64],
     y: &mut [f64],
     ws: &mut Workspace,
-    max_iter: usize,
-    tol: f64,
-    cancel: Option<&AtomicBool>,
+    stop: Stop,
     stats: &mut Statistics,
 ) -> NewtonEnd {
+    let Stop {
+        max_iter,
+        tol,
+        cancel,
+    } = stop;
     let enforce = residual(p, mesh, y, &mut ws.bufs, &mut ws.res, true, stats);
     if !enforce && !residual(p, mesh, y, &mut ws.bufs, &mut ws.res, false, stats) {
         // The guess itself gives a non-finite residual.
