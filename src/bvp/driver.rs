@@ -151,16 +151,8 @@ pub(super) fn solve<P: Problem + ?Sized>(
                 }
                 // Halve every interval; restart from the (linearly interpolated) guess.
                 let y0 = y_start.expect("kept while nothing is accepted");
-                new_grid.clear();
-                for w in grid.windows(2) {
-                    new_grid.push(w[0]);
-                    new_grid.push(0.5 * (w[0] + w[1]));
-                }
-                new_grid.push(grid[m]);
-                y.resize(new_grid.len() * n, 0.0);
-                for (j, &s) in new_grid.iter().enumerate() {
-                    interpolate(Dense::linear(&grid, &y0, n), s, &mut y[j * n..(j + 1) * n]);
-                }
+                halve_all(&grid, &mut new_grid);
+                linear_onto(&grid, &y0, n, &new_grid, &mut y);
                 std::mem::swap(&mut grid, &mut new_grid);
                 stats.mesh_changes += 1;
                 halvings += 1;
@@ -168,62 +160,8 @@ pub(super) fn solve<P: Problem + ?Sized>(
             }
         }
 
-        // Deferred correction: φ(η⁶) = −ψ(η⁴) by simplified Newton on the factorised matrix,
-        // started from Newton's last iterate Y (residual, f and midpoints already known there):
-        // η⁴ = Y + ΔY, and ψ is evaluated at Y (|Y − η⁴| ≤ tol/10, ψ' = O(h⁵)).
-        for ((e, a), d) in ws.eta4.iter_mut().zip(&y).zip(&ws.dx) {
-            *e = a + d;
-        }
-        defect6(
-            p,
-            &grid,
-            &y,
-            &mut ws.bufs,
-            &mut ws.psi,
-            &mut ws.local,
-            &mut stats,
-        );
-        for it in 0..MAX_DC_ITERATIONS {
-            stats.correction_iterations += 1;
-            for (r, q) in ws.res.iter_mut().zip(&ws.psi) {
-                *r += q;
-            }
-            ws.dx.copy_from_slice(&ws.res);
-            ws.abd.solve(&mut ws.dx);
-            for (a, d) in y.iter_mut().zip(&ws.dx) {
-                *a -= d;
-            }
-            let (_, step) = norms(&ws.dx, &y);
-            if step <= DC_TOL_FACTOR * tol || it + 1 == MAX_DC_ITERATIONS {
-                break;
-            }
-            residual(p, &grid, &y, &mut ws.bufs, &mut ws.res, false, &mut stats);
-        }
-        // The order-4 estimate |η⁶ − η⁴| (diagnostics only).
-        let mut err4 = 0.0f64;
-        for (a, b) in y.iter().zip(&ws.eta4) {
-            err4 = err4.max((a - b).abs() / (1.0 + a.abs()));
-        }
-        // Order-8 correction: η⁸ − η⁶ = −J⁻¹ φ⁸(η⁶) (one simplified-Newton step on the
-        // factorised MIRK4 matrix, from η⁶: φ(η⁶) + ψ⁸(η⁶) = φ⁸(η⁶)).
-        eval_f_mesh(p, &grid, &y, &mut ws.bufs, &mut stats);
-        defect8(
-            p,
-            &grid,
-            &y,
-            &mut ws.bufs,
-            &mut ws.psi,
-            &mut ws.local6,
-            &mut ws.mids,
-            &mut stats,
-        );
-        stats.correction_iterations += 1;
-        ws.dx.copy_from_slice(&ws.psi);
-        ws.abd.solve(&mut ws.dx);
-        let mut err = 0.0f64;
-        for (d, a) in ws.dx.iter().zip(&y) {
-            err = err.max(d.abs() / (1.0 + a.abs()));
-        }
+        let err4 = correct6(p, &grid, &mut y, ws, tol, &mut stats);
+        let err = estimate8(p, &grid, &y, ws, &mut stats);
         if !err.is_finite() {
             let sol = solution_at(p, &grid, &y, ws, err, &mut stats);
             return finish(Status::NewtonFailure, sol, stats);
@@ -277,27 +215,7 @@ pub(super) fn solve<P: Problem + ?Sized>(
         if stats.mesh_changes >= settings.max_mesh_changes {
             return finish(Status::MeshLimit, sol, stats);
         }
-        let resolved =
-            err <= REGRID_BELOW * tol && ws.pieces.iter().all(|&w| w <= MAX_SPLIT as f64);
-        let split = if resolved {
-            regrid(&grid, &ws.pieces, &mut new_grid);
-            usize::from(new_grid.len() > grid.len())
-        } else {
-            select(&grid, &ws.local6, &ws.pieces, true, &mut new_grid)
-        };
-        if split == 0 {
-            // The local estimates do not explain the global one: halve the intervals that
-            // carry the largest local errors.
-            let thr = 0.1 * dmax;
-            new_grid.clear();
-            for (i, w) in grid.windows(2).enumerate() {
-                new_grid.push(w[0]);
-                if ws.local6[i] >= thr {
-                    new_grid.push(0.5 * (w[0] + w[1]));
-                }
-            }
-            new_grid.push(grid[m]);
-        }
+        next_mesh(&grid, ws, err <= REGRID_BELOW * tol, dmax, &mut new_grid);
         if new_grid.len() > settings.max_mesh_points {
             return finish(Status::MeshLimit, sol, stats);
         }
@@ -305,15 +223,130 @@ pub(super) fn solve<P: Problem + ?Sized>(
             // The order-4 and order-6 solutions disagree in the leading digits: the discrete
             // solution is meaningless (a feature the mesh cannot see) and a worse start than
             // the caller's guess.
-            y.resize(new_grid.len() * n, 0.0);
-            for (j, &s) in new_grid.iter().enumerate() {
-                interpolate(Dense::linear(&grid0, &y0, n), s, &mut y[j * n..(j + 1) * n]);
-            }
+            linear_onto(&grid0, &y0, n, &new_grid, &mut y);
         } else {
             transfer(&sol, &new_grid, &mut y);
         }
         std::mem::swap(&mut grid, &mut new_grid);
         stats.mesh_changes += 1;
+    }
+}
+
+/// The deferred correction of order 6 from Newton's last iterate `y` (`η⁴ = y + ws.dx`, the
+/// residual, `f` and midpoints at `y` in `ws`): `y` becomes `η⁶`. Returns the order-4
+/// estimate `max |η⁶ − η⁴| / (1 + |η⁶|)`.
+fn correct6<P: Problem + ?Sized>(
+    p: &P,
+    grid: &[f64],
+    y: &mut [f64],
+    ws: &mut Workspace,
+    tol: f64,
+    stats: &mut Statistics,
+) -> f64 {
+    // Deferred correction: φ(η⁶) = −ψ(η⁴) by simplified Newton on the factorised matrix,
+    // started from Newton's last iterate Y (residual, f and midpoints already known there):
+    // η⁴ = Y + ΔY, and ψ is evaluated at Y (|Y − η⁴| ≤ tol/10, ψ' = O(h⁵)).
+    for ((e, a), d) in ws.eta4.iter_mut().zip(y.iter()).zip(&ws.dx) {
+        *e = a + d;
+    }
+    defect6(p, grid, y, &mut ws.bufs, &mut ws.psi, &mut ws.local, stats);
+    for it in 0..MAX_DC_ITERATIONS {
+        stats.correction_iterations += 1;
+        for (r, q) in ws.res.iter_mut().zip(&ws.psi) {
+            *r += q;
+        }
+        ws.dx.copy_from_slice(&ws.res);
+        ws.abd.solve(&mut ws.dx);
+        for (a, d) in y.iter_mut().zip(&ws.dx) {
+            *a -= d;
+        }
+        let (_, step) = norms(&ws.dx, y);
+        if step <= DC_TOL_FACTOR * tol || it + 1 == MAX_DC_ITERATIONS {
+            break;
+        }
+        residual(p, grid, y, &mut ws.bufs, &mut ws.res, false, stats);
+    }
+    // The order-4 estimate |η⁶ − η⁴| (diagnostics only).
+    let mut err4 = 0.0f64;
+    for (a, b) in y.iter().zip(&ws.eta4) {
+        err4 = err4.max((a - b).abs() / (1.0 + a.abs()));
+    }
+    err4
+}
+
+/// The error estimate of `η⁶ = y`: `max |η⁸ − η⁶| / (1 + |η⁶|)`; leaves the local estimates in
+/// `ws.local6`, the dense-output midpoint data in `ws.mids` and `f` at `y` in `ws.bufs`.
+fn estimate8<P: Problem + ?Sized>(
+    p: &P,
+    grid: &[f64],
+    y: &[f64],
+    ws: &mut Workspace,
+    stats: &mut Statistics,
+) -> f64 {
+    // Order-8 correction: η⁸ − η⁶ = −J⁻¹ φ⁸(η⁶) (one simplified-Newton step on the
+    // factorised MIRK4 matrix, from η⁶: φ(η⁶) + ψ⁸(η⁶) = φ⁸(η⁶)).
+    eval_f_mesh(p, grid, y, &mut ws.bufs, stats);
+    defect8(
+        p,
+        grid,
+        y,
+        &mut ws.bufs,
+        &mut ws.psi,
+        &mut ws.local6,
+        &mut ws.mids,
+        stats,
+    );
+    stats.correction_iterations += 1;
+    ws.dx.copy_from_slice(&ws.psi);
+    ws.abd.solve(&mut ws.dx);
+    let mut err = 0.0f64;
+    for (d, a) in ws.dx.iter().zip(y) {
+        err = err.max(d.abs() / (1.0 + a.abs()));
+    }
+    err
+}
+
+/// The mesh after one whose estimate missed the tolerance, into `out`: a global regrid when
+/// the solution is `resolved`, local splitting and merging otherwise; if neither splits, the
+/// intervals carrying the largest local errors (`≥ dmax / 10`) are halved.
+fn next_mesh(grid: &[f64], ws: &Workspace, resolved: bool, dmax: f64, out: &mut Vec<f64>) {
+    let resolved = resolved && ws.pieces.iter().all(|&w| w <= MAX_SPLIT as f64);
+    let split = if resolved {
+        regrid(grid, &ws.pieces, out);
+        usize::from(out.len() > grid.len())
+    } else {
+        select(grid, &ws.local6, &ws.pieces, true, out)
+    };
+    if split == 0 {
+        // The local estimates do not explain the global one: halve the intervals that
+        // carry the largest local errors.
+        let thr = 0.1 * dmax;
+        out.clear();
+        for (i, w) in grid.windows(2).enumerate() {
+            out.push(w[0]);
+            if ws.local6[i] >= thr {
+                out.push(0.5 * (w[0] + w[1]));
+            }
+        }
+        out.push(grid[grid.len() - 1]);
+    }
+}
+
+/// Every interval of `grid` halved, into `out`.
+fn halve_all(grid: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    for w in grid.windows(2) {
+        out.push(w[0]);
+        out.push(0.5 * (w[0] + w[1]));
+    }
+    out.push(grid[grid.len() - 1]);
+}
+
+/// The piecewise-linear interpolant of `(grid0, y0)` (`n` components) on `grid`, into `y`.
+fn linear_onto(grid0: &[f64], y0: &[f64], n: usize, grid: &[f64], y: &mut Vec<f64>) {
+    y.resize(grid.len() * n, 0.0);
+    for (j, &s) in grid.iter().enumerate() {
+        interpolate(Dense::linear(grid0, y0, n), s, &mut y[j * n..(j + 1) * n]);
     }
 }
 
