@@ -187,10 +187,9 @@ pub fn newton<P: Problem + ?Sized>(
         // The guess itself gives a non-finite residual.
         return NewtonEnd::Failure;
     }
-    if !factorize(p, mesh, y, ws, stats) {
+    if !refactor(p, mesh, y, ws, stats) {
         return NewtonEnd::Singular;
     }
-    correction(&ws.abd, &ws.res, &mut ws.dx);
     let mut fresh = true;
     let mut lambda: f64 = 1.0;
     let mut iters = 0;
@@ -238,27 +237,14 @@ pub fn newton<P: Problem + ?Sized>(
                 if !fresh {
                     // Chord step rejected: take a fresh Jacobian at y and restart.
                     residual(p, mesh, y, &mut ws.bufs, &mut ws.res, false, stats);
-                    if !factorize(p, mesh, y, ws, stats) {
+                    if !refactor(p, mesh, y, ws, stats) {
                         return NewtonEnd::Singular;
                     }
-                    correction(&ws.abd, &ws.res, &mut ws.dx);
                     fresh = true;
                     lambda = 1.0;
                     continue 'outer;
                 }
-                // Deuflhard's predictor.
-                let mut diff = 0.0;
-                for ((a, b), w) in ws.dxbar.iter().zip(&ws.dx).zip(&ws.wt) {
-                    let d = (a - (1.0 - lambda) * b) * w;
-                    diff += d * d;
-                }
-                let diff = (diff / ws.dx.len() as f64).sqrt();
-                let mu = if diff > 0.0 {
-                    0.5 * ndx * lambda * lambda / diff
-                } else {
-                    0.5 * lambda
-                };
-                lambda = (0.5 * lambda).min(mu).max(0.1 * lambda);
+                lambda = predicted_lambda(ws, lambda, ndx);
             } else {
                 lambda *= 0.5;
             }
@@ -276,12 +262,45 @@ pub fn newton<P: Problem + ?Sized>(
             fresh = false;
         } else {
             // ws.bufs holds f, midpoints at the accepted trial = y.
-            if !factorize(p, mesh, y, ws, stats) {
+            if !refactor(p, mesh, y, ws, stats) {
                 return NewtonEnd::Singular;
             }
-            correction(&ws.abd, &ws.res, &mut ws.dx);
             fresh = true;
             lambda = (2.0 * lambda).min(1.0);
         }
     }
+}
+
+/// A fresh Jacobian at `y` (`ws.bufs` holding `f` and the midpoints there) and the Newton
+/// correction of `ws.res` on it, into `ws.dx`; `false` when the matrix is singular.
+fn refactor<P: Problem + ?Sized>(
+    p: &P,
+    mesh: &[f64],
+    y: &[f64],
+    ws: &mut Workspace,
+    stats: &mut Statistics,
+) -> bool {
+    if !factorize(p, mesh, y, ws, stats) {
+        return false;
+    }
+    correction(&ws.abd, &ws.res, &mut ws.dx);
+    true
+}
+
+/// Deuflhard's predictor of the damping factor after the trial step `lambda` was rejected
+/// (`ws.dx` the correction, `ws.dxbar` the simplified correction at the trial, `ndx` the
+/// norm of `ws.dx`), kept in `[λ/10, λ/2]`.
+fn predicted_lambda(ws: &Workspace, lambda: f64, ndx: f64) -> f64 {
+    let mut diff = 0.0;
+    for ((a, b), w) in ws.dxbar.iter().zip(&ws.dx).zip(&ws.wt) {
+        let d = (a - (1.0 - lambda) * b) * w;
+        diff += d * d;
+    }
+    let diff = (diff / ws.dx.len() as f64).sqrt();
+    let mu = if diff > 0.0 {
+        0.5 * ndx * lambda * lambda / diff
+    } else {
+        0.5 * lambda
+    };
+    (0.5 * lambda).min(mu).max(0.1 * lambda)
 }
