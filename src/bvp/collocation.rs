@@ -185,33 +185,38 @@ pub fn assemble<P: Problem + ?Sized>(
             p.jacobian(sm, &b.ymid[i * n..(i + 1) * n], &mut b.jm);
             let ji = &b.jac[i * nn..(i + 1) * nn];
             let jn = &b.jac[(i + 1) * nn..(i + 2) * nn];
-            let jm = &b.jm;
-            let blk = abd.interval_rows_mut(i);
-            let (c6, c3, c12) = (h / 6.0, h / 3.0, h * h / 12.0);
-            for r in 0..n {
-                // Row r of A_i and C_i: start from −h/6 J − h/3 J_m ± I, then add ∓h²/12 (J_m J).
-                let (ra, rc) = blk[r * 2 * n..(r + 1) * 2 * n].split_at_mut(n);
-                let jmr = &jm[r * n..(r + 1) * n];
-                for c in 0..n {
-                    let id = if r == c { 1.0 } else { 0.0 };
-                    ra[c] = -id - c6 * ji[r * n + c] - c3 * jmr[c];
-                    rc[c] = id - c6 * jn[r * n + c] - c3 * jmr[c];
-                }
-                for (k, &a) in jmr.iter().enumerate() {
-                    if a != 0.0 {
-                        let (ai, an) = (c12 * a, c12 * a);
-                        for (x, v) in ra.iter_mut().zip(&ji[k * n..(k + 1) * n]) {
-                            *x -= ai * v;
-                        }
-                        for (x, v) in rc.iter_mut().zip(&jn[k * n..(k + 1) * n]) {
-                            *x += an * v;
-                        }
-                    }
-                }
-            }
+            interval_block(n, h, ji, jn, &b.jm, abd.interval_rows_mut(i));
         }
         stats.jacobian_evals += 2 * m + 1;
     })
+}
+
+/// The Newton-matrix rows `[A_i | C_i]` (`n × 2n`, into `blk`) of an interval of length `h`,
+/// from `∂f/∂y` at its ends (`ji`, `jn`) and at its midpoint (`jm`).
+#[inline(always)]
+fn interval_block(n: usize, h: f64, ji: &[f64], jn: &[f64], jm: &[f64], blk: &mut [f64]) {
+    let (c6, c3, c12) = (h / 6.0, h / 3.0, h * h / 12.0);
+    for r in 0..n {
+        // Row r of A_i and C_i: start from −h/6 J − h/3 J_m ± I, then add ∓h²/12 (J_m J).
+        let (ra, rc) = blk[r * 2 * n..(r + 1) * 2 * n].split_at_mut(n);
+        let jmr = &jm[r * n..(r + 1) * n];
+        for c in 0..n {
+            let id = if r == c { 1.0 } else { 0.0 };
+            ra[c] = -id - c6 * ji[r * n + c] - c3 * jmr[c];
+            rc[c] = id - c6 * jn[r * n + c] - c3 * jmr[c];
+        }
+        for (k, &a) in jmr.iter().enumerate() {
+            if a != 0.0 {
+                let (ai, an) = (c12 * a, c12 * a);
+                for (x, v) in ra.iter_mut().zip(&ji[k * n..(k + 1) * n]) {
+                    *x -= ai * v;
+                }
+                for (x, v) in rc.iter_mut().zip(&jn[k * n..(k + 1) * n]) {
+                    *x += an * v;
+                }
+            }
+        }
+    }
 }
 
 /// The MIRK6 stages `Y_3, Y_4` of interval `i` and `f` there (into the buffers' scratch).
