@@ -214,6 +214,22 @@ pub struct Statistics {
     pub wall_time_s: f64,
 }
 
+impl std::ops::AddAssign<&Statistics> for Statistics {
+    /// Sum every counter and the wall time (`mesh_points` too: then the final meshes' points
+    /// together), as a sequence of solves totals its work.
+    fn add_assign(&mut self, s: &Statistics) {
+        self.mesh_points += s.mesh_points;
+        self.ode_evals += s.ode_evals;
+        self.jacobian_evals += s.jacobian_evals;
+        self.bc_evals += s.bc_evals;
+        self.newton_iterations += s.newton_iterations;
+        self.factorizations += s.factorizations;
+        self.mesh_changes += s.mesh_changes;
+        self.correction_iterations += s.correction_iterations;
+        self.wall_time_s += s.wall_time_s;
+    }
+}
+
 /// The computed solution, with dense output.
 #[derive(Clone, Debug)]
 pub struct Solution {
@@ -250,16 +266,18 @@ impl Solution {
 
     /// [`Solution::eval`] of the first `k ≤ n` components (into `out[..k]`).
     pub fn eval_first(&self, s: f64, k: usize, out: &mut [f64]) {
-        mesh::interpolate_first(
-            &self.mesh,
-            &self.values,
-            &self.derivatives,
-            &self.midpoint_values,
-            self.n,
-            k.min(self.n),
-            s,
-            out,
-        );
+        mesh::interpolate_first(self.dense(), k.min(self.n), s, out);
+    }
+
+    /// The dense-output data of this solution.
+    pub fn dense(&self) -> mesh::Dense<'_> {
+        mesh::Dense {
+            mesh: &self.mesh,
+            values: &self.values,
+            derivs: &self.derivatives,
+            mids: &self.midpoint_values,
+            n: self.n,
+        }
     }
 }
 
@@ -267,16 +285,7 @@ impl Solution {
     /// Monomial coefficients in `t ∈ [0, 1]` of the dense output of the first `k` components on
     /// mesh interval `j` (`s = mesh[j] + t (mesh[j+1] − mesh[j])`), into `out[..k]`.
     pub fn interval_coefficients(&self, j: usize, k: usize, out: &mut [[f64; 6]]) {
-        mesh::interval_coefficients(
-            &self.mesh,
-            &self.values,
-            &self.derivatives,
-            &self.midpoint_values,
-            self.n,
-            k.min(self.n),
-            j,
-            out,
-        );
+        mesh::interval_coefficients(self.dense(), k.min(self.n), j, out);
     }
 }
 

@@ -8,17 +8,20 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::bvp::Solution;
-use crate::continuation::{self, FailureKind, StepReport};
+use crate::bvp::{Solution, Statistics};
+use crate::continuation::{self, Context, FailureKind, Growth, StepReport};
 use crate::geofence::FittedGeofence;
 use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
 mod global;
+mod settings;
 
 use crate::scenario::{Scenario, ScenarioError};
+use settings::Layers;
 
-pub use crate::continuation::settings::{Settings as SolverSettings, Strategy};
+pub use crate::scenario::{SolverSettings, Strategy};
+pub use settings::{Settings, SettingsError};
 
 /// Outcome of a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,21 +73,46 @@ pub struct ObstacleReport {
     pub clearance: Option<f64>,
 }
 
-/// Work totals over the whole continuation.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct WorkTotals {
-    /// Right-hand side evaluations (per point).
-    pub ode_evals: usize,
-    /// Jacobian evaluations (per point).
-    pub jacobian_evals: usize,
-    /// Boundary-condition evaluations.
-    pub bc_evals: usize,
-    /// Newton iterations.
-    pub newton_iterations: usize,
-    /// Factorisations of the Newton matrix.
-    pub factorizations: usize,
-    /// Mesh refinements and coarsenings.
-    pub mesh_changes: usize,
+/// The JSON of [`PlanStats::totals`] (schema `WorkTotals`): the counters of [`Statistics`]
+/// that a plan reports summed over its BVP solves.
+mod work_totals {
+    use super::Statistics;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    struct Wire {
+        ode_evals: usize,
+        jacobian_evals: usize,
+        bc_evals: usize,
+        newton_iterations: usize,
+        factorizations: usize,
+        mesh_changes: usize,
+    }
+
+    pub fn serialize<S: Serializer>(s: &Statistics, ser: S) -> Result<S::Ok, S::Error> {
+        Wire {
+            ode_evals: s.ode_evals,
+            jacobian_evals: s.jacobian_evals,
+            bc_evals: s.bc_evals,
+            newton_iterations: s.newton_iterations,
+            factorizations: s.factorizations,
+            mesh_changes: s.mesh_changes,
+        }
+        .serialize(ser)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<Statistics, D::Error> {
+        let w = Wire::deserialize(de)?;
+        Ok(Statistics {
+            ode_evals: w.ode_evals,
+            jacobian_evals: w.jacobian_evals,
+            bc_evals: w.bc_evals,
+            newton_iterations: w.newton_iterations,
+            factorizations: w.factorizations,
+            mesh_changes: w.mesh_changes,
+            ..Statistics::default()
+        })
+    }
 }
 
 /// Solver statistics: mesh and evaluations of the last BVP (as the paper's Table 2), totals alongside.
@@ -102,8 +130,10 @@ pub struct PlanStats {
     pub bvp_solves: usize,
     /// Wall time of the whole plan, milliseconds (the solver's own measurement).
     pub wall_time_ms: f64,
-    /// Totals over the whole continuation.
-    pub totals: WorkTotals,
+    /// Totals over the whole continuation (in the JSON: the evaluation, iteration,
+    /// factorisation and mesh-change counts).
+    #[serde(with = "work_totals")]
+    pub totals: Statistics,
 }
 
 /// Machine-readable failure kind.
@@ -366,19 +396,32 @@ fn plan_inner(
     let scenario = expanded.as_ref();
     scenario.validate()?;
     let started = Instant::now();
-    let settings = &scenario.solver;
+    let layers = Layers::of(&scenario.solver)?;
+    let settings = &layers.planner;
+    let strategy = settings.strategy;
     let model = Model::new(
         &scenario.start,
         &scenario.goal,
         scenario.speed,
         &scenario.obstacles,
-        settings.center_offset,
+        layers.center_offset,
     );
-    let mut observer = |r: &StepReport| progress(&progress_of(&model, r));
+    let mut observer = |r: &StepReport| progress(&progress_of(&model, strategy, r));
+    let cx = &mut Context {
+        model: &model,
+        settings: &layers.continuation,
+        bvp: &layers.bvp,
+        cancel,
+        observer: &mut observer,
+    };
     let mut alternatives = Vec::new();
-    let source = match settings.strategy {
-        Strategy::Simultaneous => CandidateSource::Simultaneous,
-        _ => CandidateSource::Sequential,
+    let growth = match strategy {
+        Strategy::Simultaneous => Growth::Simultaneous,
+        _ => Growth::Sequential,
+    };
+    let source = match growth {
+        Growth::Simultaneous => CandidateSource::Simultaneous,
+        Growth::Sequential => CandidateSource::Sequential,
     };
     let mut candidate = Some(CandidateInfo {
         source,
@@ -386,8 +429,8 @@ fn plan_inner(
         sides: Vec::new(),
     });
     let shortest;
-    let outcome = if settings.strategy == Strategy::Global {
-        let (mut candidates, totals, bound) = global::run(&model, settings, cancel, &mut observer);
+    let outcome = if strategy == Strategy::Global {
+        let (mut candidates, totals, bound) = global::run(settings, cx);
         shortest = bound;
         if candidates.is_empty() {
             candidate = None;
@@ -402,16 +445,16 @@ fn plan_inner(
         }
     } else {
         shortest = global::shortest_length(&model);
-        let o = continuation::run(&model, settings, cancel, &mut observer);
-        Some(if o.failure.is_none() && settings.k_refinement_enabled() {
-            global::refine_outcome(&model, settings, o, cancel, &mut observer)
+        let o = continuation::run(cx, growth);
+        Some(if o.failure.is_none() && settings.k_refinement {
+            global::refine_outcome(settings, cx, o)
         } else {
             o
         })
     };
     let mut result = match &outcome {
-        Some(o) => assemble(scenario, &model, o),
-        None => no_candidate(scenario, &model),
+        Some(o) => assemble(scenario, strategy, &model, o),
+        None => no_candidate(scenario, strategy, &model, layers.continuation.initial_k),
     };
     if result.flight_time.is_some() {
         result.candidate = candidate;
@@ -488,17 +531,23 @@ fn polyline_length(t: &[TrajectoryPoint]) -> f64 {
         .sum()
 }
 
-/// The result when strategy `global` found no feasible candidate.
-fn no_candidate(scenario: &Scenario, model: &Model) -> PlanResult {
+/// The result when strategy `global` found no feasible candidate (`k_i = initial_k`).
+fn no_candidate(
+    scenario: &Scenario,
+    strategy: Strategy,
+    model: &Model,
+    initial_k: f64,
+) -> PlanResult {
     let mut r = assemble(
         scenario,
+        strategy,
         model,
         &continuation::Outcome {
             failure: None,
             solution: None,
             parameters: continuation::Parameters {
                 sigma: vec![None; model.obstacles.len()],
-                k: vec![scenario.solver.initial_k; model.obstacles.len()],
+                k: vec![initial_k; model.obstacles.len()],
             },
             n_steps: vec![0; model.obstacles.len()],
             last: Default::default(),
@@ -515,7 +564,9 @@ fn no_candidate(scenario: &Scenario, model: &Model) -> PlanResult {
 /// Number of points of the dense resampling that measures the path length.
 pub const DENSE_CHECK_POINTS: usize = 4000;
 
-fn progress_of(model: &Model, r: &StepReport) -> Progress {
+/// The progress of a solve of the plan with `strategy` (a solve of a continuation run reports
+/// that run's strategy).
+fn progress_of(model: &Model, strategy: Strategy, r: &StepReport) -> Progress {
     let d = model.d;
     let sol = r.solution;
     let mut x = [0.0; 3];
@@ -526,7 +577,11 @@ fn progress_of(model: &Model, r: &StepReport) -> Progress {
         })
         .collect();
     Progress {
-        strategy: r.strategy,
+        strategy: match r.growth {
+            Some(Growth::Simultaneous) => Strategy::Simultaneous,
+            Some(Growth::Sequential) => Strategy::Sequential,
+            None => strategy,
+        },
         obstacle: r.obstacle,
         step: r.step,
         n: r.n_steps.to_vec(),
@@ -567,9 +622,13 @@ fn controls(d: usize, lam: &[f64]) -> (f64, Option<f64>) {
     (yaw, pitch)
 }
 
-fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome) -> PlanResult {
+fn assemble(
+    scenario: &Scenario,
+    strategy: Strategy,
+    model: &Model,
+    outcome: &continuation::Outcome,
+) -> PlanResult {
     let d = model.d;
-    let strategy = scenario.solver.strategy;
     let mut result = PlanResult {
         name: scenario.name.clone(),
         status: PlanStatus::Failed,
@@ -592,16 +651,15 @@ fn assemble(scenario: &Scenario, model: &Model, outcome: &continuation::Outcome)
             mesh_points: outcome.last.mesh_points,
             ode_evals: outcome.last.ode_evals,
             bc_evals: outcome.last.bc_evals,
-            newton_iterations: outcome.totals.newton_iterations,
+            newton_iterations: outcome.totals.work.newton_iterations,
             bvp_solves: outcome.totals.bvp_solves,
             wall_time_ms: 0.0,
-            totals: WorkTotals {
-                ode_evals: outcome.totals.ode_evals,
-                jacobian_evals: outcome.totals.jacobian_evals,
-                bc_evals: outcome.totals.bc_evals,
-                newton_iterations: outcome.totals.newton_iterations,
-                factorizations: outcome.totals.factorizations,
-                mesh_changes: outcome.totals.mesh_changes,
+            // Only the counters the JSON carries, so that a result equals its JSON round trip.
+            totals: Statistics {
+                mesh_points: 0,
+                correction_iterations: 0,
+                wall_time_s: 0.0,
+                ..outcome.totals.work.clone()
             },
         },
         failure: None,
