@@ -69,6 +69,31 @@ pub(crate) fn parse_scenario(
     Ok(scenario)
 }
 
+/// The preamble of the routes that take a scenario: refused (503) once shutting down, the
+/// body read within `--body-read-timeout`, `callback_url` taken out, the scenario parsed and
+/// validated (400 / 413 / 415 / 422 naming the field).
+pub struct ScenarioRequest {
+    /// The validated scenario.
+    pub scenario: Scenario,
+    /// The request's `callback_url`, raw, if it had one.
+    pub callback: Option<Box<serde_json::value::RawValue>>,
+}
+
+impl axum::extract::FromRequest<AppState> for ScenarioRequest {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, st: &AppState) -> Result<Self, ApiError> {
+        if st.shutdown.is_triggered() {
+            return Err(ApiError::ShuttingDown);
+        }
+        let headers = req.headers().clone();
+        let body = read_body(st, req).await?;
+        let (body, callback) = super::webhooks::split_callback(body);
+        let scenario = parse_scenario(st, &headers, body)?;
+        Ok(Self { scenario, callback })
+    }
+}
+
 /// Hash of the canonical scenario (its re-serialization: key order and spacing of the request
 /// do not matter), compared when an `Idempotency-Key` is reused.
 pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
@@ -205,14 +230,8 @@ pub async fn create(
     State(st): State<AppState>,
     caller: Caller,
     headers: HeaderMap,
-    req: Request,
+    ScenarioRequest { scenario, callback }: ScenarioRequest,
 ) -> Result<Response, ApiError> {
-    if st.shutdown.is_triggered() {
-        return Err(ApiError::ShuttingDown);
-    }
-    let body = read_body(&st, req).await?;
-    let (body, callback) = super::webhooks::split_callback(body);
-    let scenario = parse_scenario(&st, &headers, body)?;
     let hook = st.webhooks.prepare(callback)?;
     let key = idempotency_key(&headers)?;
     // Only an idempotency key needs the fingerprint.

@@ -11,14 +11,14 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::extract::{Request, State};
+use axum::extract::State;
 use axum::http::header::CONTENT_TYPE;
-use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode};
+use axum::http::{HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
-use super::plans::{parse_scenario, read_body, submit_job, time_limit};
+use super::plans::{submit_job, time_limit, ScenarioRequest};
 use super::pool::Pool;
 use super::AppState;
 
@@ -46,14 +46,17 @@ async fn wait_final(job: &Job) {
 pub async fn solve(
     State(st): State<AppState>,
     caller: super::auth::Caller,
-    headers: HeaderMap,
-    req: Request,
+    ScenarioRequest { scenario, callback }: ScenarioRequest,
 ) -> Result<Response, ApiError> {
-    if st.shutdown.is_triggered() {
-        return Err(ApiError::ShuttingDown);
+    if callback.is_some() {
+        // The answer is this response: there is nothing to call back.
+        return Err(ApiError::InvalidScenario(
+            crate::scenario::ScenarioError::new(
+                "callback_url",
+                "a callback_url is for POST /v1/plans; /v1/solve answers with the result",
+            ),
+        ));
     }
-    let body = read_body(&st, req).await?;
-    let scenario = parse_scenario(&st, &headers, body)?;
     let cfg = &st.config;
     let limit = time_limit(
         &scenario,
