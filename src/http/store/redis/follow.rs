@@ -28,13 +28,25 @@ fn apply(job: &Job, reply: &StreamRangeReply) -> bool {
 
 /// The job as stored in Redis, with every event written so far (`None`: no such job).
 pub(super) async fn load(s: &RedisStore, id: &str) -> Result<Option<Arc<Job>>, StoreError> {
-    let err = |e: redis::RedisError| StoreError(e.to_string());
+    Ok(load_with_hash(s, id).await?.map(|(j, _)| j))
+}
+
+/// [`load`], and the job's hash (one round trip).
+pub(super) async fn load_with_hash(
+    s: &RedisStore,
+    id: &str,
+) -> Result<Option<(Arc<Job>, HashMap<String, String>)>, StoreError> {
     let mut c = s.conn()?;
-    let h: HashMap<String, String> = redis::cmd("HGETALL")
+    let (h, reply): (HashMap<String, String>, StreamRangeReply) = redis::pipe()
+        .cmd("HGETALL")
         .arg(job_key(id))
+        .cmd("XRANGE")
+        .arg(events_key(id))
+        .arg("-")
+        .arg("+")
         .query_async(&mut c)
         .await
-        .map_err(err)?;
+        .map_err(|e| StoreError(e.to_string()))?;
     let (Some(meta), Some(seq)) = (h.get("meta"), h.get("seq")) else {
         return Ok(None);
     };
@@ -42,15 +54,8 @@ pub(super) async fn load(s: &RedisStore, id: &str) -> Result<Option<Arc<Job>>, S
         return Err(StoreError(format!("job {id}: unreadable meta")));
     };
     let job = Job::restore(meta, seq.parse().unwrap_or(0));
-    let reply: StreamRangeReply = redis::cmd("XRANGE")
-        .arg(events_key(id))
-        .arg("-")
-        .arg("+")
-        .query_async(&mut c)
-        .await
-        .map_err(err)?;
     apply(&job, &reply);
-    Ok(Some(job))
+    Ok(Some((job, h)))
 }
 
 /// Apply to `job` the events written since its last one; whether it is now final.

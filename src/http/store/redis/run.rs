@@ -151,7 +151,7 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
         _ => return,
     };
     // This replica's copy if it has one (SSE streams here follow that object), else a new one.
-    let Ok(Some(loaded)) = follow::load(s, id).await else {
+    let Ok(Some((loaded, hash))) = follow::load_with_hash(s, id).await else {
         return;
     };
     let job = s.index.insert(loaded.clone());
@@ -162,9 +162,8 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
         return;
     }
     job.requeue_local();
-    let cancel: Option<String> = c.hget(job_key(id), "cancel").await.ok();
-    if let Some(cause) = cancel.filter(|c| !c.is_empty()) {
-        job.raise_stored_cancel(&cause);
+    if let Some(cause) = hash.get("cancel").filter(|c| !c.is_empty()) {
+        job.raise_stored_cancel(cause);
     }
     let run = Arc::new(Running {
         job: job.clone(),
