@@ -201,17 +201,23 @@ fn worker_lost(runs: u32) -> Outcome {
     }
 }
 
-/// Write a run's events (all but the final one) to Redis as they come.
+/// Write a run's events (all but the final one) to Redis in batches, at most one per
+/// [`PUBLISH_EVERY`] after the first (the final write flushes the rest): a short solve costs
+/// Redis one or two writes of its progress, not one per BVP solve.
 async fn publisher(s: Arc<RedisStore>, run: Arc<Running>) {
     let mut rx = run.job.subscribe();
     loop {
-        publish(&s, &run).await;
         if run.job.status().is_final() || s.running(&run.job.id).is_none() {
             return;
         }
+        publish(&s, &run).await;
         let _ = tokio::time::timeout(Duration::from_secs(1), rx.changed()).await;
+        tokio::time::sleep(PUBLISH_EVERY).await;
     }
 }
+
+/// Longest a progress event waits before it is written to Redis.
+const PUBLISH_EVERY: Duration = Duration::from_millis(25);
 
 /// Write the run's events not yet written (a Redis error leaves them for the next call).
 async fn publish(s: &RedisStore, run: &Running) {
