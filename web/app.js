@@ -15,6 +15,11 @@
 // origin — for a succeeded one; unavailable ones are marked class="unavailable" with the reason
 // as title). While a job runs, #cancel sends DELETE /v1/plans/{id}.
 //
+// Geographic scenarios ("frame": "wgs84" positions, or "geofences" in lon/lat) are drawn in local
+// east-north-up metres at the scenario's origin (default its start), as the planner plans them;
+// each geofence as the polygon(s)/circle the user sent, its fitted ellipse dashed over it once
+// the result has arrived (svg .geofence, .geofence-buffer, .fitted).
+//
 // Deep link: ?scenario=<bundled name>&strategy=<simultaneous|sequential|global>&run=1 selects
 // and (with run=1) submits at load.
 "use strict";
@@ -61,6 +66,8 @@
     pending: null, // latest progress awaiting a frame
     frame: 0,
     view: null, // top-view plot (axes) of the current scenario
+    local: null, // the scenario's geometry in the top view's local frame (localScene)
+    fitted: null, // the current result's `geofences` (fitted ellipses), once it has arrived
     extra: [], // points (beyond the scenario) the top view must contain
     result: null,
     streamErrors: 0,
@@ -222,17 +229,99 @@
     return { cx: c[0], cy: c[1], a: a[0], b: a[1], rot: ob.type === "ellipsoid" ? 0 : ob.rotation || 0 };
   }
 
+  function geographic(sc) {
+    return !!(sc && (sc.origin || sc.frame === "wgs84"));
+  }
+
   function unit(sc) {
-    return sc && sc.origin ? "m" : "length units";
+    return geographic(sc) ? "m" : "length units";
   }
 
   function timeUnit(sc) {
-    return sc && sc.origin ? "s" : "time units";
+    return geographic(sc) ? "s" : "time units";
+  }
+
+  // ------------------------------------------------------------------ geodesy
+
+  // WGS84 → local east-north-up at an origin, the same exact ECEF → ENU maths as src/geodesy.rs
+  // (no flat-earth shortcut), so the drawing matches the planner's frame to rounding.
+  const WGS84_A = 6378137.0;
+  const WGS84_F = 1 / 298.257223563;
+  const WGS84_E2 = WGS84_F * (2 - WGS84_F);
+
+  function ecef(lat, lon, alt) {
+    const phi = (lat * Math.PI) / 180, lam = (lon * Math.PI) / 180;
+    const sp = Math.sin(phi), cp = Math.cos(phi), sl = Math.sin(lam), cl = Math.cos(lam);
+    const n = WGS84_A / Math.sqrt(1 - WGS84_E2 * sp * sp);
+    return [(n + alt) * cp * cl, (n + alt) * cp * sl, (n * (1 - WGS84_E2) + alt) * sp];
+  }
+
+  /** [e, n, u] metres of (lon, lat, alt) around origin {lat, lon, alt}. */
+  function enu(origin, lon, lat, alt) {
+    const o = ecef(origin.lat, origin.lon, origin.alt || 0);
+    const p = ecef(lat, lon, alt);
+    const phi = (origin.lat * Math.PI) / 180, lam = (origin.lon * Math.PI) / 180;
+    const sp = Math.sin(phi), cp = Math.cos(phi), sl = Math.sin(lam), cl = Math.cos(lam);
+    const dx = p[0] - o[0], dy = p[1] - o[1], dz = p[2] - o[2];
+    return [-sl * dx + cl * dy, -sp * cl * dx - sp * sl * dy + cp * dz, cp * cl * dx + cp * sl * dy + sp * dz];
+  }
+
+  /** The planner's origin: `origin`, else (wgs84) the start at its altitude or 0, else null. */
+  function originOf(sc) {
+    if (sc.origin && isFinite(sc.origin.lat) && isFinite(sc.origin.lon)) {
+      return { lat: sc.origin.lat, lon: sc.origin.lon, alt: sc.origin.alt || 0 };
+    }
+    if (sc.frame === "wgs84" && Array.isArray(sc.start)) return { lon: sc.start[0], lat: sc.start[1], alt: sc.start[2] || 0 };
+    return null;
+  }
+
+  /** A geofence feature's shapes in local metres: [{feature, part, name, rings | circle, buffer}]. */
+  function fenceShapes(sc, origin) {
+    const out = [];
+    const feats = (sc.geofences && Array.isArray(sc.geofences.features) && sc.geofences.features) || [];
+    const local = (c) => enu(origin, c[0], c[1], origin.alt).slice(0, 2);
+    feats.forEach((f, i) => {
+      const g = (f && f.geometry) || {};
+      const props = (f && f.properties) || {};
+      const base = { feature: i, name: props.name || "geofence " + i, buffer: Number(props.buffer_m) || 0 };
+      if (g.type === "Polygon") out.push(Object.assign({ part: 0, rings: g.coordinates.map((r) => r.map(local)) }, base));
+      else if (g.type === "MultiPolygon") {
+        g.coordinates.forEach((poly, j) => out.push(Object.assign({ part: j, rings: poly.map((r) => r.map(local)) }, base)));
+      } else if (g.type === "Point") {
+        out.push(Object.assign({ part: 0, circle: { c: local(g.coordinates), r: Number(props.radius_m) || 0 } }, base));
+      }
+    });
+    return out;
+  }
+
+  /**
+   * The scenario's geometry as the top view draws it: local metres. For a local-frame scenario
+   * start, goal and obstacles are as given; a wgs84 one's are converted; geofences always.
+   */
+  function localScene(sc) {
+    const origin = originOf(sc);
+    const L = { start: sc.start, goal: sc.goal, obstacles: sc.obstacles || [], fences: [], origin };
+    if (!origin) return L;
+    if (sc.frame === "wgs84") {
+      const pos = (p) => enu(origin, p[0], p[1], p.length > 2 ? p[2] : origin.alt).slice(0, p.length);
+      L.start = pos(sc.start);
+      L.goal = pos(sc.goal);
+      L.obstacles = L.obstacles.map((ob) => Object.assign({}, ob, { center: pos(ob.center) }));
+    }
+    L.fences = fenceShapes(sc, origin);
+    return L;
+  }
+
+  /** A trajectory point's position in the local frame (wgs84 results carry `local_position`). */
+  function localPos(p) {
+    return p.local_position || p.position;
   }
 
   /** Set up the top view for a scenario: equal-scale axes around everything at full size. */
   function setupTopView(sc, extra) {
     clear(ui.top);
+    const L = localScene(sc);
+    state.local = L;
     let xmin = Infinity, xmax = -Infinity, ymin = Infinity, ymax = -Infinity;
     const add = (x, y) => {
       if (isFinite(x) && isFinite(y)) {
@@ -240,10 +329,15 @@
         ymin = Math.min(ymin, y); ymax = Math.max(ymax, y);
       }
     };
-    add(sc.start[0], sc.start[1]);
-    add(sc.goal[0], sc.goal[1]);
+    add(L.start[0], L.start[1]);
+    add(L.goal[0], L.goal[1]);
     for (const p of extra || []) add(p[0], p[1]);
-    for (const ob of sc.obstacles || []) {
+    for (const f of L.fences) {
+      const grow = f.buffer + (f.circle ? f.circle.r : 0);
+      const pts = f.circle ? [f.circle.c] : f.rings[0] || [];
+      for (const p of pts) { add(p[0] - grow, p[1] - grow); add(p[0] + grow, p[1] + grow); }
+    }
+    for (const ob of L.obstacles) {
       const o = obstacleXY(ob);
       const c = Math.cos(o.rot), s = Math.sin(o.rot);
       const hx = Math.hypot(o.a * c, o.b * s), hy = Math.hypot(o.a * s, o.b * c);
@@ -260,14 +354,17 @@
       ylabel: "y [" + u + "]",
     });
     // Layers in drawing order.
-    ["full", "obstacles", "alternatives", "path", "markers"].forEach((n) => state.view.layer(n));
-    drawObstacles(sc, null, true);
-    drawObstacles(sc, (sc.obstacles || []).map(() => 0), false);
+    ["geofences", "full", "obstacles", "fitted", "alternatives", "path", "markers"].forEach((n) => state.view.layer(n));
+    drawGeofences(L);
+    drawFitted(L, state.fitted);
+    drawObstacles(L, null, true);
+    drawObstacles(L, L.obstacles.map(() => 0), false);
     const v = state.view, m = v.layer("markers");
-    el("circle", { class: "start", cx: v.x(sc.start[0]), cy: v.y(sc.start[1]), r: 6 }, m);
-    const gx = v.x(sc.goal[0]), gy = v.y(sc.goal[1]);
+    el("circle", { class: "start", cx: v.x(L.start[0]), cy: v.y(L.start[1]), r: 6 }, m);
+    const gx = v.x(L.goal[0]), gy = v.y(L.goal[1]);
     el("rect", { class: "goal", x: gx - 6, y: gy - 6, width: 12, height: 12, transform: "rotate(45 " + gx + " " + gy + ")" }, m);
-    ui.subtitle.textContent = (sc.name ? sc.name + " · " : "") + sc.start.length + "D · " + (sc.obstacles || []).length + " obstacles";
+    ui.subtitle.textContent = (sc.name ? sc.name + " · " : "") + sc.start.length + "D · " + (sc.obstacles || []).length + " obstacles" +
+      (L.fences.length ? " · " + L.fences.length + " geofence shapes (local ENU metres)" : "");
   }
 
   /** Re-frame the top view when points leave it (a wide detour); keeps the current drawing. */
@@ -303,6 +400,61 @@
       el("ellipse", attrs, layer);
       if (outline) el("text", { class: "obstacle-label", x: px, y: py + 4, "text-anchor": "middle" }, layer, String(i));
     });
+  }
+
+  /** The geofences as sent: light polygons (holes outlined), circles, buffers as wide strokes. */
+  function drawGeofences(L) {
+    const v = state.view;
+    const layer = v.layer("geofences");
+    clear(layer);
+    for (const f of L.fences) {
+      const data = { "data-feature": f.feature, "data-part": f.part };
+      let lx, ly;
+      if (f.circle) {
+        const cx = v.x(f.circle.c[0]), cy = v.y(f.circle.c[1]);
+        if (f.buffer > 0) el("circle", Object.assign({ class: "geofence-buffer", cx, cy, r: ((f.circle.r + f.buffer) * v.sx).toFixed(2) }, data), layer);
+        el("circle", Object.assign({ class: "geofence", cx, cy, r: (f.circle.r * v.sx).toFixed(2) }, data), layer);
+        lx = cx; ly = cy;
+      } else {
+        const rings = f.rings.map((r) => r.map((p) => [v.x(p[0]), v.y(p[1])]));
+        if (!rings.length) continue;
+        // A buffer is the ring's Minkowski sum with a disk: a round-joined stroke 2·buffer wide.
+        if (f.buffer > 0) {
+          el("polygon", Object.assign({ class: "geofence-buffer", points: pointsAttr(rings[0]), "stroke-width": (2 * f.buffer * v.sx).toFixed(2) }, data), layer);
+        }
+        el("polygon", Object.assign({ class: "geofence", points: pointsAttr(rings[0]) }, data), layer);
+        for (const hole of rings.slice(1)) el("polygon", Object.assign({ class: "geofence-hole", points: pointsAttr(hole) }, data), layer);
+        const n = Math.max(1, rings[0].length - 1);
+        lx = rings[0].slice(0, n).reduce((s, p) => s + p[0], 0) / n;
+        ly = rings[0].slice(0, n).reduce((s, p) => s + p[1], 0) / n;
+      }
+      if (f.part === 0) el("text", { class: "geofence-label", x: lx, y: ly + 4, "text-anchor": "middle" }, layer, f.name);
+    }
+  }
+
+  /** The result's fitted ellipses (`result.geofences`), dashed over the geofences; area inflation as title. */
+  function drawFitted(L, fitted) {
+    const v = state.view;
+    const layer = v.layer("fitted");
+    clear(layer);
+    if (!L.origin || !Array.isArray(fitted)) return;
+    for (const g of fitted) {
+      const c = enu(L.origin, g.center[0], g.center[1], L.origin.alt);
+      const px = v.x(c[0]), py = v.y(c[1]);
+      const attrs = {
+        class: "fitted",
+        "data-feature": g.feature,
+        "data-part": g.part,
+        "data-obstacle": g.obstacle,
+        cx: px.toFixed(2),
+        cy: py.toFixed(2),
+        rx: (g.semi_axes[0] * v.sx).toFixed(2),
+        ry: (g.semi_axes[1] * v.sx).toFixed(2),
+      };
+      if (g.rotation) attrs.transform = "rotate(" + (-g.rotation * 180 / Math.PI).toFixed(3) + " " + px.toFixed(2) + " " + py.toFixed(2) + ")";
+      const e = el("ellipse", attrs, layer);
+      el("title", {}, e, "obstacle " + g.obstacle + ": fitted to geofence " + g.feature + (g.part ? "." + g.part : "") + ", area ×" + fmt(g.area_inflation, 3));
+    }
   }
 
   function drawPath(points, cls) {
@@ -357,7 +509,7 @@
     state.pending = null;
     if (!p || state.finished || !state.scenario) return;
     ensureInView(p.path);
-    drawObstacles(state.scenario, p.scale, false);
+    drawObstacles(state.local, p.scale, false);
     drawPath(p.path, "path live");
     renderObstacleTable(state.scenario, p);
     renderKV(ui.info, [
@@ -422,7 +574,7 @@
   /** 3D: altitude against distance along the path, ellipsoid extents shaded under/over it. */
   function drawProfile(sc, r) {
     clear(ui.profile);
-    const tr = r.trajectory || [];
+    const tr = (r.trajectory || []).map((p) => ({ position: localPos(p) }));
     if (sc.start.length !== 3 || tr.length < 2) {
       ui.profile.setAttribute("hidden", "");
       return;
@@ -436,7 +588,7 @@
     let zlo = Infinity, zhi = -Infinity;
     tr.forEach((p) => { zlo = Math.min(zlo, p.position[2]); zhi = Math.max(zhi, p.position[2]); });
     const bands = [];
-    (sc.obstacles || []).forEach((ob, i) => {
+    (state.local ? state.local.obstacles : sc.obstacles || []).forEach((ob, i) => {
       if (ob.type !== "ellipsoid") return;
       const [xc, yc, zc] = ob.center, [a, b, c] = ob.semi_axes;
       let run = null;
@@ -505,13 +657,15 @@
     ui.flightTime.textContent = formatFlightTime(r.flight_time);
     ui.flightTimeUnit.textContent = typeof r.flight_time === "number" ? timeUnit(sc) : "";
     const tr = r.trajectory || [];
-    ensureInView(tr.map((p) => p.position));
-    drawObstacles(sc, null, false);
-    drawPath(tr.map((p) => p.position), "path final");
+    ensureInView(tr.map(localPos));
+    drawObstacles(state.local, null, false);
+    state.fitted = r.geofences || null;
+    drawFitted(state.local, state.fitted);
+    drawPath(tr.map(localPos), "path final");
     const alt = state.view.layer("alternatives");
     clear(alt);
     for (const a of r.alternatives || []) {
-      const pts = (a.trajectory || []).map((p) => [state.view.x(p.position[0]), state.view.y(p.position[1])]);
+      const pts = (a.trajectory || []).map(localPos).map((q) => [state.view.x(q[0]), state.view.y(q[1])]);
       if (pts.length > 1) el("polyline", { class: "alternative", points: pointsAttr(pts) }, alt);
     }
     renderFinalObstacleTable(sc, r);
@@ -728,6 +882,7 @@
     state.finished = false;
     state.streamErrors = 0;
     state.result = null;
+    state.fitted = null;
     ui.results.hidden = true;
     ui.download.disabled = true;
     hideExports();
@@ -798,6 +953,7 @@
       const sc = JSON.parse(ui.json.value);
       state.scenario = sc;
       state.extra = [];
+      state.fitted = null;
       setupTopView(sc);
       renderObstacleTable(sc, null);
     } catch (_) {
