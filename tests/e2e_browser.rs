@@ -12,6 +12,11 @@
 //! 2. The Cancel button, against the fake planner's never-ending `slow` job: the page must end
 //!    `data-state="error"`, `data-outcome="cancelled"`, and the API must agree.
 //!    Screenshot: `tests/artifacts/e2e-cancel.png`.
+//! 3. `city-geofences` with the real planner: once done, the top view holds one
+//!    `polygon.geofence` per GeoJSON polygon (MultiPolygon parts counted), one
+//!    `circle.geofence` per Point, one dashed `ellipse.fitted` per fitted shape (as many as the
+//!    job's `result.geofences`), each polygon's vertices inside its fitted ellipse (so both were
+//!    drawn in the same local frame), and the final path. Screenshot: `tests/artifacts/e2e-city.png`.
 //!
 //! Chromium: `$UAVPLAN_CHROMIUM`, else `chromium`, `chromium-browser`, `google-chrome` on the
 //! PATH. Without one the test fails when `CI` is set (`.ci/run` installs Debian's `chromium`),
@@ -466,10 +471,96 @@ fn drive(exe: PathBuf, real_url: String, fake_url: String) -> Result<Value, Stri
     std::thread::sleep(Duration::from_millis(200));
     cdp.screenshot(&artifacts().join("e2e-cancel.png"));
     let cancelled = cdp.snapshot();
+
+    // 3. city-geofences: geofences as sent, fitted ellipses dashed over them, the path.
+    cdp.call(
+        "Page.navigate",
+        json!({"url": format!("{real_url}/?scenario=city-geofences&run=1")}),
+    );
+    let state = cdp
+        .wait_for(
+            &format!(
+                "location.origin === {} && document.body ? document.body.dataset.state : null",
+                json!(real_url)
+            ),
+            &["done", "error"],
+            PAGE_TIMEOUT,
+        )
+        .map_err(|e| report(&mut cdp, &browser, e))?;
+    std::thread::sleep(Duration::from_millis(300));
+    cdp.screenshot(&artifacts().join("e2e-city.png"));
+    let mut city = cdp.snapshot();
+    if state != "done" {
+        return Err(report(
+            &mut cdp,
+            &browser,
+            format!("city-geofences ended {state}"),
+        ));
+    }
+    city["top"] = cdp.eval(TOP_VIEW_GEOFENCES);
     cdp.close_browser();
     drop(cdp);
     drop(browser);
-    Ok(json!({"ex1": ex1, "running": running, "cancelled": cancelled}))
+    Ok(json!({"ex1": ex1, "running": running, "cancelled": cancelled, "city": city}))
+}
+
+/// What the top view shows of geofences: counts, dashes, and how many polygon vertices fall
+/// outside the fitted ellipse of the same feature and part (undoing the ellipse's rotation).
+const TOP_VIEW_GEOFENCES: &str = r#"(() => {
+    const svg = document.getElementById('plot-top');
+    const fitted = Array.from(svg.querySelectorAll('ellipse.fitted'));
+    const key = (e) => e.dataset.feature + '.' + e.dataset.part;
+    const byKey = {};
+    fitted.forEach((e) => { byKey[key(e)] = e; });
+    const inside = (e, x, y) => {
+        const cx = +e.getAttribute('cx'), cy = +e.getAttribute('cy');
+        const rx = +e.getAttribute('rx'), ry = +e.getAttribute('ry');
+        const m = /rotate\(([-\d.e]+)/.exec(e.getAttribute('transform') || '');
+        const a = (m ? -Number(m[1]) : 0) * Math.PI / 180;
+        const dx = x - cx, dy = y - cy;
+        const u = dx * Math.cos(a) - dy * Math.sin(a), v = dx * Math.sin(a) + dy * Math.cos(a);
+        return (u / (rx + 0.05)) ** 2 + (v / (ry + 0.05)) ** 2 <= 1 + 1e-6;
+    };
+    let outside = 0, unmatched = 0;
+    svg.querySelectorAll('polygon.geofence').forEach((p) => {
+        const e = byKey[key(p)];
+        if (!e) { unmatched += 1; return; }
+        for (const pt of p.getAttribute('points').trim().split(/\s+/)) {
+            const [x, y] = pt.split(',').map(Number);
+            if (!inside(e, x, y)) outside += 1;
+        }
+    });
+    const path = document.getElementById('live-path');
+    const frame = svg.querySelector('rect.frame').getBBox();
+    const pb = path ? path.getBBox() : null;
+    return {
+        polygons: svg.querySelectorAll('polygon.geofence').length,
+        circles: svg.querySelectorAll('circle.geofence').length,
+        fitted: fitted.length,
+        dashed: fitted.filter((e) => { const d = getComputedStyle(e).strokeDasharray; return !!d && d !== 'none'; }).length,
+        vertices_outside_fit: outside,
+        unmatched,
+        path_class: path ? path.getAttribute('class') : null,
+        path_points: path ? path.getAttribute('points').trim().split(/\s+/).length : 0,
+        path_in_frame: !!pb && pb.width > 50 && pb.x >= frame.x - 1 && pb.y >= frame.y - 1
+            && pb.x + pb.width <= frame.x + frame.width + 1 && pb.y + pb.height <= frame.y + frame.height + 1,
+    };
+})()"#;
+
+/// Polygons (MultiPolygon parts counted) and Points of a GeoJSON FeatureCollection.
+fn geofence_counts(fc: &Value) -> (usize, usize) {
+    let (mut polygons, mut points) = (0, 0);
+    for f in fc["features"].as_array().expect("features") {
+        match f["geometry"]["type"].as_str() {
+            Some("Polygon") => polygons += 1,
+            Some("MultiPolygon") => {
+                polygons += f["geometry"]["coordinates"].as_array().unwrap().len()
+            }
+            Some("Point") => points += 1,
+            other => panic!("unexpected geometry {other:?}"),
+        }
+    }
+    (polygons, points)
 }
 
 fn job_of(snap: &Value) -> String {
@@ -555,4 +646,30 @@ async fn browser_plans_ex1_and_cancels_a_job() {
     assert!(c["links"]["plot.svg"]["href"].is_string(), "{c}");
     assert_eq!(c["links"]["trajectory.csv"]["unavailable"], true, "{c}");
     assert!(artifacts().join("e2e-ex1.png").is_file());
+
+    // city-geofences: each geofence as sent, its fit dashed over it, and the path.
+    let city = &out["city"];
+    assert_eq!(city["outcome"], "succeeded", "{city}");
+    let sc: Value = serde_json::from_str(include_str!("../scenarios/city-geofences.json")).unwrap();
+    let (polygons, points) = geofence_counts(&sc["geofences"]);
+    let job = real.get_job(&job_of(city)).await;
+    let reported = job["result"]["geofences"]
+        .as_array()
+        .expect("result.geofences")
+        .len();
+    assert_eq!(
+        reported,
+        polygons + points,
+        "one fit per geofence shape: {job}"
+    );
+    let top = &city["top"];
+    assert_eq!(top["polygons"], polygons, "{top}");
+    assert_eq!(top["circles"], points, "{top}");
+    assert_eq!(top["fitted"], reported, "{top}");
+    assert_eq!(top["dashed"], reported, "fitted ellipses are dashed: {top}");
+    assert_eq!(top["unmatched"], 0, "{top}");
+    assert_eq!(top["vertices_outside_fit"], 0, "{top}");
+    assert_eq!(top["path_class"], "path final", "{top}");
+    assert!(top["path_points"].as_u64().unwrap() > 10, "{top}");
+    assert_eq!(top["path_in_frame"], true, "{top}");
 }
