@@ -498,10 +498,34 @@ fn drive(exe: PathBuf, real_url: String, fake_url: String) -> Result<Value, Stri
         ));
     }
     city["top"] = cdp.eval(TOP_VIEW_GEOFENCES);
+
+    // 4. Its twin in "frame": "wgs84", pasted: drawn in the same local metres.
+    cdp.eval(&format!(
+        "document.getElementById('scenario-json').value = {}; document.getElementById('submit').click(); true",
+        json!(city_in_wgs84().to_string())
+    ));
+    let state = cdp
+        .wait_for(
+            "document.body.dataset.state === 'running' || document.body.dataset.state === 'submitting' ? 'busy' : document.body.dataset.state",
+            &["done", "error"],
+            PAGE_TIMEOUT,
+        )
+        .map_err(|e| report(&mut cdp, &browser, e))?;
+    let mut wgs84 = cdp.snapshot();
+    if state != "done" {
+        return Err(report(
+            &mut cdp,
+            &browser,
+            format!("city-geofences in wgs84 ended {state}"),
+        ));
+    }
+    wgs84["top"] = cdp.eval(TOP_VIEW_GEOFENCES);
     cdp.close_browser();
     drop(cdp);
     drop(browser);
-    Ok(json!({"ex1": ex1, "running": running, "cancelled": cancelled, "city": city}))
+    Ok(
+        json!({"ex1": ex1, "running": running, "cancelled": cancelled, "city": city, "wgs84": wgs84}),
+    )
 }
 
 /// What the top view shows of geofences: counts, dashes, and how many polygon vertices fall
@@ -542,10 +566,33 @@ const TOP_VIEW_GEOFENCES: &str = r#"(() => {
         unmatched,
         path_class: path ? path.getAttribute('class') : null,
         path_points: path ? path.getAttribute('points').trim().split(/\s+/).length : 0,
+        path_start: path ? path.getAttribute('points').trim().split(/\s+/)[0].split(',').map(Number) : null,
         path_in_frame: !!pb && pb.width > 50 && pb.x >= frame.x - 1 && pb.y >= frame.y - 1
             && pb.x + pb.width <= frame.x + frame.width + 1 && pb.y + pb.height <= frame.y + frame.height + 1,
     };
 })()"#;
+
+/// The city scenario with start and goal in lon/lat (`"frame": "wgs84"`, the same origin).
+fn city_in_wgs84() -> Value {
+    let mut sc: Value =
+        serde_json::from_str(include_str!("../scenarios/city-geofences.json")).unwrap();
+    let o = &sc["origin"];
+    let origin = uavplan::scenario::GeoOrigin {
+        lat: o["lat"].as_f64().unwrap(),
+        lon: o["lon"].as_f64().unwrap(),
+        alt: o["alt"].as_f64().unwrap(),
+    };
+    for k in ["start", "goal"] {
+        let p = &sc[k];
+        let g = uavplan::geodesy::enu_to_geodetic(
+            &origin,
+            [p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), 0.0],
+        );
+        sc[k] = json!([g.lon, g.lat]);
+    }
+    sc["frame"] = json!("wgs84");
+    sc
+}
 
 /// Polygons (MultiPolygon parts counted) and Points of a GeoJSON FeatureCollection.
 fn geofence_counts(fc: &Value) -> (usize, usize) {
@@ -672,4 +719,27 @@ async fn browser_plans_ex1_and_cancels_a_job() {
     assert_eq!(top["path_class"], "path final", "{top}");
     assert!(top["path_points"].as_u64().unwrap() > 10, "{top}");
     assert_eq!(top["path_in_frame"], true, "{top}");
+
+    // The wgs84 twin: the same drawing, in the same local metres (start at the same pixel).
+    let w = &out["wgs84"];
+    assert_eq!(w["outcome"], "succeeded", "{w}");
+    let wt = &w["top"];
+    for k in [
+        "polygons",
+        "circles",
+        "fitted",
+        "dashed",
+        "unmatched",
+        "vertices_outside_fit",
+    ] {
+        assert_eq!(wt[k], top[k], "{k}: {wt} vs {top}");
+    }
+    assert_eq!(wt["path_in_frame"], true, "{wt}");
+    for i in 0..2 {
+        let (a, b) = (
+            wt["path_start"][i].as_f64().unwrap(),
+            top["path_start"][i].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() < 0.5, "path start {wt} vs {top}");
+    }
 }
