@@ -468,10 +468,16 @@
   // ------------------------------------------------------------------ tables
 
   /** The N_i / k_i table during the continuation (`p` = latest progress, or null). */
+  /** The planner's obstacles: the scenario's, then one per geofence shape (in the service's order). */
+  function tableObstacles(sc) {
+    const fences = state.local && state.scenario === sc ? state.local.fences : [];
+    return (sc.obstacles || []).concat(fences.map((f) => ({ type: "geofence: " + f.name + (f.part ? " #" + f.part : "") })));
+  }
+
   function renderObstacleTable(sc, p) {
     const body = ui.obstacleBody;
     clear(body);
-    (sc.obstacles || []).forEach((ob, i) => {
+    tableObstacles(sc).forEach((ob, i) => {
       const N = p && p.N ? p.N[i] : null;
       const k = p && p.k ? p.k[i] : null;
       const scale = p && p.scale ? p.scale[i] : 0;
@@ -683,7 +689,7 @@
   function renderFinalObstacleTable(sc, r) {
     clear(ui.obstacleBody);
     const body = ui.obstacleBody;
-    (sc.obstacles || []).forEach((ob, i) => {
+    tableObstacles(sc).forEach((ob, i) => {
       const o = (r.obstacles || [])[i];
       renderObstacleRow(body, i, ob, o ? o.N : null, o ? o.k : null, 1, o ? o.clearance : null);
     });
