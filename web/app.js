@@ -357,6 +357,14 @@
     ["geofences", "full", "obstacles", "fitted", "alternatives", "path", "markers"].forEach((n) => state.view.layer(n));
     drawGeofences(L);
     drawFitted(L, state.fitted);
+    if (L.fences.length) {
+      // Legend under the axes: the shape as sent, and its fitted (planned-around) ellipse.
+      const lg = el("g", { class: "legend" }, ui.top);
+      el("rect", { class: "key-geofence", x: 72, y: 540, width: 18, height: 10 }, lg);
+      el("text", { class: "ticklabel", x: 95, y: 549 }, lg, "geofence as sent");
+      el("ellipse", { class: "key-fitted", cx: 205, cy: 545, rx: 11, ry: 6 }, lg);
+      el("text", { class: "ticklabel", x: 222, y: 549 }, lg, "fitted ellipse");
+    }
     drawObstacles(L, null, true);
     drawObstacles(L, L.obstacles.map(() => 0), false);
     const v = state.view, m = v.layer("markers");
