@@ -30,6 +30,15 @@ async fn replicas(redis: &RedisServer, n: usize) -> Vec<TestApp> {
     v
 }
 
+/// `DELETE /v1/plans/{id}` on `app`.
+async fn cancel(app: &TestApp, id: &str) -> reqwest::Response {
+    app.client
+        .delete(app.at(&format!("/v1/plans/{id}")))
+        .send()
+        .await
+        .unwrap()
+}
+
 fn finals(events: &[Sse]) -> usize {
     events.iter().filter(|e| e.is_final()).count()
 }
@@ -109,13 +118,7 @@ async fn a_cancel_on_one_replica_stops_the_job_on_another() {
         }
         for id in [&a, &b] {
             let t0 = Instant::now();
-            let resp = r[1]
-                .client
-                .delete(r[1].at(&format!("/v1/plans/{id}")))
-                .send()
-                .await
-                .unwrap();
-            assert_eq!(resp.status(), 202);
+            assert_eq!(cancel(&r[1], id).await.status(), 202);
             let v = r[0]
                 .wait_status(id, &["cancelled", "failed", "succeeded"])
                 .await;
@@ -143,22 +146,12 @@ async fn a_queued_job_cancelled_anywhere_never_runs() {
         ];
         let queued = r[0].submit(&fake("fast")).await;
         assert_eq!(r[1].get_job(&queued).await["status"], "queued");
-        let resp = r[1]
-            .client
-            .delete(r[1].at(&format!("/v1/plans/{queued}")))
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(resp.status(), 200);
+        assert_eq!(cancel(&r[1], &queued).await.status(), 200);
         let v = r[0].wait_status(&queued, &["cancelled", "succeeded"]).await;
         assert_eq!(v["status"], "cancelled");
         assert!(v["started_at"].is_null(), "it never ran: {v}");
         for id in &busy {
-            r[0].client
-                .delete(r[0].at(&format!("/v1/plans/{id}")))
-                .send()
-                .await
-                .unwrap();
+            cancel(&r[0], id).await;
         }
     })
     .await
@@ -201,11 +194,7 @@ async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
         assert_eq!(r4.status(), 429);
         assert!(r4.headers().contains_key("retry-after"));
         for (app, id) in [(&a, id["id"].as_str().unwrap()), (&b, second.as_str())] {
-            app.client
-                .delete(app.at(&format!("/v1/plans/{id}")))
-                .send()
-                .await
-                .unwrap();
+            cancel(app, id).await;
         }
     })
     .await

@@ -82,23 +82,8 @@ impl RedisServer {
         self.spawn();
     }
 
-    /// Send one command (inline protocol); the first reply line.
-    pub fn cmd(&self, args: &[&str]) -> Option<String> {
-        let mut s = TcpStream::connect(("127.0.0.1", self.port)).ok()?;
-        s.set_read_timeout(Some(Duration::from_secs(2))).ok()?;
-        let mut req = format!("*{}\r\n", args.len());
-        for a in args {
-            req.push_str(&format!("${}\r\n{a}\r\n", a.len()));
-        }
-        s.write_all(req.as_bytes()).ok()?;
-        let mut buf = [0u8; 512];
-        let n = s.read(&mut buf).ok()?;
-        let text = String::from_utf8_lossy(&buf[..n]).to_string();
-        text.lines().next().map(str::to_string)
-    }
-
-    /// A bulk-string reply (`HGET …`), `None` for nil.
-    pub fn string(&self, args: &[&str]) -> Option<String> {
+    /// Send one command; the reply's text.
+    fn send(&self, args: &[&str]) -> Option<String> {
         let mut s = TcpStream::connect(("127.0.0.1", self.port)).ok()?;
         s.set_read_timeout(Some(Duration::from_secs(2))).ok()?;
         let mut req = format!("*{}\r\n", args.len());
@@ -108,7 +93,17 @@ impl RedisServer {
         s.write_all(req.as_bytes()).ok()?;
         let mut buf = [0u8; 4096];
         let n = s.read(&mut buf).ok()?;
-        let text = String::from_utf8_lossy(&buf[..n]).to_string();
+        Some(String::from_utf8_lossy(&buf[..n]).to_string())
+    }
+
+    /// Send one command; the first reply line.
+    pub fn cmd(&self, args: &[&str]) -> Option<String> {
+        self.send(args)?.lines().next().map(str::to_string)
+    }
+
+    /// A bulk-string reply (`HGET …`), `None` for nil.
+    pub fn string(&self, args: &[&str]) -> Option<String> {
+        let text = self.send(args)?;
         let mut lines = text.lines();
         match lines.next()? {
             "$-1" => None,
