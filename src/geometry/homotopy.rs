@@ -29,19 +29,14 @@ fn edge_path(states: &[State], s: usize) -> Vec<usize> {
 }
 
 impl Graph<'_> {
-    /// Per edge, its nonzero contributions `(obstacle, ±1)` to the homotopy signature.
-    fn edge_signatures(&self, frame: &SideFrame) -> Vec<Vec<(usize, i8)>> {
-        let n = self.obstacles.len();
-        (0..self.edges.len())
-            .map(|e| {
-                let mut acc = vec![0i8; n];
-                self.edge_sides(e, frame, &mut acc);
-                acc.iter()
-                    .enumerate()
-                    .filter(|(_, &v)| v != 0)
-                    .map(|(j, &v)| (j, v))
-                    .collect()
-            })
+    /// The nonzero contributions `(obstacle, ±1)` of edge `e` to the homotopy signature.
+    fn edge_signature(&self, e: usize, frame: &SideFrame) -> Vec<(usize, i8)> {
+        let mut acc = vec![0i8; self.obstacles.len()];
+        self.edge_sides(e, frame, &mut acc);
+        acc.iter()
+            .enumerate()
+            .filter(|(_, &v)| v != 0)
+            .map(|(j, &v)| (j, v))
             .collect()
     }
 
@@ -57,7 +52,8 @@ impl Graph<'_> {
         max_states: usize,
     ) -> Vec<Vec<usize>> {
         let n = self.obstacles.len();
-        let contrib = self.edge_signatures(frame);
+        // Edge signatures on first use: the search expands a fraction of the graph.
+        let mut contrib: Vec<Option<Vec<(usize, i8)>>> = vec![None; self.edges.len()];
         let hn: Vec<f64> = self.pos.iter().map(|&p| norm(sub(p, self.goal))).collect();
         let mut states: Vec<State> = vec![State {
             node: 0,
@@ -94,7 +90,8 @@ impl Graph<'_> {
                 let ed = &self.edges[ek];
                 let mut sig = states[s].sig.clone();
                 let mut ok = true;
-                for &(j, dv) in &contrib[ek] {
+                let c = contrib[ek].get_or_insert_with(|| self.edge_signature(ek, frame));
+                for &(j, dv) in c.iter() {
                     sig[j] += dv;
                     if sig[j].abs() > 2 {
                         ok = false;

@@ -41,14 +41,17 @@ pub(crate) fn common_tangents(
     let half = m / 2; // grid[k + half] = −grid[k]
     let mut out = Vec::new();
     for inner in [false, true] {
-        let fk = |k: usize| {
-            let k = k % m;
-            if inner {
-                ha[k] + hb[(k + half) % m]
-            } else {
-                ha[k] - hb[k]
-            }
-        };
+        // The grid values once (no integer division in the scan): `fv[k]`, k mod m.
+        let fv: Vec<f64> = (0..m)
+            .map(|k| {
+                if inner {
+                    ha[k] + hb[if k < m - half { k + half } else { k + half - m }]
+                } else {
+                    ha[k] - hb[k]
+                }
+            })
+            .collect();
+        let fk = |k: usize| fv[if k < m { k } else { k - m }];
         let f = |al: f64| {
             let n = [al.cos(), al.sin()];
             if inner {
