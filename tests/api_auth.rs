@@ -91,7 +91,8 @@ async fn with_keys_every_route_but_health_needs_one_and_jobs_belong_to_their_key
             let r = with_key(&app, m.clone(), &p, Some(BETA), None).await;
             assert_eq!(r.status(), 404, "beta {m} {p}");
         }
-        assert_eq!(app.get_job_with(&id, ALPHA).await["status"], "running");
+        // Beta's DELETE did nothing: the job runs (a cancelled one would never get there).
+        app.wait_status_with(&id, ALPHA, &["running"]).await;
         assert_eq!(
             with_key(&app, M::DELETE, &job, Some(ALPHA), None)
                 .await
