@@ -394,7 +394,7 @@ impl Pool {
 }
 
 /// The job's strategy as the metrics name it.
-pub(crate) fn strategy_name(job: &Job) -> &'static str {
+fn strategy_name(job: &Job) -> &'static str {
     match job.scenario.solver.strategy {
         crate::planner::Strategy::Simultaneous => "simultaneous",
         crate::planner::Strategy::Sequential => "sequential",
@@ -402,20 +402,31 @@ pub(crate) fn strategy_name(job: &Job) -> &'static str {
     }
 }
 
+/// Count a job's end (and its solve, if it `ran` on a worker) and log it: one line per job.
+pub(crate) fn record_finished(
+    m: &Metrics,
+    job: &Job,
+    ran: bool,
+    status: JobStatus,
+    code: Option<crate::planner::FailureCode>,
+) {
+    let status = status.as_str();
+    if ran {
+        m.solve_finished(strategy_name(job), status);
+    }
+    let code = code
+        .and_then(|c| serde_json::to_value(c).ok())
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
+    m.job_finished(status, &code);
+    tracing::info!(job_id = %job.id, status, code, "job finished");
+}
+
 fn finish(s: &Shared, job: &Job, o: Outcome, ran: bool) {
     // The status and code as settled by the job (a raised cancel flag has the last word),
     // counted before any reader can see the final state.
     let mut record = |status: JobStatus, code: Option<crate::planner::FailureCode>| {
-        let status = status.as_str();
-        if ran {
-            s.metrics.solve_finished(strategy_name(job), status);
-        }
-        let code = code
-            .and_then(|c| serde_json::to_value(c).ok())
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default();
-        s.metrics.job_finished(status, &code);
-        tracing::info!(job_id = %job.id, status, code, "job finished");
+        record_finished(&s.metrics, job, ran, status, code);
     };
     let f = s.finisher.read().unwrap_or_else(|e| e.into_inner()).clone();
     f.finish(job, o, &mut record);

@@ -58,8 +58,16 @@ pub(super) async fn load_with_hash(
     Ok(Some((job, h)))
 }
 
-/// Apply to `job` the events written since its last one; whether it is now final.
-pub(super) async fn catch_up(s: &RedisStore, job: &Job) -> Option<bool> {
+/// What [`catch_up`] found.
+pub(super) enum Caught {
+    /// New events, applied; whether the job is now final.
+    Applied(bool),
+    /// No new event.
+    Nothing,
+}
+
+/// Apply to `job` the events written since its last one (`None`: Redis did not answer).
+pub(super) async fn catch_up(s: &RedisStore, job: &Job) -> Option<Caught> {
     let mut c = s.conn().ok()?;
     let reply: StreamRangeReply = redis::cmd("XRANGE")
         .arg(events_key(&job.id))
@@ -68,7 +76,11 @@ pub(super) async fn catch_up(s: &RedisStore, job: &Job) -> Option<bool> {
         .query_async(&mut c)
         .await
         .ok()?;
-    Some(apply(job, &reply))
+    Some(if reply.ids.is_empty() {
+        Caught::Nothing
+    } else {
+        Caught::Applied(apply(job, &reply))
+    })
 }
 
 impl RedisStore {
@@ -108,28 +120,14 @@ async fn follow(s: Arc<RedisStore>, job: Arc<Job>) {
         if !still || s.running(&job.id).is_some() {
             break;
         }
-        let Ok(mut c) = s.conn() else { continue };
-        let from = format!("0-{}", job.next_event_id());
-        let reply: Result<StreamRangeReply, _> = redis::cmd("XRANGE")
-            .arg(events_key(&job.id))
-            .arg(from)
-            .arg("+")
-            .query_async(&mut c)
-            .await;
-        match reply {
-            Ok(r) if apply(&job, &r) => {
+        match catch_up(&s, &job).await {
+            Some(Caught::Applied(true)) => {
                 s.index.note_finished(&job);
                 break;
             }
-            Ok(r) if r.ids.is_empty() => {
-                let exists: Result<bool, _> = redis::cmd("EXISTS")
-                    .arg(job_key(&job.id))
-                    .query_async(&mut c)
-                    .await;
-                if exists == Ok(false) {
-                    s.index.remove(&job);
-                    break;
-                }
+            Some(Caught::Nothing) if gone(&s, &job.id).await => {
+                s.index.remove(&job);
+                break;
             }
             _ => {}
         }
@@ -138,6 +136,16 @@ async fn follow(s: Arc<RedisStore>, job: Arc<Job>) {
     if f.get(&job.id).is_some_and(|w| Arc::ptr_eq(w, &wake)) {
         f.remove(&job.id);
     }
+}
+
+/// Whether the job's hash is gone from Redis (evicted); `false` if Redis does not answer.
+async fn gone(s: &RedisStore, id: &str) -> bool {
+    let Ok(mut c) = s.conn() else { return false };
+    let exists: Result<bool, _> = redis::cmd("EXISTS")
+        .arg(job_key(id))
+        .query_async(&mut c)
+        .await;
+    exists == Ok(false)
 }
 
 /// Listen to the `notify` channel: wake followers on new events, raise the cancel flag of a

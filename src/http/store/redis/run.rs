@@ -328,7 +328,7 @@ pub(super) async fn write_final(
                 let metrics = &s.settings.metrics;
                 let ran = !token.is_empty();
                 job.commit_final(f, |status, code| {
-                    record(metrics, job, ran, status, code);
+                    crate::http::pool::record_finished(metrics, job, ran, status, code);
                 });
                 s.index.note_finished(job);
                 return Ok(Written::Done);
@@ -345,25 +345,6 @@ pub(super) async fn write_final(
             _ => return Ok(Written::Final(job.status())),
         }
     }
-}
-
-fn record(
-    m: &crate::http::telemetry::Metrics,
-    job: &Job,
-    ran: bool,
-    status: JobStatus,
-    code: Option<FailureCode>,
-) {
-    let status = status.as_str();
-    if ran {
-        m.solve_finished(crate::http::pool::strategy_name(job), status);
-    }
-    let code = code
-        .and_then(|c| serde_json::to_value(c).ok())
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default();
-    m.job_finished(status, &code);
-    tracing::info!(job_id = %job.id, status, code, "job finished");
 }
 
 /// Give a job this replica holds back to the queue (shutdown).
