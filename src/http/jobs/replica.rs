@@ -1,7 +1,7 @@
 //! A job as another replica sees it (Redis store): rebuilt from its stored description and
 //! its event stream, then kept in step by applying each new event, so that views, SSE
 //! resumption and exports work on any replica exactly as on the one running it.
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -159,11 +159,6 @@ impl Job {
             _ => CancelCause::Client,
         };
         self.raise_cancel(cause)
-    }
-
-    /// Whether the cancel flag is raised.
-    pub fn cancel_raised(&self) -> bool {
-        self.cancel.load(Ordering::SeqCst)
     }
 }
 
