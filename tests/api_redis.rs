@@ -427,8 +427,9 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         let id = post_to(&a.url, &long_real_job()).await;
         wait_at(&a.url, &id, &["running"], Duration::from_secs(10)).await;
         println!("running after {:?}", t0.elapsed());
-        let b = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        // Killed before the second replica starts: the run on A cannot finish first.
         a.kill();
+        let b = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
         let v = wait_at(
             &b.url,
             &id,
@@ -438,13 +439,13 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         .await;
         assert_eq!(v["status"], "succeeded", "{v}");
         println!("succeeded on the other replica after {:?}", t0.elapsed());
+        // Two claims; A's `started` is in the stream only if A flushed it before dying.
+        let attempts = redis.string(&["HGET", &format!("uavplan:job:{id}"), "attempts"]);
+        assert_eq!(attempts.as_deref(), Some("2"));
         let ev = sse_all(&b.url, &id).await;
         let kinds: Vec<&str> = ev.iter().map(|(_, k)| k.as_str()).collect();
-        assert_eq!(
-            kinds.iter().filter(|k| **k == "started").count(),
-            2,
-            "{kinds:?}"
-        );
+        let started = kinds.iter().filter(|k| **k == "started").count();
+        assert!((1..=2).contains(&started), "{kinds:?}");
         assert_eq!(
             kinds
                 .iter()
