@@ -84,6 +84,7 @@ info:
     path of the offending scenario field (e.g. `obstacles[2].semi_axes[1]`) or the header name.
   license:
     name: MIT
+    identifier: MIT
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -91,8 +92,11 @@ security:
   - {}
 tags:
   - name: plans
+    description: Submit planning jobs, follow them, cancel them, or solve one synchronously.
   - name: exports
+    description: A finished job's trajectory as GeoJSON, KML, CSV, QGroundControl plan or SVG.
   - name: ops
+    description: Liveness, readiness, metrics and the bundled scenarios.
 paths:
   /v1/plans:
     post:
@@ -401,7 +405,7 @@ paths:
             Content-Disposition: {$ref: '#/components/headers/ContentDisposition'}
           content:
             application/geo+json:
-              schema: {type: object, required: [type, features], properties: {type: {const: FeatureCollection}, features: {type: array, items: {type: object}}}}
+              schema: {type: object, required: [type, features], properties: {type: {const: FeatureCollection}, uavplan: {type: object, description: 'The frame of the coordinates, with a warning when they are local metres rather than WGS84.'}, features: {type: array, items: {type: object}}}}
               examples:
                 local:
                   value:
