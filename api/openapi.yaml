@@ -51,8 +51,10 @@ info:
     (`UAVPLAN_WEBHOOK_TIMEOUT`), full-jitter exponential backoff from 1 s capped at 60 s
     (`UAVPLAN_WEBHOOK_BASE_DELAY`, `UAVPLAN_WEBHOOK_MAX_DELAY`); a 2xx ends it, so does a 410.
     The job's `webhook` field shows the delivery. Deliveries still pending at shutdown get what
-    is left of the grace period, then are abandoned. Not yet with the Redis store: there a
-    `callback_url` is a 422.
+    is left of the grace period, then are abandoned. With the Redis store the replica that
+    ends the job delivers it, the `webhook` field is the same on every replica, a delivery
+    whose replica dies (or shuts down) is taken over by another with the same `webhook-id`, and
+    the pending bound holds over all replicas.
 
     **Replicas.** With `--store redis://…` every replica shares the queue and the jobs: any
     replica answers `GET`, SSE (same event ids, exact resumption), `DELETE` and the exports for
@@ -944,7 +946,7 @@ components:
           type: [string, 'null']
           format: uri
           maxLength: 2048
-          description: 'Where to POST the final job when it ends (see the webhooks section). An http URL (https only in a build with the webhooks-tls feature) without user information, whose host (and port) an operator allowed with --webhook-allow; the server must have a signing secret. Otherwise 422 with field callback_url; 429 webhooks_busy when too many deliveries are pending (UAVPLAN_WEBHOOK_MAX_PENDING, default 1024). `null` is no webhook. Part of the Idempotency-Key comparison. Refused (422) for now with the Redis store (--store redis://…).'
+          description: 'Where to POST the final job when it ends (see the webhooks section). An http URL (https only in a build with the webhooks-tls feature) without user information, whose host (and port) an operator allowed with --webhook-allow; the server must have a signing secret. Otherwise 422 with field callback_url; 429 webhooks_busy when too many deliveries are pending (UAVPLAN_WEBHOOK_MAX_PENDING, default 1024). `null` is no webhook. Part of the Idempotency-Key comparison. With the Redis store, delivered by the replica that ends the job, or by another if it dies.'
     WebhookDelivery:
       type: object
       description: The completion webhook of a job that has a callback_url.

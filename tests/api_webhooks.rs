@@ -1,7 +1,10 @@
 //! Completion webhooks over loopback: the signature checked with an HMAC computed here from
 //! SHA-256 alone (not the service's `hmac` crate), retries with one `webhook-id`, 410 and
-//! exhausted attempts, the 422s of `callback_url`, and shutdown with a receiver that hangs.
+//! exhausted attempts, the 422s of `callback_url`, and shutdown with a receiver that hangs;
+//! with the Redis store, delivery from the replica that ends the job, the record seen on every
+//! replica, a delivery taken over after its replica's death, and the shared pending bound.
 mod api;
+mod redis;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -85,8 +88,8 @@ impl Hit {
     }
 }
 
-/// A webhook receiver on loopback: answers the statuses of `script` in turn, then 200 (or
-/// hangs for 30 s when `hang`).
+/// A webhook receiver on loopback: answers the statuses of `script` in turn (0: hangs for
+/// 30 s), then 200 (or hangs for 30 s when `hang`).
 struct Receiver {
     url: String,
     port: u16,
@@ -108,10 +111,11 @@ impl Receiver {
                         body: body.to_vec(),
                     });
                     let i = n.fetch_add(1, Ordering::SeqCst);
-                    if hang && i >= s.len() {
+                    let code = s.get(i).copied().unwrap_or(200);
+                    if (hang && i >= s.len()) || code == 0 {
                         tokio::time::sleep(Duration::from_secs(30)).await;
                     }
-                    StatusCode::from_u16(s.get(i).copied().unwrap_or(200)).unwrap()
+                    StatusCode::from_u16(code.max(200)).unwrap()
                 }
             }),
         );
@@ -498,4 +502,151 @@ async fn shutdown_abandons_a_hanging_delivery_within_the_grace() {
         assert_eq!(state.webhooks.pending(), 0);
     })
     .await;
+}
+
+/// The webhook flags of a Redis replica sending to 127.0.0.1:`port` (fast retries).
+fn replica_hook_flags(port: u16, secret: &std::path::Path) -> Vec<String> {
+    let mut f: Vec<String> = ["--lease-timeout", "1", "--webhook-base-delay", "0.02"]
+        .map(String::from)
+        .into();
+    f.extend(["--webhook-max-delay", "0.1", "--webhook-timeout", "2"].map(String::from));
+    f.push("--webhook-secret-file".into());
+    f.push(secret.display().to_string());
+    f.push("--webhook-allow".into());
+    f.push(format!("127.0.0.1:{port}"));
+    f
+}
+
+fn start_replica(redis: &redis::RedisServer, flags: &[String]) -> redis::Replica {
+    let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+    redis::Replica::start(&redis.url(), &flags)
+}
+
+async fn post_at(url: &str, body: &str) -> reqwest::Response {
+    reqwest::Client::new()
+        .post(format!("{url}/v1/plans"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap()
+}
+
+/// Poll a replica until the job's webhook is delivered or failed.
+async fn webhook_done_at(url: &str, id: &str, within: Duration) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let r = reqwest::get(format!("{url}/v1/plans/{id}")).await.unwrap();
+        let v: Value = r.json().await.unwrap();
+        if matches!(v["webhook"]["state"].as_str(), Some("delivered" | "failed")) {
+            return v;
+        }
+        assert!(t0.elapsed() < within, "webhook stuck: {v}");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_redis_the_webhook_is_sent_once_and_seen_on_every_replica() {
+    bounded(async {
+        let rx = Receiver::start(vec![], false).await;
+        let server = redis::RedisServer::start(false);
+        let flags = replica_hook_flags(rx.port, &secret_file(&secret()));
+        let (a, b) = (
+            start_replica(&server, &flags),
+            start_replica(&server, &flags),
+        );
+        let r = post_at(&a.url, &with_callback("shared", &rx.url)).await;
+        assert_eq!(r.status(), 202);
+        let id = r.json::<Value>().await.unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        let v = webhook_done_at(&b.url, &id, Duration::from_secs(20)).await;
+        let w = &v["webhook"];
+        assert_eq!(w["state"], "delivered", "{v}");
+        assert_eq!(
+            (w["attempts"].as_u64(), w["last_status"].as_u64()),
+            (Some(1), Some(200))
+        );
+        assert_eq!(w["webhook_id"], format!("msg_{id}"));
+        let on_a = webhook_done_at(&a.url, &id, Duration::from_secs(5)).await;
+        assert_eq!(on_a["webhook"], v["webhook"]);
+        // Every replica sweeps; none sends it again.
+        tokio::time::sleep(Duration::from_millis(1500)).await;
+        let hits = rx.hits();
+        assert_eq!(hits.len(), 1);
+        let body = hits[0].verify();
+        assert_eq!(
+            (body["id"].as_str(), body["status"].as_str()),
+            (Some(id.as_str()), Some("succeeded"))
+        );
+        assert_eq!(server.int(&["ZCARD", "uavplan:hooks"]), 0);
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_redis_a_delivery_outlives_the_replica_that_began_it() {
+    bounded(async {
+        // The first attempt hangs; its replica is killed while it waits.
+        let rx = Receiver::start(vec![0], false).await;
+        let server = redis::RedisServer::start(false);
+        let flags = replica_hook_flags(rx.port, &secret_file(&secret()));
+        let mut a = start_replica(&server, &flags);
+        let r = post_at(&a.url, &with_callback("orphan", &rx.url)).await;
+        let id = r.json::<Value>().await.unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        let t0 = Instant::now();
+        while rx.hits().is_empty() {
+            assert!(t0.elapsed() < Duration::from_secs(20), "no first attempt");
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        a.kill();
+        let b = start_replica(&server, &flags);
+        let v = webhook_done_at(&b.url, &id, Duration::from_secs(20)).await;
+        let w = &v["webhook"];
+        assert_eq!(w["state"], "delivered", "{v}");
+        assert_eq!(
+            (w["attempts"].as_u64(), w["last_status"].as_u64()),
+            (Some(2), Some(200))
+        );
+        let hits = rx.hits();
+        assert_eq!(hits.len(), 2);
+        for h in &hits {
+            assert_eq!(h.header("webhook-id"), format!("msg_{id}"));
+            assert_eq!(h.verify()["status"], "succeeded");
+        }
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_redis_pending_webhooks_are_bounded_over_all_replicas() {
+    bounded(async {
+        let rx = Receiver::start(vec![], true).await;
+        let server = redis::RedisServer::start(false);
+        let mut flags = replica_hook_flags(rx.port, &secret_file(&secret()));
+        flags.extend(["--webhook-max-pending", "1"].map(String::from));
+        let (a, b) = (
+            start_replica(&server, &flags),
+            start_replica(&server, &flags),
+        );
+        assert_eq!(
+            post_at(&a.url, &with_callback("one", &rx.url))
+                .await
+                .status(),
+            202
+        );
+        let r = post_at(&b.url, &with_callback("two", &rx.url)).await;
+        assert_eq!(r.status(), 429);
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "webhooks_busy", "{v}");
+        // Without a callback the queue still takes jobs.
+        let plain = r#"{"start":[0,0],"goal":[10,10],"speed":1}"#;
+        assert_eq!(post_at(&b.url, plain).await.status(), 202);
+    })
+    .await
 }

@@ -108,32 +108,20 @@ pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
 /// [`super::sched`]). Returns the job and whether it is new.
 pub(crate) async fn submit_job(
     st: &AppState,
-    scenario: Scenario,
-    limit: Duration,
-    fingerprint: u64,
-    key: Option<String>,
+    mut n: NewJob,
     sync: bool,
-    caller: &Caller,
 ) -> Result<(Arc<Job>, bool), ApiError> {
     // Idempotency keys are per API key: one client's key never meets another's.
-    let key = key.map(|k| match &caller.0 {
-        Some(name) => format!("{name}\u{0}{k}"),
-        None => k,
-    });
-    let n = NewJob {
-        scenario,
-        time_limit: limit,
-        fingerprint,
-        idempotency_key: key,
-        owner: caller.0.clone(),
-    };
+    if let (Some(name), Some(k)) = (&n.owner, &n.idempotency_key) {
+        n.idempotency_key = Some(format!("{name}\u{0}{k}"));
+    }
     // `/v1/solve` stays on this replica whatever the store; plans go to the store's queue.
     let r = if sync {
         st.pool.submit(n, true)
     } else {
         st.store.submit(n).await
     };
-    let r = r.map_err(submit_error)?;
+    let r = r.map_err(|e| submit_error(st, e))?;
     super::sched::adapt(st.config.http_sched, || st.pool.saturated());
     Ok(r)
 }
@@ -205,12 +193,13 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     Ok(Some(s.to_string()))
 }
 
-pub(crate) fn submit_error(e: SubmitError) -> ApiError {
+pub(crate) fn submit_error(st: &AppState, e: SubmitError) -> ApiError {
     match e {
         SubmitError::QueueFull(d) => ApiError::QueueFull(d),
         SubmitError::ShuttingDown => ApiError::ShuttingDown,
         SubmitError::IdempotencyMismatch => ApiError::IdempotencyMismatch,
         SubmitError::Unavailable(m) => ApiError::StoreUnavailable(m),
+        SubmitError::WebhooksBusy => st.webhooks.busy(),
     }
 }
 
@@ -239,7 +228,15 @@ pub async fn create(
         super::webhooks::fingerprint(fingerprint(&scenario), hook.as_ref())
     });
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
-    let (job, new) = submit_job(&st, scenario, limit, fp, key, false, &caller).await?;
+    let n = NewJob {
+        scenario,
+        time_limit: limit,
+        fingerprint: fp,
+        idempotency_key: key,
+        owner: caller.0.clone(),
+        callback: hook.as_ref().map(|h| h.url().to_string()),
+    };
+    let (job, new) = submit_job(&st, n, false).await?;
     if let Some(h) = hook.filter(|_| new) {
         h.start(&st.webhooks, &job);
     }

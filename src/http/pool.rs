@@ -61,6 +61,8 @@ pub enum SubmitError {
     IdempotencyMismatch,
     /// The shared store cannot be reached.
     Unavailable(String),
+    /// `--webhook-max-pending` webhooks are pending over all replicas.
+    WebhooksBusy,
 }
 
 /// What a cancellation did.

@@ -20,6 +20,7 @@ use super::error::ApiError;
 use super::jobs::{CancelCause, Job, JobStatus};
 use super::plans::{submit_job, time_limit, ScenarioRequest};
 use super::pool::Pool;
+use super::store::NewJob;
 use super::AppState;
 
 /// Cancels the job if the handler's future is dropped (client gone) before it ends.
@@ -63,7 +64,15 @@ pub async fn solve(
         cfg.job_timeout.min(cfg.solve_timeout),
         cfg.max_job_timeout.min(cfg.solve_timeout),
     );
-    let (job, _) = submit_job(&st, scenario, limit, 0, None, true, &caller).await?;
+    let n = NewJob {
+        scenario,
+        time_limit: limit,
+        fingerprint: 0,
+        idempotency_key: None,
+        owner: caller.0.clone(),
+        callback: None,
+    };
+    let (job, _) = submit_job(&st, n, true).await?;
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),

@@ -58,7 +58,8 @@ impl AppState {
     pub fn new(config: Config, planner: PlanFn) -> Self {
         let (pool, index, metrics) = Self::pool(&config, planner);
         let store = Arc::new(store::MemoryStore::new(pool.clone(), index));
-        Self::with_store(config, pool, store, metrics)
+        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), false, metrics.clone());
+        Self::with_store(config, pool, store, metrics, webhooks)
     }
 
     /// Start the worker pool with this planner, on the store `config.store` names.
@@ -68,10 +69,12 @@ impl AppState {
         };
         let (pool, index, metrics) = Self::pool(&config, planner);
         let settings = store::redis::RedisSettings::of(&config, url, metrics.clone());
-        let store = store::redis::RedisStore::start(settings, pool.clone(), index)
-            .await
-            .map_err(|e| ServeError::Store(e.to_string()))?;
-        Ok(Self::with_store(config, pool, store, metrics))
+        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), true, metrics.clone());
+        let store =
+            store::redis::RedisStore::start(settings, pool.clone(), index, webhooks.clone())
+                .await
+                .map_err(|e| ServeError::Store(e.to_string()))?;
+        Ok(Self::with_store(config, pool, store, metrics, webhooks))
     }
 
     fn pool(config: &Config, planner: PlanFn) -> (Pool, Arc<store::JobIndex>, Arc<Metrics>) {
@@ -97,9 +100,8 @@ impl AppState {
         pool: Pool,
         store: Arc<dyn JobStore>,
         metrics: Arc<Metrics>,
+        webhooks: Arc<webhooks::Webhooks>,
     ) -> Self {
-        let shared = config.redis_url.is_some();
-        let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), shared, metrics.clone());
         Self {
             config: Arc::new(config),
             pool,

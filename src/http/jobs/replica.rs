@@ -10,6 +10,7 @@ use serde_json::Value;
 use tokio::sync::watch;
 
 use super::{CancelCause, Job, JobState, JobStatus};
+use crate::http::webhooks::{DeliveryRecord, WebhookStatus};
 use crate::planner::{Failure, PlanResult};
 use crate::scenario::Scenario;
 
@@ -30,6 +31,9 @@ pub struct JobMeta {
     pub idempotency_key: Option<String>,
     /// The API key name that owns the job.
     pub owner: Option<String>,
+    /// The completion webhook's URL, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub callback_url: Option<String>,
 }
 
 impl JobMeta {
@@ -48,6 +52,7 @@ impl JobMeta {
             fingerprint: job.fingerprint,
             idempotency_key: job.idempotency_key.clone(),
             owner: job.owner.as_deref().map(str::to_string),
+            callback_url: job.webhook.get().map(|w| w.record().url),
         }
     }
 }
@@ -55,11 +60,17 @@ impl JobMeta {
 impl Job {
     /// A job rebuilt from its description, with no event yet (apply them with
     /// [`Job::apply_event`]); `seq` is its creation order in the shared store.
-    pub fn restore(meta: JobMeta, seq: u64) -> Arc<Self> {
+    /// `hook`: the webhook delivery's record as stored, if any attempt was made.
+    pub fn restore(meta: JobMeta, seq: u64, hook: Option<DeliveryRecord>) -> Arc<Self> {
         let created_at = UNIX_EPOCH + Duration::from_millis(meta.created_at_ms);
         let age = SystemTime::now()
             .duration_since(created_at)
             .unwrap_or_default();
+        let webhook = std::sync::OnceLock::new();
+        if let Some(url) = meta.callback_url {
+            let record = hook.unwrap_or_else(|| DeliveryRecord::pending(url, &meta.id));
+            let _ = webhook.set(Arc::new(WebhookStatus::of(record)));
+        }
         Arc::new(Self {
             id: meta.id,
             scenario: meta.scenario,
@@ -76,7 +87,7 @@ impl Job {
             state: Mutex::new(JobState::default()),
             events_tx: watch::channel(0).0,
             final_tx: watch::channel(false).0,
-            webhook: Default::default(),
+            webhook,
         })
     }
 
@@ -232,7 +243,7 @@ mod tests {
         assert_eq!(r.status, crate::planner::PlanStatus::Succeeded);
         let o = job.outcome_of(Ok(Ok(r)));
         job.finish(o, |_, _| {});
-        let copy = Job::restore(JobMeta::of(&job), job.seq);
+        let copy = Job::restore(JobMeta::of(&job), job.seq, None);
         let (events, _) = job.events_after(0);
         assert!(events.len() > 3, "queued, started, progress…, succeeded");
         for e in &events {

@@ -1,14 +1,16 @@
 //! One webhook's delivery: wait for the job's final event, then POST its data, signed, until a
 //! 2xx (delivered), a 410 Gone or the last attempt (failed). Full-jitter exponential backoff
 //! between attempts; the same `webhook-id` on every attempt (at-least-once: a receiver
-//! dedupes on it); a fresh `webhook-timestamp` and signature on each.
+//! dedupes on it); a fresh `webhook-timestamp` and signature on each. A delivery held in a
+//! shared store saves its record before and after each attempt, and stops if another replica
+//! has taken it over.
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use axum::body::Bytes;
 use reqwest::Url;
 
-use super::{DeliveryState, Slot, WebhookStatus, Webhooks};
+use super::{DeliveryState, Held, Slot, WebhookStatus, Webhooks};
 use crate::http::jobs::Job;
 
 /// How one attempt ended.
@@ -23,37 +25,105 @@ enum Attempt {
     Error(String),
 }
 
-/// The delivery task (one per job with a `callback_url`; holds its pending slot).
-pub(super) async fn run(
-    hooks: Arc<Webhooks>,
-    job: Arc<Job>,
-    status: Arc<WebhookStatus>,
-    url: Url,
-    _slot: Slot,
-) {
-    let mut abandon = hooks.abandon.subscribe();
-    let mut fin = job.subscribe_final();
-    tokio::select! {
-        _ = fin.wait_for(|f| *f) => {}
-        _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+/// One delivery (one per job with a `callback_url`).
+pub(super) struct Task {
+    pub hooks: Arc<Webhooks>,
+    pub job: Arc<Job>,
+    pub status: Arc<WebhookStatus>,
+    pub url: Url,
+    /// Its pending slot, given back when the task ends.
+    pub _slot: Slot,
+    /// Where the record is saved besides this process (shared store).
+    pub held: Option<Held>,
+}
+
+impl Task {
+    /// Save the record (see [`super::Ledger::save`]); `false`: stop, another replica has it.
+    async fn save(&self, hold: Option<Duration>) -> bool {
+        let Some(h) = &self.held else { return true };
+        let record = self.status.record();
+        let ok = h
+            .ledger
+            .save(&self.job.id, &h.holder, &record, hold.map(|d| d + h.lease))
+            .await;
+        if !ok {
+            self.status
+                .local
+                .store(false, std::sync::atomic::Ordering::SeqCst);
+            tracing::debug!(job_id = %self.job.id, "webhook delivery taken over by another replica");
+        }
+        ok
     }
-    let Some(body) = final_body(&job) else {
+
+    /// Shutdown: with a shared store, let another replica take the delivery over at once.
+    async fn abandoned(&self) {
+        if self.held.is_some() {
+            self.status
+                .local
+                .store(false, std::sync::atomic::Ordering::SeqCst);
+            self.status.update(|r| {
+                if r.state == DeliveryState::Delivering {
+                    r.state = DeliveryState::Pending;
+                }
+            });
+            if let Some(h) = &self.held {
+                let record = self.status.record();
+                let now = Some(Duration::ZERO);
+                h.ledger.save(&self.job.id, &h.holder, &record, now).await;
+            }
+        }
+        self.hooks.metrics.webhook_delivery("abandoned");
+        tracing::debug!(job_id = %self.job.id, "webhook delivery abandoned at shutdown");
+    }
+}
+
+/// The delivery task: wait for the job's end, then attempt until it ends.
+pub(super) async fn run(t: Task) {
+    let mut abandon = t.hooks.abandon.subscribe();
+    let mut fin = t.job.subscribe_final();
+    let ended = tokio::select! {
+        _ = fin.wait_for(|f| *f) => Some(()),
+        _ = abandon.wait_for(|a| *a) => None,
+    };
+    if ended.is_none() {
+        return t.abandoned().await;
+    }
+    let Some(body) = final_body(&t.job) else {
         return;
     };
+    let (hooks, status, url) = (&t.hooks, &t.status, &t.url);
     let id = status.record().webhook_id;
     let cfg = &hooks.config;
-    for attempt in 1..=cfg.max_attempts {
+    let first = status.record().attempts + 1;
+    if first > cfg.max_attempts {
+        // Taken over after the last attempt: it ends failed.
+        status.update(|r| r.state = DeliveryState::Failed);
+        if t.save(None).await {
+            hooks.metrics.webhook_delivery("failed");
+        }
+        return;
+    }
+    for attempt in first..=cfg.max_attempts {
         let permit = tokio::select! {
-            p = hooks.permits.clone().acquire_owned() => p,
-            _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+            p = hooks.permits.clone().acquire_owned() => Some(p),
+            _ = abandon.wait_for(|a| *a) => None,
+        };
+        let Some(permit) = permit else {
+            return t.abandoned().await;
         };
         status.update(|r| {
             r.state = DeliveryState::Delivering;
             r.attempts = attempt;
         });
+        if !t.save(Some(cfg.timeout)).await {
+            return;
+        }
         let outcome = tokio::select! {
-            o = post(&hooks, &url, &id, &body) => o,
-            _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+            o = post(hooks, url, &id, &body) => Some(o),
+            _ = abandon.wait_for(|a| *a) => None,
+        };
+        let Some(outcome) = outcome else {
+            return t.abandoned().await;
         };
         drop(permit);
         let last = attempt == cfg.max_attempts;
@@ -65,8 +135,10 @@ pub(super) async fn run(
             Attempt::Status(s) => (DeliveryState::Pending, Some(s), None, ""),
             Attempt::Error(e) => (DeliveryState::Pending, None, Some(e), ""),
         };
+        let ended = state != DeliveryState::Pending;
+        let wait = backoff(cfg.base_delay, cfg.max_delay, attempt);
         // Counted before the record is final: a reader that sees it final sees the count.
-        if state != DeliveryState::Pending {
+        if ended {
             hooks.metrics.webhook_delivery(metric);
         }
         status.update(|r| {
@@ -74,22 +146,23 @@ pub(super) async fn run(
             r.last_status = code;
             r.last_error = error.clone();
         });
-        if state != DeliveryState::Pending {
-            tracing::info!(job_id = %job.id, attempts = attempt, status = code, error = error.as_deref(), outcome = metric, "webhook delivery ended");
+        let job_id = &t.job.id;
+        if !t.save((!ended).then_some(wait)).await {
             return;
         }
-        tracing::debug!(job_id = %job.id, attempt, status = code, error = error.as_deref(), "webhook attempt failed; retrying");
-        let wait = backoff(cfg.base_delay, cfg.max_delay, attempt);
-        tokio::select! {
-            _ = tokio::time::sleep(wait) => {}
-            _ = abandon.wait_for(|a| *a) => return abandoned(&hooks, &job),
+        if ended {
+            tracing::info!(%job_id, attempts = attempt, status = code, error = error.as_deref(), outcome = metric, "webhook delivery ended");
+            return;
+        }
+        tracing::debug!(%job_id, attempt, status = code, error = error.as_deref(), "webhook attempt failed; retrying");
+        let slept = tokio::select! {
+            _ = tokio::time::sleep(wait) => Some(()),
+            _ = abandon.wait_for(|a| *a) => None,
+        };
+        if slept.is_none() {
+            return t.abandoned().await;
         }
     }
-}
-
-fn abandoned(hooks: &Webhooks, job: &Job) {
-    hooks.metrics.webhook_delivery("abandoned");
-    tracing::debug!(job_id = %job.id, "webhook delivery abandoned at shutdown");
 }
 
 /// The final event's JSON data (shared with the job's history, not copied).

@@ -7,18 +7,22 @@
 //!   is configured, and bounds the pending deliveries;
 //! * [`deliver`] runs one delivery per job on the async runtime (never on a solver thread):
 //!   the body is the job's final event data, retried with backoff, same `webhook-id`;
-//! * [`WebhookStatus`] is the delivery's state, shown as the job's `webhook` field.
+//! * [`WebhookStatus`] is the delivery's state, shown as the job's `webhook` field;
+//! * with a shared store, the replica that ends the job delivers it ([`Webhooks::deliver_held`])
+//!   and saves each change of the record in a [`Ledger`] under a lease: should it die, another
+//!   replica takes the delivery over where it was, with the same `webhook-id`.
 pub mod allow;
 pub mod deliver;
 pub mod sign;
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
+use futures_util::future::BoxFuture;
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 use serde_json::Value;
@@ -187,29 +191,60 @@ pub struct DeliveryRecord {
     pub last_error: Option<String>,
 }
 
-/// A job's delivery state behind a lock: the delivery task writes it, the job's view reads it.
-#[derive(Debug)]
-pub struct WebhookStatus(Mutex<DeliveryRecord>);
-
-impl WebhookStatus {
-    /// A pending delivery to `url` with this `webhook-id`.
-    pub fn new(url: String, webhook_id: String) -> Self {
-        Self(Mutex::new(DeliveryRecord {
+impl DeliveryRecord {
+    /// A pending delivery to `url` of the job `job_id` (its `webhook-id` is `msg_{job_id}`).
+    pub fn pending(url: String, job_id: &str) -> Self {
+        Self {
             url,
-            webhook_id,
+            webhook_id: format!("msg_{job_id}"),
             state: DeliveryState::Pending,
             attempts: 0,
             last_status: None,
             last_error: None,
-        }))
+        }
+    }
+}
+
+/// A job's delivery state behind a lock: the delivery task writes it, the job's view reads it.
+#[derive(Debug)]
+pub struct WebhookStatus {
+    record: Mutex<DeliveryRecord>,
+    /// A delivery task of this process writes it (else a shared store's copy refreshes it).
+    local: AtomicBool,
+}
+
+impl WebhookStatus {
+    /// A pending delivery to `url` of the job `job_id`.
+    pub fn new(url: String, job_id: &str) -> Self {
+        Self::of(DeliveryRecord::pending(url, job_id))
+    }
+    /// The state `record` says.
+    pub fn of(record: DeliveryRecord) -> Self {
+        Self {
+            record: Mutex::new(record),
+            local: AtomicBool::new(false),
+        }
+    }
+    /// Whether a delivery task of this process writes it.
+    pub fn is_local(&self) -> bool {
+        self.local.load(Ordering::SeqCst)
+    }
+    /// Take the record as a shared store has it (unless delivered from here).
+    pub fn refresh(&self, record: DeliveryRecord) {
+        if !self.is_local() {
+            self.update(|r| *r = record);
+        }
     }
     /// A copy of the record.
     pub fn record(&self) -> DeliveryRecord {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
+        self.record
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
     /// Change the record.
     pub fn update(&self, f: impl FnOnce(&mut DeliveryRecord)) {
-        f(&mut self.0.lock().unwrap_or_else(|e| e.into_inner()));
+        f(&mut self.record.lock().unwrap_or_else(|e| e.into_inner()));
     }
     /// The JSON of the job's `webhook` field.
     pub fn view(&self) -> Value {
@@ -224,6 +259,31 @@ impl WebhookStatus {
     }
 }
 
+/// Where a shared store keeps the deliveries' records, each held by one replica at a time.
+pub trait Ledger: Send + Sync {
+    /// Save `record` if `holder` still holds the delivery. `hold`: how long the holder keeps
+    /// it should it fall silent (then another replica may take it over); `None`: it ended.
+    /// `false`: another replica holds it now, or the job is gone; stop.
+    fn save<'a>(
+        &'a self,
+        job_id: &'a str,
+        holder: &'a str,
+        record: &'a DeliveryRecord,
+        hold: Option<Duration>,
+    ) -> BoxFuture<'a, bool>;
+}
+
+/// A delivery held in a [`Ledger`] (shared store).
+#[derive(Clone)]
+pub struct Held {
+    /// The shared store.
+    pub ledger: Arc<dyn Ledger>,
+    /// This delivery's holder token (as the ledger knows it).
+    pub holder: String,
+    /// The store's lease: how long past its next step a silent holder keeps the delivery.
+    pub lease: Duration,
+}
+
 /// The delivery service of one server.
 pub struct Webhooks {
     /// The settings.
@@ -233,14 +293,15 @@ pub struct Webhooks {
     pending: Arc<AtomicUsize>,
     abandon: watch::Sender<bool>,
     metrics: Arc<Metrics>,
-    /// Jobs live in a shared store (`--store redis://…`): not supported yet (see `prepare`).
+    /// Jobs live in a shared store (`--store redis://…`): it bounds and delivers the webhooks.
     shared_store: bool,
 }
 
-/// A reserved pending slot and its checked URL; [`Pending::start`] turns it into a delivery.
+/// A checked URL and (with the memory store) a reserved pending slot; [`Pending::start`]
+/// turns it into a delivery.
 pub struct Pending {
     url: reqwest::Url,
-    slot: Slot,
+    slot: Option<Slot>,
 }
 
 /// One of the `--webhook-max-pending` slots, given back when dropped.
@@ -279,7 +340,8 @@ impl Webhooks {
         })
     }
 
-    /// Webhooks pending (job not ended, or not yet delivered or failed).
+    /// Webhooks pending in this process (memory store: job not ended, or not yet delivered or
+    /// failed; shared store: deliveries in progress here).
     pub fn pending(&self) -> usize {
         self.pending.load(Ordering::SeqCst)
     }
@@ -301,31 +363,72 @@ impl Webhooks {
                     .into(),
             ));
         }
-        if self.shared_store {
-            // The delivery would live in the accepting replica only and die with it.
-            return Err(invalid(
-                "webhooks are not available yet with a shared store (--store redis://…)".into(),
-            ));
-        }
         let url = allow::check(&url, &self.config.allow).map_err(invalid)?;
-        let n = self.pending.fetch_add(1, Ordering::SeqCst);
-        let slot = Slot(self.pending.clone());
-        if n >= self.config.max_pending {
-            self.metrics.webhook_delivery("refused");
-            return Err(ApiError::Other {
-                status: axum::http::StatusCode::TOO_MANY_REQUESTS,
-                code: "webhooks_busy",
-                message: format!(
-                    "{} webhooks are pending on this server (--webhook-max-pending); retry later",
-                    self.config.max_pending
-                ),
-            });
+        if self.shared_store {
+            // The shared store bounds the pending webhooks of all replicas at submission.
+            return Ok(Some(Pending { url, slot: None }));
         }
-        Ok(Some(Pending { url, slot }))
+        let slot = self.slot();
+        if self.pending() > self.config.max_pending {
+            return Err(self.busy());
+        }
+        Ok(Some(Pending {
+            url,
+            slot: Some(slot),
+        }))
+    }
+
+    /// The 429 when `--webhook-max-pending` webhooks are pending (counted as refused).
+    pub fn busy(&self) -> ApiError {
+        self.metrics.webhook_delivery("refused");
+        ApiError::Other {
+            status: axum::http::StatusCode::TOO_MANY_REQUESTS,
+            code: "webhooks_busy",
+            message: format!(
+                "{} webhooks are pending (--webhook-max-pending); retry later",
+                self.config.max_pending
+            ),
+        }
+    }
+
+    fn slot(&self) -> Slot {
+        self.pending.fetch_add(1, Ordering::SeqCst);
+        Slot(self.pending.clone())
+    }
+
+    /// Deliver the webhook of `job` (ended) held in a shared store, continuing from its
+    /// record (`None`: no attempt yet). Ignored without a signing secret or a webhook.
+    pub fn deliver_held(
+        self: &Arc<Self>,
+        job: Arc<Job>,
+        held: Held,
+        record: Option<DeliveryRecord>,
+    ) {
+        let Some(status) = job.webhook.get().cloned() else {
+            return;
+        };
+        if self.config.key.is_none() || status.local.swap(true, Ordering::SeqCst) {
+            return; // cannot sign here, or already delivering here
+        }
+        if let Some(r) = record {
+            status.update(|s| *s = r);
+        }
+        let Ok(url) = reqwest::Url::parse(&status.record().url) else {
+            return;
+        };
+        tokio::spawn(deliver::run(deliver::Task {
+            hooks: self.clone(),
+            job,
+            status,
+            url,
+            _slot: self.slot(),
+            held: Some(held),
+        }));
     }
 
     /// Graceful shutdown: wait for pending deliveries until `deadline`, then abandon the rest
-    /// (logged). The in-memory store loses them; a persistent store would keep them.
+    /// (logged). The in-memory store loses them; a shared store's are taken over by another
+    /// replica.
     pub async fn drain(&self, deadline: tokio::time::Instant) {
         while self.pending() > 0 && tokio::time::Instant::now() < deadline {
             tokio::time::sleep(Duration::from_millis(10)).await;
@@ -343,21 +446,27 @@ impl Webhooks {
 
 impl Pending {
     /// Attach the delivery to the job (its `webhook` field) and spawn the delivery task.
+    /// With a shared store the job carries its webhook already and the store delivers it.
     pub fn start(self, hooks: &Arc<Webhooks>, job: &Arc<Job>) {
-        let status = Arc::new(WebhookStatus::new(
-            self.url.to_string(),
-            format!("msg_{}", job.id),
-        ));
+        let Some(slot) = self.slot else { return };
+        let status = Arc::new(WebhookStatus::new(self.url.to_string(), &job.id));
+        status.local.store(true, Ordering::SeqCst);
         if job.webhook.set(status.clone()).is_err() {
             return; // the job has a delivery already
         }
-        tokio::spawn(deliver::run(
-            hooks.clone(),
-            job.clone(),
+        tokio::spawn(deliver::run(deliver::Task {
+            hooks: hooks.clone(),
+            job: job.clone(),
             status,
-            self.url,
-            self.slot,
-        ));
+            url: self.url,
+            _slot: slot,
+            held: None,
+        }));
+    }
+
+    /// The checked URL.
+    pub fn url(&self) -> &str {
+        self.url.as_str()
     }
 }
 
@@ -452,15 +561,15 @@ mod tests {
     }
 
     #[test]
-    fn a_shared_store_refuses_callbacks_and_a_memory_store_takes_them() {
+    fn only_a_memory_store_counts_pending_callbacks_here() {
         let mut c = WebhookArgs::default().validate().unwrap();
         c.key = Some(SigningKey::parse("whsec_MfKQ9r8GKYqrTwjUPD8ILPZIo2LaLaSw").unwrap());
         c.allow = vec![Allowed::parse("127.0.0.1").unwrap()];
         let url = || Some(RawValue::from_string(r#""http://127.0.0.1:9/h""#.into()).unwrap());
         let m = Arc::new(Metrics::default());
         let shared = Webhooks::new(c.clone(), true, m.clone());
-        let e = shared.prepare(url()).err().unwrap();
-        assert!(e.to_string().contains("--store"), "{e}");
+        let p = shared.prepare(url()).unwrap().unwrap();
+        assert_eq!((p.url(), shared.pending()), ("http://127.0.0.1:9/h", 0));
         let memory = Webhooks::new(c, false, m);
         let p = memory.prepare(url()).unwrap().unwrap();
         assert_eq!(memory.pending(), 1);

@@ -53,7 +53,8 @@ pub(super) async fn load_with_hash(
     let Ok(meta) = serde_json::from_str::<JobMeta>(meta) else {
         return Err(StoreError(format!("job {id}: unreadable meta")));
     };
-    let job = Job::restore(meta, seq.parse().unwrap_or(0));
+    let hook = h.get("hook").and_then(|r| serde_json::from_str(r).ok());
+    let job = Job::restore(meta, seq.parse().unwrap_or(0), hook);
     apply(&job, &reply);
     Ok(Some((job, h)))
 }
@@ -90,6 +91,7 @@ impl RedisStore {
         id: &str,
     ) -> Result<Option<Arc<Job>>, StoreError> {
         if let Some(j) = self.index.get(id) {
+            refresh_webhook(self, &j).await;
             return Ok(Some(j));
         }
         let Some(job) = load(self, id).await? else {
@@ -104,6 +106,22 @@ impl RedisStore {
             }
         }
         Ok(Some(stored))
+    }
+}
+
+/// Read the webhook record of a copy again, unless its delivery is final or runs here.
+async fn refresh_webhook(s: &RedisStore, job: &Job) {
+    let Some(w) = job.webhook.get().filter(|w| !w.is_final() && !w.is_local()) else {
+        return;
+    };
+    let Ok(mut c) = s.conn() else { return };
+    let r: Result<Option<String>, _> = redis::cmd("HGET")
+        .arg(job_key(&job.id))
+        .arg("hook")
+        .query_async(&mut c)
+        .await;
+    if let Some(r) = r.ok().flatten().and_then(|r| serde_json::from_str(&r).ok()) {
+        w.refresh(r);
     }
 }
 

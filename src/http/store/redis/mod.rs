@@ -13,6 +13,7 @@
 //! * Redis down: submissions and reads answer 503, `/readyz` is not ready; the connection
 //!   manager reconnects with backoff. Running jobs finish when it returns (or are rerun).
 mod follow;
+mod hooks;
 mod run;
 pub mod scripts;
 
@@ -29,6 +30,7 @@ use super::{JobIndex, JobStore, ListQuery, NewJob, StoreError};
 use crate::http::jobs::{CancelCause, Job, JobMeta, JobStatus};
 use crate::http::pool::{CancelResult, Pool, SubmitError};
 use crate::http::telemetry::Metrics;
+use crate::http::webhooks::{self, Webhooks};
 
 /// Prefix of every key.
 pub const PREFIX: &str = "uavplan:";
@@ -48,6 +50,9 @@ fn owner_key(owner: &Option<Arc<str>>) -> String {
         None => format!("{PREFIX}owner:-"),
         Some(o) => format!("{PREFIX}owner:k:{o}"),
     }
+}
+fn hooks_key() -> String {
+    format!("{PREFIX}hooks")
 }
 fn now_ms() -> u64 {
     SystemTime::now()
@@ -122,6 +127,8 @@ pub struct RedisStore {
     closed: AtomicBool,
     rt: tokio::runtime::Handle,
     me: std::sync::Weak<RedisStore>,
+    /// The webhook deliveries (this store holds their records and hands them over).
+    webhooks: Arc<Webhooks>,
 }
 
 impl RedisStore {
@@ -130,6 +137,7 @@ impl RedisStore {
         settings: RedisSettings,
         pool: Pool,
         index: Arc<JobIndex>,
+        webhooks: Arc<Webhooks>,
     ) -> Result<Arc<Self>, StoreError> {
         let client =
             redis::Client::open(settings.url.as_str()).map_err(|e| StoreError(e.to_string()))?;
@@ -146,6 +154,7 @@ impl RedisStore {
             closed: AtomicBool::new(false),
             rt: tokio::runtime::Handle::current(),
             me: me.clone(),
+            webhooks,
         });
         let weak = Arc::downgrade(&store);
         pool.attach(
@@ -162,6 +171,7 @@ impl RedisStore {
         tokio::spawn(run::feeder(store.clone()));
         tokio::spawn(run::leases(store.clone()));
         tokio::spawn(follow::notifications(store.clone()));
+        tokio::spawn(hooks::sweeper(store.clone()));
         Ok(store)
     }
 
@@ -221,6 +231,11 @@ impl RedisStore {
             false,
             n.owner,
         );
+        if let Some(url) = &n.callback {
+            let _ = job
+                .webhook
+                .set(Arc::new(webhooks::WebhookStatus::new(url.clone(), &job.id)));
+        }
         let queued = job.events_after(0).0[0].data().to_string();
         let meta = serde_json::to_string(&JobMeta::of(&job)).expect("a job's meta serializes");
         let idem = job
@@ -237,11 +252,14 @@ impl RedisStore {
             .key(owner_key(&job.owner))
             .key(format!("{PREFIX}active"))
             .key(format!("{PREFIX}seq"))
+            .key(hooks_key())
             .arg(&job.id)
             .arg(meta)
             .arg(queued)
             .arg(self.settings.capacity)
             .arg(if idem.is_some() { "1" } else { "0" })
+            .arg(if n.callback.is_some() { "1" } else { "0" })
+            .arg(self.webhooks.config.max_pending)
             .invoke_async(&mut c)
             .await
             .map_err(unavailable)?;
@@ -262,6 +280,7 @@ impl RedisStore {
                     Err(e) => Err(SubmitError::Unavailable(e.0)),
                 }
             }
+            Some("hooks_full") => Err(SubmitError::WebhooksBusy),
             _ => {
                 metrics.job_rejected("queue_full");
                 let active: usize = r.get(1).and_then(|a| a.parse().ok()).unwrap_or(0);

@@ -298,6 +298,7 @@ pub(super) async fn write_final(
     expect: &str,
 ) -> Result<Written, StoreError> {
     let mut c = s.conn()?;
+    let holder = uuid::Uuid::new_v4().simple().to_string();
     loop {
         let Some(f) = job.prepare_final(o.clone()) else {
             return Ok(Written::Final(job.status()));
@@ -310,6 +311,7 @@ pub(super) async fn write_final(
             .key(QUEUE)
             .key(format!("{PREFIX}active"))
             .key(format!("{PREFIX}finished"))
+            .key(super::hooks_key())
             .arg(token)
             .arg(&job.id)
             .arg(f.event_id)
@@ -320,6 +322,8 @@ pub(super) async fn write_final(
             .arg(s.settings.keep_for.as_millis() as u64)
             .arg(now_ms())
             .arg(s.settings.keep_jobs)
+            .arg(now_ms() + s.hook_hold().as_millis() as u64)
+            .arg(&holder)
             .invoke_async(&mut c)
             .await
             .map_err(|e| StoreError(e.to_string()))?;
@@ -331,6 +335,7 @@ pub(super) async fn write_final(
                     crate::http::pool::record_finished(metrics, job, ran, status, code);
                 });
                 s.index.note_finished(job);
+                s.deliver_webhook(job.clone(), holder, None);
                 return Ok(Written::Done);
             }
             Some("cancel") => {

@@ -2,13 +2,17 @@
 //! `job:{id}` (hash: `meta`, `seq`, `status`, `entry`, `runner`, `attempts`, `cancel`, `idem`,
 //! `oidx`), `events:{id}` (stream; entry id `0-n` is the SSE id n), `queue` (stream, group
 //! `workers`; its entries carry job ids), `idem:{key}`, `owner:{name}` (zset by seq),
-//! `finished` (zset by finish time; members `id|owner-index`), `active`, `seq`; channel
+//! `finished` (zset by finish time; members `id|owner-index`), `active`, `seq`, `hooks` (zset
+//! of the webhooks to deliver, by the time a replica may take one: `+inf` while the job runs,
+//! then the end of the delivering replica's lease; the job hash keeps `hook`, the delivery's
+//! record, and `hook_token`, its holder); channel
 //! `notify` (`e {id}`: new events, `c {id} {cause}`: cancel requested).
 //! Every script returns an array of strings, its first the verdict.
 use redis::Script;
 
-/// KEYS: job, events, queue, idem, owner index, active, seq.
-/// ARGV: id, meta, queued event data, capacity, use idem (1/0).
+/// KEYS: job, events, queue, idem, owner index, active, seq, hooks.
+/// ARGV: id, meta, queued event data, capacity, use idem (1/0), has a webhook (1/0),
+/// most webhooks pending.
 pub const SUBMIT: &str = r#"
 if ARGV[5] == '1' then
   local existing = redis.call('GET', KEYS[4])
@@ -16,6 +20,11 @@ if ARGV[5] == '1' then
 end
 local active = tonumber(redis.call('GET', KEYS[6]) or '0')
 if active >= tonumber(ARGV[4]) then return {'full', tostring(active)} end
+if ARGV[6] == '1' then
+  local hooks = redis.call('ZCARD', KEYS[8])
+  if hooks >= tonumber(ARGV[7]) then return {'hooks_full', tostring(hooks)} end
+  redis.call('ZADD', KEYS[8], '+inf', ARGV[1])
+end
 local seq = redis.call('INCR', KEYS[7])
 local entry = redis.call('XADD', KEYS[3], '*', 'id', ARGV[1])
 local idem = ''
@@ -62,8 +71,9 @@ return {'ok'}
 "#;
 
 /// Write the final event: the first final status wins. KEYS: job, events, queue, active,
-/// finished. ARGV: token ('' for a queued job's cancel), job id, event id, kind, data,
-/// settled against a cancel (1/0), expected status ('' any), keep ms, now ms, keep jobs.
+/// finished, hooks. ARGV: token ('' for a queued job's cancel), job id, event id, kind, data,
+/// settled against a cancel (1/0), expected status ('' any), keep ms, now ms, keep jobs,
+/// webhook lease end ms, webhook holder: the writer takes the job's webhook, if it has one.
 pub const FINISH: &str = r#"
 local st = redis.call('HGET', KEYS[1], 'status')
 if not st then return {'gone'} end
@@ -78,6 +88,10 @@ if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
 if tonumber(ARGV[3]) ~= next then return {'superseded'} end
 redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[4], 'data', ARGV[5])
 redis.call('HSET', KEYS[1], 'status', ARGV[4], 'runner', '')
+if redis.call('ZSCORE', KEYS[6], ARGV[2]) then
+  redis.call('ZADD', KEYS[6], tonumber(ARGV[11]), ARGV[2])
+  redis.call('HSET', KEYS[1], 'hook_token', ARGV[12])
+end
 local entry = redis.call('HGET', KEYS[1], 'entry')
 if entry then
   redis.call('XACK', KEYS[3], 'workers', entry)
@@ -99,6 +113,7 @@ local function forget(member)
   redis.call('DEL', k, 'uavplan:events:' .. id)
   if idx ~= '' then redis.call('ZREM', idx, id) end
   redis.call('ZREM', KEYS[5], member)
+  redis.call('ZREM', KEYS[6], id)
 end
 for _, m in ipairs(redis.call('ZRANGEBYSCORE', KEYS[5], '-inf', tonumber(ARGV[9]) - keep, 'LIMIT', 0, 100)) do
   forget(m)
@@ -157,6 +172,39 @@ redis.call('PUBLISH', 'uavplan:notify', 'e ' .. ARGV[2])
 return {'ok'}
 "#;
 
+/// Take over a webhook whose holder is gone (its lease ended). KEYS: hooks, job. ARGV: job id,
+/// now ms, lease end ms, new holder. Returns `ok` and the delivery's record ('' before any
+/// attempt), or `busy`, `none`, `gone`.
+pub const HOOK_CLAIM: &str = r#"
+local due = redis.call('ZSCORE', KEYS[1], ARGV[1])
+if not due then return {'none'} end
+if tonumber(due) > tonumber(ARGV[2]) then return {'busy'} end
+if redis.call('EXISTS', KEYS[2]) == 0 then
+  redis.call('ZREM', KEYS[1], ARGV[1])
+  return {'gone'}
+end
+redis.call('ZADD', KEYS[1], tonumber(ARGV[3]), ARGV[1])
+redis.call('HSET', KEYS[2], 'hook_token', ARGV[4])
+return {'ok', redis.call('HGET', KEYS[2], 'hook') or ''}
+"#;
+
+/// Save a delivery's record, if still its holder. KEYS: hooks, job. ARGV: job id, holder,
+/// record JSON, ended (1/0), lease end ms (when not ended). Returns `ok`, `lost` or `gone`.
+pub const HOOK_SAVE: &str = r#"
+if redis.call('EXISTS', KEYS[2]) == 0 then
+  redis.call('ZREM', KEYS[1], ARGV[1])
+  return {'gone'}
+end
+if redis.call('HGET', KEYS[2], 'hook_token') ~= ARGV[2] then return {'lost'} end
+redis.call('HSET', KEYS[2], 'hook', ARGV[3])
+if ARGV[4] == '1' then
+  redis.call('ZREM', KEYS[1], ARGV[1])
+else
+  redis.call('ZADD', KEYS[1], tonumber(ARGV[5]), ARGV[1])
+end
+return {'ok'}
+"#;
+
 /// The scripts, loaded once.
 pub struct Scripts {
     /// [`SUBMIT`].
@@ -173,6 +221,10 @@ pub struct Scripts {
     pub renew: Script,
     /// [`HAND_BACK`].
     pub hand_back: Script,
+    /// [`HOOK_CLAIM`].
+    pub hook_claim: Script,
+    /// [`HOOK_SAVE`].
+    pub hook_save: Script,
 }
 
 impl Default for Scripts {
@@ -185,6 +237,8 @@ impl Default for Scripts {
             cancel: Script::new(CANCEL),
             renew: Script::new(RENEW),
             hand_back: Script::new(HAND_BACK),
+            hook_claim: Script::new(HOOK_CLAIM),
+            hook_save: Script::new(HOOK_SAVE),
         }
     }
 }
