@@ -26,16 +26,9 @@ fn apply(job: &Job, reply: &StreamRangeReply) -> bool {
     done
 }
 
-/// The job as stored in Redis, with every event written so far (`None`: no such job).
+/// The job as stored in Redis, with every event written so far (`None`: no such job); one
+/// round trip.
 pub(super) async fn load(s: &RedisStore, id: &str) -> Result<Option<Arc<Job>>, StoreError> {
-    Ok(load_with_hash(s, id).await?.map(|(j, _)| j))
-}
-
-/// [`load`], and the job's hash (one round trip).
-pub(super) async fn load_with_hash(
-    s: &RedisStore,
-    id: &str,
-) -> Result<Option<(Arc<Job>, HashMap<String, String>)>, StoreError> {
     let mut c = s.conn()?;
     let (h, reply): (HashMap<String, String>, StreamRangeReply) = redis::pipe()
         .cmd("HGETALL")
@@ -56,7 +49,7 @@ pub(super) async fn load_with_hash(
     let hook = h.get("hook").and_then(|r| serde_json::from_str(r).ok());
     let job = Job::restore(meta, seq.parse().unwrap_or(0), hook);
     apply(&job, &reply);
-    Ok(Some((job, h)))
+    Ok(Some(job))
 }
 
 /// What [`catch_up`] found.
@@ -97,6 +90,12 @@ impl RedisStore {
         let Some(job) = load(self, id).await? else {
             return Ok(None);
         };
+        Ok(Some(self.keep_copy(job)))
+    }
+
+    /// Put a copy in the index (unless one is there: that one is returned) and follow it
+    /// until it is final.
+    pub(super) fn keep_copy(&self, job: Arc<Job>) -> Arc<Job> {
         let stored = self.index.insert(job.clone());
         if Arc::ptr_eq(&stored, &job) {
             if job.status().is_final() {
@@ -105,7 +104,7 @@ impl RedisStore {
                 tokio::spawn(follow(me, job));
             }
         }
-        Ok(Some(stored))
+        stored
     }
 }
 
@@ -135,7 +134,8 @@ async fn follow(s: Arc<RedisStore>, job: Arc<Job>) {
     loop {
         let _ = tokio::time::timeout(Duration::from_secs(1), wake.notified()).await;
         let still = s.index.get(&job.id).is_some_and(|j| Arc::ptr_eq(&j, &job));
-        if !still || s.running(&job.id).is_some() {
+        // Run here (now or since): the run keeps this object in step itself.
+        if !still || s.running(&job.id).is_some() || job.status().is_final() {
             break;
         }
         match catch_up(&s, &job).await {

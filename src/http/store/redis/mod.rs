@@ -267,7 +267,8 @@ impl RedisStore {
         match r.first().map(String::as_str) {
             Some("new") => {
                 metrics.job_accepted();
-                Ok((job, true))
+                // Kept here as it is (queued, in step): reads on this replica need no load.
+                Ok((self.keep_copy(job), true))
             }
             Some("existing") => {
                 let id = r.get(1).cloned().unwrap_or_default();
@@ -352,7 +353,7 @@ impl RedisStore {
             match r.first().map(String::as_str) {
                 Some("queued") => {
                     let o = job.cancelled_outcome(cause, true);
-                    match run::write_final(self, job, o, "", "queued").await? {
+                    match run::write_final(self, job, o, "", "queued", &[]).await? {
                         run::Written::Done => return Ok(CancelResult::Cancelled),
                         run::Written::Final(s) => return Ok(CancelResult::AlreadyFinished(s)),
                         run::Written::Moved => continue,

@@ -14,7 +14,7 @@ use redis::AsyncCommands;
 use super::{
     events_key, follow, job_key, now_ms, RedisStore, Running, StoreError, GROUP, PREFIX, QUEUE,
 };
-use crate::http::jobs::{CancelCause, Job, JobStatus, Outcome};
+use crate::http::jobs::{CancelCause, Job, JobEvent, JobStatus, Outcome};
 use crate::http::pool::Finisher;
 use crate::planner::{Failure, FailureCode};
 
@@ -142,28 +142,26 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
         .claim
         .key(job_key(id))
         .key(QUEUE)
+        .key(events_key(id))
         .arg(&token)
         .arg(entry)
         .invoke_async(&mut c)
         .await;
-    let attempts: u32 = match r.as_deref() {
-        Ok([v, a]) if v == "run" => a.parse().unwrap_or(1),
+    let (attempts, cancel, last): (u32, String, u64) = match r.as_deref() {
+        Ok([v, a, c, l]) if v == "run" => {
+            (a.parse().unwrap_or(1), c.clone(), l.parse().unwrap_or(0))
+        }
         _ => return,
     };
-    // This replica's copy if it has one (SSE streams here follow that object), else a new one.
-    let Ok(Some((loaded, hash))) = follow::load_with_hash(s, id).await else {
+    let Some(job) = run_copy(s, id, last).await else {
         return;
     };
-    let job = s.index.insert(loaded.clone());
-    if !Arc::ptr_eq(&job, &loaded) {
-        follow::catch_up(s, &job).await;
-    }
     if job.status().is_final() {
         return;
     }
     job.requeue_local();
-    if let Some(cause) = hash.get("cancel").filter(|c| !c.is_empty()) {
-        job.raise_stored_cancel(cause);
+    if !cancel.is_empty() {
+        job.raise_stored_cancel(&cancel);
     }
     let run = Arc::new(Running {
         job: job.clone(),
@@ -177,7 +175,7 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
         .insert(id.to_string(), run.clone());
     if attempts > s.settings.max_attempts {
         let o = worker_lost(attempts - 1);
-        let _ = write_final(s, &job, o, &run.token, "").await;
+        let _ = write_final(s, &job, o, &run.token, "", &[]).await;
         forget(s, &run);
         return;
     }
@@ -185,6 +183,23 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
     if !s.pool.enqueue(job) {
         hand_back(s, &run.job).await;
     }
+}
+
+/// The copy a run works on: this replica's if it has one (SSE streams here follow that object),
+/// caught up unless it already holds the `last` event; else one loaded from Redis.
+async fn run_copy(s: &RedisStore, id: &str, last: u64) -> Option<Arc<Job>> {
+    if let Some(job) = s.index.get(id) {
+        if job.next_event_id() <= last {
+            follow::catch_up(s, &job).await;
+        }
+        return Some(job);
+    }
+    let loaded = follow::load(s, id).await.ok().flatten()?;
+    let job = s.index.insert(loaded.clone());
+    if !Arc::ptr_eq(&job, &loaded) {
+        follow::catch_up(s, &job).await;
+    }
+    Some(job)
 }
 
 fn worker_lost(runs: u32) -> Outcome {
@@ -222,8 +237,7 @@ const PUBLISH_EVERY: Duration = Duration::from_millis(25);
 /// Write the run's events not yet written (a Redis error leaves them for the next call).
 async fn publish(s: &RedisStore, run: &Running) {
     let mut published = run.published.lock().await;
-    let (events, _) = run.job.events_after(*published);
-    let events: Vec<_> = events.into_iter().filter(|e| !e.is_final()).collect();
+    let events = unpublished(run, *published);
     let Some(last) = events.last().map(|e| e.id) else {
         return;
     };
@@ -243,6 +257,12 @@ async fn publish(s: &RedisStore, run: &Running) {
         }
         Err(e) => tracing::debug!(error = %e, "Redis store: cannot write events yet"),
     }
+}
+
+/// The run's events after `published`, but the final one.
+fn unpublished(run: &Running, published: u64) -> Vec<Arc<JobEvent>> {
+    let (events, _) = run.job.events_after(published);
+    events.into_iter().filter(|e| !e.is_final()).collect()
 }
 
 /// Renew the lease of every job running here, every third of the lease.
@@ -289,13 +309,15 @@ pub(super) enum Written {
 
 /// Settle `o` and write it as the job's final status unless another won; on success the local
 /// copy ends with it too. `token`: the run's ('' for a queued job's cancel); `expect`: the
-/// status the job must still have ('' any).
+/// status the job must still have ('' any); `before`: the run's events not yet written, written
+/// in the same script.
 pub(super) async fn write_final(
     s: &RedisStore,
     job: &Arc<Job>,
     o: Outcome,
     token: &str,
     expect: &str,
+    before: &[Arc<JobEvent>],
 ) -> Result<Written, StoreError> {
     let mut c = s.conn()?;
     let holder = uuid::Uuid::new_v4().simple().to_string();
@@ -303,11 +325,8 @@ pub(super) async fn write_final(
         let Some(f) = job.prepare_final(o.clone()) else {
             return Ok(Written::Final(job.status()));
         };
-        let r: Vec<String> = s
-            .scripts
-            .finish
-            .key(job_key(&job.id))
-            .key(events_key(&job.id))
+        let mut inv = s.scripts.finish.key(job_key(&job.id));
+        inv.key(events_key(&job.id))
             .key(QUEUE)
             .key(format!("{PREFIX}active"))
             .key(format!("{PREFIX}finished"))
@@ -323,7 +342,11 @@ pub(super) async fn write_final(
             .arg(now_ms())
             .arg(s.settings.keep_jobs)
             .arg(now_ms() + s.hook_hold().as_millis() as u64)
-            .arg(&holder)
+            .arg(&holder);
+        for e in before {
+            inv.arg(e.id).arg(e.kind).arg(e.data());
+        }
+        let r: Vec<String> = inv
             .invoke_async(&mut c)
             .await
             .map_err(|e| StoreError(e.to_string()))?;
@@ -433,10 +456,17 @@ async fn finish_run(s: &RedisStore, run: &Arc<Running>, o: Outcome) {
     let give_up = tokio::time::Instant::now() + s.settings.lease;
     let mut backoff = Duration::from_millis(50);
     loop {
-        publish(s, run).await;
-        match write_final(s, job, o.clone(), &run.token, "").await {
+        // The events not yet written go in the final script (one round trip).
+        let mut published = run.published.lock().await;
+        let before = unpublished(run, *published);
+        match write_final(s, job, o.clone(), &run.token, "", &before).await {
+            Ok(Written::Done) => {
+                *published = before.last().map_or(*published, |e| e.id);
+                break;
+            }
             Ok(_) => break,
             Err(e) if tokio::time::Instant::now() < give_up => {
+                drop(published);
                 tracing::warn!(job_id = %job.id, error = %e.0, "cannot write the final status yet");
                 tokio::time::sleep(backoff).await;
                 backoff = (backoff * 2).min(Duration::from_secs(2));

@@ -37,7 +37,8 @@ redis.call('INCR', KEYS[6])
 return {'new', tostring(seq)}
 "#;
 
-/// Take a queue entry for a run. KEYS: job, queue. ARGV: runner token, entry id.
+/// Take a queue entry for a run. KEYS: job, queue, events. ARGV: runner token, entry id.
+/// Returns `run`, the run's number, the cancel asked for ('' none) and the last event's id.
 pub const CLAIM: &str = r#"
 local st = redis.call('HGET', KEYS[1], 'status')
 local entry = redis.call('HGET', KEYS[1], 'entry')
@@ -48,7 +49,10 @@ if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' or entry
 end
 local a = redis.call('HINCRBY', KEYS[1], 'attempts', 1)
 redis.call('HSET', KEYS[1], 'runner', ARGV[1])
-return {'run', tostring(a)}
+local last = redis.call('XREVRANGE', KEYS[3], '+', '-', 'COUNT', 1)
+local seq = '0'
+if #last > 0 then seq = string.match(last[1][1], '-(%d+)$') end
+return {'run', tostring(a), redis.call('HGET', KEYS[1], 'cancel') or '', seq}
 "#;
 
 /// Append events of the run. KEYS: job, events. ARGV: token, job id, then (id, kind, data)*.
@@ -73,7 +77,8 @@ return {'ok'}
 /// Write the final event: the first final status wins. KEYS: job, events, queue, active,
 /// finished, hooks. ARGV: token ('' for a queued job's cancel), job id, event id, kind, data,
 /// settled against a cancel (1/0), expected status ('' any), keep ms, now ms, keep jobs,
-/// webhook lease end ms, webhook holder: the writer takes the job's webhook, if it has one.
+/// webhook lease end ms, webhook holder: the writer takes the job's webhook, if it has one;
+/// then the run's events not yet written, (id, kind, data)*, appended before the final one.
 pub const FINISH: &str = r#"
 local st = redis.call('HGET', KEYS[1], 'status')
 if not st then return {'gone'} end
@@ -85,7 +90,14 @@ if c and c ~= '' and ARGV[6] ~= '1' then return {'cancel', c} end
 local last = redis.call('XREVRANGE', KEYS[2], '+', '-', 'COUNT', 1)
 local next = 1
 if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
-if tonumber(ARGV[3]) ~= next then return {'superseded'} end
+for i = 13, #ARGV, 3 do
+  if tonumber(ARGV[i]) ~= next + (i - 13) / 3 then return {'superseded'} end
+end
+if tonumber(ARGV[3]) ~= next + (#ARGV - 12) / 3 then return {'superseded'} end
+for i = 13, #ARGV, 3 do
+  redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[i + 1], 'data', ARGV[i + 2])
+  next = next + 1
+end
 redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[4], 'data', ARGV[5])
 redis.call('HSET', KEYS[1], 'status', ARGV[4], 'runner', '')
 if redis.call('ZSCORE', KEYS[6], ARGV[2]) then
