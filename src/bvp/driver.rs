@@ -84,151 +84,241 @@ pub(super) fn solve<P: Problem + ?Sized>(
     let start = Instant::now();
     settings.validate()?;
     validate_guess(p, &guess, settings)?;
-    let n = p.dimension();
-    let na = p.left_bc_count();
-    let tol = settings.tolerance;
-    let mut stats = Statistics::default();
-    let Guess {
-        mesh: mut grid,
-        values: mut y,
-    } = guess;
-    // The caller's guess, for restarts from meshes whose solution is meaningless.
-    let (grid0, y0) = (grid.clone(), y.clone());
-    let mut accepted: Option<Solution> = None;
-    let mut new_grid = Vec::with_capacity(grid.len());
-    let mut halvings = 0;
-    let finish = |status: Status, solution: Solution, mut stats: Statistics| {
-        stats.mesh_points = solution.mesh.len();
-        stats.wall_time_s = start.elapsed().as_secs_f64();
-        Ok(Outcome {
-            status,
-            solution,
-            stats,
-        })
+    let mut run = Adaptive::new(p, guess, settings, cancel, ws);
+    let (status, solution) = loop {
+        if let Next::Done(status, solution) = run.step() {
+            break (status, solution);
+        }
     };
-    loop {
-        let m = grid.len() - 1;
-        ws.resize(n, na, m);
-        let y_start = if accepted.is_none() {
-            Some(y.clone())
+    let mut stats = run.stats;
+    stats.mesh_points = solution.mesh.len();
+    stats.wall_time_s = start.elapsed().as_secs_f64();
+    Ok(Outcome {
+        status,
+        solution,
+        stats,
+    })
+}
+
+/// What one mesh of the adaptive loop decided: solve on the next mesh, or end with this.
+enum Next {
+    Mesh,
+    Done(Status, Solution),
+}
+
+/// The state of the adaptive loop between meshes.
+struct Adaptive<'a, P: Problem + ?Sized> {
+    p: &'a P,
+    settings: &'a Settings,
+    cancel: Option<&'a AtomicBool>,
+    ws: &'a mut Workspace,
+    n: usize,
+    na: usize,
+    tol: f64,
+    stats: Statistics,
+    grid: Vec<f64>,
+    y: Vec<f64>,
+    /// The caller's guess, for restarts from meshes whose solution is meaningless.
+    grid0: Vec<f64>,
+    y0: Vec<f64>,
+    /// The last accepted solution while a coarsened mesh is tried.
+    accepted: Option<Solution>,
+    new_grid: Vec<f64>,
+    halvings: usize,
+}
+
+impl<'a, P: Problem + ?Sized> Adaptive<'a, P> {
+    fn new(
+        p: &'a P,
+        guess: Guess,
+        settings: &'a Settings,
+        cancel: Option<&'a AtomicBool>,
+        ws: &'a mut Workspace,
+    ) -> Self {
+        let Guess {
+            mesh: grid,
+            values: y,
+        } = guess;
+        let (grid0, y0) = (grid.clone(), y.clone());
+        let new_grid = Vec::with_capacity(grid.len());
+        Self {
+            p,
+            settings,
+            cancel,
+            ws,
+            n: p.dimension(),
+            na: p.left_bc_count(),
+            tol: settings.tolerance,
+            stats: Statistics::default(),
+            grid,
+            y,
+            grid0,
+            y0,
+            accepted: None,
+            new_grid,
+            halvings: 0,
+        }
+    }
+
+    /// Newton on the current mesh, then the step its end calls for.
+    fn step(&mut self) -> Next {
+        let m = self.grid.len() - 1;
+        self.ws.resize(self.n, self.na, m);
+        let y_start = if self.accepted.is_none() {
+            Some(self.y.clone())
         } else {
             None
         };
         let end = newton(
-            p,
-            &grid,
-            &mut y,
-            ws,
+            self.p,
+            &self.grid,
+            &mut self.y,
+            self.ws,
             Stop {
-                max_iter: settings.max_newton_iterations,
-                tol: NEWTON_TOL_FACTOR * tol,
-                cancel,
+                max_iter: self.settings.max_newton_iterations,
+                tol: NEWTON_TOL_FACTOR * self.tol,
+                cancel: self.cancel,
             },
-            &mut stats,
+            &mut self.stats,
         );
         match end {
-            NewtonEnd::Converged => {}
-            NewtonEnd::Cancelled => {
-                let sol = solution_at(p, &grid, &y, ws, f64::INFINITY, &mut stats);
-                return finish(Status::Cancelled, sol, stats);
-            }
-            NewtonEnd::Singular | NewtonEnd::Failure => {
-                if let Some(acc) = accepted {
-                    return finish(Status::Converged, acc, stats);
-                }
-                let status = if end == NewtonEnd::Singular {
-                    Status::SingularJacobian
-                } else {
-                    Status::NewtonFailure
-                };
-                let can_retry = end == NewtonEnd::Failure
-                    && halvings < settings.max_newton_halvings
-                    && stats.mesh_changes < settings.max_mesh_changes
-                    && 2 * m < settings.max_mesh_points;
-                if !can_retry {
-                    let sol = solution_at(p, &grid, &y, ws, f64::INFINITY, &mut stats);
-                    return finish(status, sol, stats);
-                }
-                // Halve every interval; restart from the (linearly interpolated) guess.
-                let y0 = y_start.expect("kept while nothing is accepted");
-                halve_all(&grid, &mut new_grid);
-                linear_onto(&grid, &y0, n, &new_grid, &mut y);
-                std::mem::swap(&mut grid, &mut new_grid);
-                stats.mesh_changes += 1;
-                halvings += 1;
-                continue;
-            }
+            NewtonEnd::Converged => self.corrected(m),
+            NewtonEnd::Cancelled => Next::Done(Status::Cancelled, self.current(f64::INFINITY)),
+            NewtonEnd::Singular | NewtonEnd::Failure => self.newton_failed(end, m, y_start),
         }
+    }
 
-        let err4 = correct6(p, &grid, &mut y, ws, tol, &mut stats);
-        let err = estimate8(p, &grid, &y, ws, &mut stats);
-        if !err.is_finite() {
-            let sol = solution_at(p, &grid, &y, ws, err, &mut stats);
-            return finish(Status::NewtonFailure, sol, stats);
+    /// The current iterate as a solution with error estimate `err`.
+    fn current(&mut self, err: f64) -> Solution {
+        solution_at(self.p, &self.grid, &self.y, self.ws, err, &mut self.stats)
+    }
+
+    /// `new_grid` becomes the mesh.
+    fn swap_grids(&mut self) {
+        std::mem::swap(&mut self.grid, &mut self.new_grid);
+        self.stats.mesh_changes += 1;
+    }
+
+    /// After Newton failed on a mesh of `m` intervals (started from `y_start`): the accepted
+    /// solution if any, else every interval halved and Newton restarted, while allowed.
+    fn newton_failed(&mut self, end: NewtonEnd, m: usize, y_start: Option<Vec<f64>>) -> Next {
+        if let Some(acc) = self.accepted.take() {
+            return Next::Done(Status::Converged, acc);
         }
+        let status = if end == NewtonEnd::Singular {
+            Status::SingularJacobian
+        } else {
+            Status::NewtonFailure
+        };
+        let can_retry = end == NewtonEnd::Failure
+            && self.halvings < self.settings.max_newton_halvings
+            && self.stats.mesh_changes < self.settings.max_mesh_changes
+            && 2 * m < self.settings.max_mesh_points;
+        if !can_retry {
+            return Next::Done(status, self.current(f64::INFINITY));
+        }
+        // Halve every interval; restart from the (linearly interpolated) guess.
+        let y0 = y_start.expect("kept while nothing is accepted");
+        halve_all(&self.grid, &mut self.new_grid);
+        linear_onto(&self.grid, &y0, self.n, &self.new_grid, &mut self.y);
+        self.swap_grids();
+        self.halvings += 1;
+        Next::Mesh
+    }
+
+    /// After Newton converged on a mesh of `m` intervals: the deferred corrections, the
+    /// error estimate, then acceptance or the next mesh.
+    fn corrected(&mut self, m: usize) -> Next {
+        let (p, n, tol) = (self.p, self.n, self.tol);
+        let err4 = correct6(p, &self.grid, &mut self.y, self.ws, tol, &mut self.stats);
+        let err = estimate8(p, &self.grid, &self.y, self.ws, &mut self.stats);
+        if !err.is_finite() {
+            return Next::Done(Status::NewtonFailure, self.current(err));
+        }
+        let dmax = self.pieces(err, err4);
+        let sol = Solution {
+            n,
+            mesh: self.grid.clone(),
+            values: self.y.clone(),
+            derivatives: self.ws.bufs.f[..(m + 1) * n].to_vec(),
+            max_error_estimate: err,
+            midpoint_values: self.ws.mids[..2 * m * n].to_vec(),
+        };
+        if err <= tol {
+            self.accept(sol)
+        } else {
+            self.refine(sol, err, err4, dmax)
+        }
+    }
+
+    /// The order-6 equidistribution of the local estimates into `ws.pieces` (see the module
+    /// docs for the target); returns the largest local estimate.
+    fn pieces(&mut self, err: f64, err4: f64) -> f64 {
+        let ws = &mut *self.ws;
         let dmax = ws.local6.iter().fold(0.0f64, |a, &b| a.max(b));
         let dsum: f64 = ws.local6.iter().sum();
-        let target = TARGET_FACTOR * tol * (dsum / err).min(MAX_SUM_RATIO);
+        let target = TARGET_FACTOR * self.tol * (dsum / err).min(MAX_SUM_RATIO);
         piece_counts_order(&ws.local6, target.max(f64::MIN_POSITIVE), 6, &mut ws.pieces);
         tracing::debug!(
-            points = grid.len(),
+            points = self.grid.len(),
             err,
             err4,
             dmax,
             dsum,
-            newton = stats.newton_iterations,
+            newton = self.stats.newton_iterations,
             "bvp mesh"
         );
-        let sol = Solution {
-            n,
-            mesh: grid.clone(),
-            values: y.clone(),
-            derivatives: ws.bufs.f[..(m + 1) * n].to_vec(),
-            max_error_estimate: err,
-            midpoint_values: ws.mids[..2 * m * n].to_vec(),
-        };
+        dmax
+    }
 
-        if err <= tol {
-            if stats.mesh_changes < settings.max_mesh_changes {
-                regrid_clamped(
-                    &grid,
-                    &ws.pieces,
-                    COARSEN_LO,
-                    MAX_SPLIT as f64,
-                    &mut new_grid,
-                );
-                if new_grid.len() >= 3 && COARSEN_BELOW * grid.len() as f64 >= new_grid.len() as f64
-                {
-                    transfer(&sol, &new_grid, &mut y);
-                    std::mem::swap(&mut grid, &mut new_grid);
-                    stats.mesh_changes += 1;
-                    accepted = Some(sol);
-                    continue;
-                }
+    /// An accepted solution: returned, or kept while a coarser equidistributing mesh (at most
+    /// `COARSEN_BELOW` of the points) is tried.
+    fn accept(&mut self, sol: Solution) -> Next {
+        if self.stats.mesh_changes < self.settings.max_mesh_changes {
+            regrid_clamped(
+                &self.grid,
+                &self.ws.pieces,
+                COARSEN_LO,
+                MAX_SPLIT as f64,
+                &mut self.new_grid,
+            );
+            if self.new_grid.len() >= 3
+                && COARSEN_BELOW * self.grid.len() as f64 >= self.new_grid.len() as f64
+            {
+                transfer(&sol, &self.new_grid, &mut self.y);
+                self.swap_grids();
+                self.accepted = Some(sol);
+                return Next::Mesh;
             }
-            return finish(Status::Converged, sol, stats);
         }
-        if let Some(acc) = accepted {
+        Next::Done(Status::Converged, sol)
+    }
+
+    /// A solution that missed the tolerance: the next mesh and the start on it, within the
+    /// limits.
+    fn refine(&mut self, sol: Solution, err: f64, err4: f64, dmax: f64) -> Next {
+        if let Some(acc) = self.accepted.take() {
             // A coarsened mesh did not meet the tolerance: keep the finer accepted solution.
-            return finish(Status::Converged, acc, stats);
+            return Next::Done(Status::Converged, acc);
         }
-        if stats.mesh_changes >= settings.max_mesh_changes {
-            return finish(Status::MeshLimit, sol, stats);
+        if self.stats.mesh_changes >= self.settings.max_mesh_changes {
+            return Next::Done(Status::MeshLimit, sol);
         }
-        next_mesh(&grid, ws, err <= REGRID_BELOW * tol, dmax, &mut new_grid);
-        if new_grid.len() > settings.max_mesh_points {
-            return finish(Status::MeshLimit, sol, stats);
+        let resolved = err <= REGRID_BELOW * self.tol;
+        next_mesh(&self.grid, self.ws, resolved, dmax, &mut self.new_grid);
+        if self.new_grid.len() > self.settings.max_mesh_points {
+            return Next::Done(Status::MeshLimit, sol);
         }
         if err4 > UNRESOLVED {
             // The order-4 and order-6 solutions disagree in the leading digits: the discrete
             // solution is meaningless (a feature the mesh cannot see) and a worse start than
             // the caller's guess.
-            linear_onto(&grid0, &y0, n, &new_grid, &mut y);
+            linear_onto(&self.grid0, &self.y0, self.n, &self.new_grid, &mut self.y);
         } else {
-            transfer(&sol, &new_grid, &mut y);
+            transfer(&sol, &self.new_grid, &mut self.y);
         }
-        std::mem::swap(&mut grid, &mut new_grid);
-        stats.mesh_changes += 1;
+        self.swap_grids();
+        Next::Mesh
     }
 }
 
