@@ -366,8 +366,9 @@ impl<'a> Runner<'a> {
         self.totals.add(&outcome.stats);
         self.last = outcome.stats.clone();
         let sol = &outcome.solution;
+        let l = self.cx.model.layout();
         let min_clearance = (0..sol.mesh.len())
-            .map(|j| problem.min_margin(&sol.at_mesh(j)[..self.cx.model.d]))
+            .map(|j| problem.min_margin(l.pos(sol.at_mesh(j))))
             .fold(f64::INFINITY, f64::min);
         let mut status = outcome.status;
         // The mirror solution (x, −λ, −tf) solves the same equations: never accept tf ≤ 0.
@@ -449,11 +450,15 @@ impl<'a> Runner<'a> {
     /// mesh points elsewhere (the paper's check, where the mesh resolves the obstacle).
     fn check(&self, i: usize, n: u32) -> f64 {
         let sigma_next = (f64::from(n + 1) / f64::from(self.n_steps[i])).min(1.0);
-        let (q, d, sol) = (&self.cx.model.obstacles[i], self.cx.model.d, &self.current);
+        let (q, l, sol) = (
+            &self.cx.model.obstacles[i],
+            self.cx.model.layout(),
+            &self.current,
+        );
         let radius2 = q.smallest_axis().powi(2);
         (0..sol.mesh.len() - 1)
             .map(|j| {
-                let (a, b) = (&sol.at_mesh(j)[..d], &sol.at_mesh(j + 1)[..d]);
+                let (a, b) = (l.pos(sol.at_mesh(j)), l.pos(sol.at_mesh(j + 1)));
                 let chord2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
                 if chord2 > radius2 {
                     q.chord_min(a, b).0

@@ -4,10 +4,12 @@
 //! * [`frame`] — nondimensionalisation;
 //! * [`obstacle`] — obstacles as quadrics `q(p) = (p − c)ᵀ M (p − c)`;
 //! * [`ocp`] — the Hamiltonian BVP (eqs. 10–12) with analytic Jacobians;
+//! * [`layout`] — where position, costate and `tf` sit in the BVP's state;
 //! * [`Model`] — a scenario turned into internal quantities, with the paper's remedy for an
 //!   obstacle centre on the initial straight line, and the initial guess.
 pub mod clearance;
 pub mod frame;
+pub mod layout;
 pub mod obstacle;
 pub mod ocp;
 pub mod resolution;
@@ -15,6 +17,7 @@ pub mod scenario;
 
 use crate::bvp::{Guess, Solution};
 use frame::Frame;
+use layout::StateLayout;
 use obstacle::Quadric;
 use scenario::ObstacleSpec;
 
@@ -92,29 +95,36 @@ impl Model {
 
     /// The final time `tf` of a solution of this model's BVP: its last (constant) component.
     pub fn tf(sol: &Solution) -> f64 {
-        sol.values[sol.n - 1]
+        StateLayout::of_len(sol.n).tf(&sol.values)
+    }
+
+    /// The layout of this model's BVP state.
+    pub fn layout(&self) -> StateLayout {
+        StateLayout::new(self.d)
     }
 
     /// Dimension of the BVP, `2d + 1`.
     pub fn n(&self) -> usize {
-        2 * self.d + 1
+        self.layout().n()
     }
 
     /// The straight line from start to goal at unit speed: `x = x_0 + s (x_f − x_0)`,
     /// `λ = −(x_f − x_0) / |x_f − x_0|` (so `H = 0` without obstacles), `tf = |x_f − x_0| = 1`,
     /// on `points` uniform mesh points.
     pub fn straight_line_guess(&self, points: usize) -> Guess {
-        let d = self.d;
+        let l = self.layout();
         let mesh: Vec<f64> = (0..points)
             .map(|j| j as f64 / (points - 1) as f64)
             .collect();
         let (x0, xf) = (self.x0, self.xf);
-        Guess::from_fn(self.n(), mesh, |s, y| {
-            for a in 0..d {
-                y[a] = x0[a] + s * (xf[a] - x0[a]);
-                y[d + a] = -(xf[a] - x0[a]);
+        Guess::from_fn(l.n(), mesh, |s, y| {
+            for (a, x) in l.pos_mut(y).iter_mut().enumerate() {
+                *x = x0[a] + s * (xf[a] - x0[a]);
             }
-            y[2 * d] = 1.0;
+            for (a, lam) in l.costate_mut(y).iter_mut().enumerate() {
+                *lam = -(xf[a] - x0[a]);
+            }
+            l.set_tf(y, 1.0);
         })
     }
 }

@@ -23,6 +23,7 @@
 //! ```
 use crate::bvp::Problem;
 
+use super::layout::StateLayout;
 use super::obstacle::Quadric;
 
 /// One active penalty term `k / (q(x) − σ)`.
@@ -71,6 +72,12 @@ macro_rules! with_dim {
 }
 
 impl UavProblem {
+    /// The layout of this problem's state `(x, λ, tf)`.
+    #[inline(always)]
+    pub fn layout(&self) -> StateLayout {
+        StateLayout::new(self.d)
+    }
+
     /// `P(x)`.
     pub fn penalty(&self, x: &[f64]) -> f64 {
         self.terms
@@ -141,27 +148,29 @@ impl UavProblem {
 
     /// Hamiltonian `H = 1 + P(x) − V |λ|` at a state (constant along exact solutions).
     pub fn hamiltonian(&self, y: &[f64]) -> f64 {
-        let d = self.d;
-        1.0 + self.penalty(&y[..d]) - self.v * norm(&y[d..2 * d])
+        let l = self.layout();
+        1.0 + self.penalty(l.pos(y)) - self.v * norm(l.costate(y))
     }
 
     #[inline(always)]
     fn rhs_in(&self, y: &[f64], f: &mut [f64], d: usize) {
-        let (x, lam, tf) = (&y[..d], &y[d..2 * d], y[2 * d]);
+        let l = StateLayout::new(d);
+        let (x, lam, tf) = l.split(y);
         let ln = norm(lam);
         let mut gp = [0.0; 3];
         self.penalty_grad_in(x, &mut gp, d);
         for a in 0..d {
             f[a] = -self.v * tf * lam[a] / ln;
-            f[d + a] = -tf * gp[a];
+            f[l.costate_start() + a] = -tf * gp[a];
         }
-        f[2 * d] = 0.0;
+        f[l.tf_index()] = 0.0;
     }
 
     #[inline(always)]
     fn jacobian_in(&self, y: &[f64], jac: &mut [f64], d: usize) {
-        let n = 2 * d + 1;
-        let (x, lam, tf) = (&y[..d], &y[d..2 * d], y[2 * d]);
+        let l = StateLayout::new(d);
+        let (n, lc, tc) = (l.n(), l.costate_start(), l.tf_index());
+        let (x, lam, tf) = l.split(y);
         let ln = norm(lam);
         let mut gp = [0.0; 3];
         let mut hp = [[0.0; 3]; 3];
@@ -173,12 +182,12 @@ impl UavProblem {
                 let lb = lam[b] / ln;
                 let delta = if a == b { 1.0 } else { 0.0 };
                 // ∂x'_a/∂λ_b
-                jac[a * n + d + b] = -self.v * tf * (delta - la * lb) / ln;
+                jac[a * n + lc + b] = -self.v * tf * (delta - la * lb) / ln;
                 // ∂λ'_a/∂x_b
-                jac[(d + a) * n + b] = -tf * hp[a][b];
+                jac[(lc + a) * n + b] = -tf * hp[a][b];
             }
-            jac[a * n + 2 * d] = -self.v * la;
-            jac[(d + a) * n + 2 * d] = -gp[a];
+            jac[a * n + tc] = -self.v * la;
+            jac[(lc + a) * n + tc] = -gp[a];
         }
     }
 }
@@ -190,7 +199,7 @@ fn norm(v: &[f64]) -> f64 {
 
 impl Problem for UavProblem {
     fn dimension(&self) -> usize {
-        2 * self.d + 1
+        self.layout().n()
     }
 
     fn left_bc_count(&self) -> usize {
@@ -212,7 +221,7 @@ impl Problem for UavProblem {
     }
 
     fn left_bc_jacobian(&self, _ya: &[f64], jac: &mut [f64]) {
-        let n = 2 * self.d + 1;
+        let n = self.layout().n();
         jac.iter_mut().for_each(|v| *v = 0.0);
         for a in 0..self.d {
             jac[a * n + a] = 1.0;
@@ -228,24 +237,27 @@ impl Problem for UavProblem {
     }
 
     fn right_bc_jacobian(&self, yb: &[f64], jac: &mut [f64]) {
-        let d = self.d;
-        let n = 2 * d + 1;
+        let (d, l) = (self.d, self.layout());
+        let (n, lc) = (l.n(), l.costate_start());
         jac.iter_mut().for_each(|v| *v = 0.0);
         for a in 0..d {
             jac[a * n + a] = 1.0;
         }
         let mut gp = [0.0; 3];
-        self.penalty_grad(&yb[..d], &mut gp);
-        let ln = norm(&yb[d..2 * d]);
+        self.penalty_grad(l.pos(yb), &mut gp);
+        let lam = l.costate(yb);
+        let ln = norm(lam);
+        // Row d: the Hamiltonian condition.
         for a in 0..d {
             jac[d * n + a] = gp[a];
-            jac[d * n + d + a] = -self.v * yb[d + a] / ln;
+            jac[d * n + lc + a] = -self.v * lam[a] / ln;
         }
     }
 
     fn in_domain(&self, _s: f64, y: &[f64]) -> bool {
         with_dim!(self.d, |d| {
-            y[2 * d] > 0.0 && norm(&y[d..2 * d]) > 0.0 && self.min_margin_in(&y[..d], d) > 0.0
+            let (x, lam, tf) = StateLayout::new(d).split(y);
+            tf > 0.0 && norm(lam) > 0.0 && self.min_margin_in(x, d) > 0.0
         })
     }
 }
@@ -317,7 +329,7 @@ mod tests {
                 .map(|i| [0.41, 0.33, -0.6, -0.8, 1.3, 0.2, 0.9][i % 7] + 0.01 * i as f64)
                 .collect();
             let mut y = y;
-            y[n - 1] = 1.3; // tf
+            p.layout().set_tf(&mut y, 1.3);
             assert!(p.in_domain(0.5, &y));
             let mut jac = vec![0.0; n * n];
             p.jacobian(0.5, &y, &mut jac);
@@ -343,7 +355,7 @@ mod tests {
     fn dimension_specialised_kernels_match_the_generic_ones_bitwise() {
         for d in [2, 3] {
             let p = problem(d);
-            let n = 2 * d + 1;
+            let n = p.layout().n();
             let y: Vec<f64> = (0..n).map(|i| 0.2 + 0.13 * i as f64).collect();
             let gd = std::hint::black_box(d);
             let (mut f, mut fg) = (vec![0.0; n], vec![0.0; n]);

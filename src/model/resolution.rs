@@ -47,11 +47,11 @@ impl Model {
 
     /// Pushes to `out` the points that resolve obstacle `q` where the path comes closest to it.
     fn points_near(&self, q: &Quadric, sigma: f64, sol: &Solution, out: &mut Vec<f64>) {
-        let d = self.d;
+        let (d, l) = (self.d, self.layout());
         let radius = q.smallest_axis();
         let mut closest = (f64::INFINITY, 0, 0.0);
         for j in 0..sol.mesh.len() - 1 {
-            let (a, b) = (&sol.at_mesh(j)[..d], &sol.at_mesh(j + 1)[..d]);
+            let (a, b) = (l.pos(sol.at_mesh(j)), l.pos(sol.at_mesh(j + 1)));
             let (qm, u) = q.chord_min(a, b);
             if qm < closest.0 {
                 closest = (qm, j, u);
@@ -61,7 +61,7 @@ impl Model {
         if qm.is_nan() || qm > NEAR_Q * sigma {
             return;
         }
-        let (a, b) = (&sol.at_mesh(j)[..d], &sol.at_mesh(j + 1)[..d]);
+        let (a, b) = (l.pos(sol.at_mesh(j)), l.pos(sol.at_mesh(j + 1)));
         let h = sol.mesh[j + 1] - sol.mesh[j];
         let arc = (0..d).map(|k| (b[k] - a[k]).powi(2)).sum::<f64>().sqrt();
         // The penalty of the obstacle grown to `q ≤ σ` varies on the scale of its radius or of

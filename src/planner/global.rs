@@ -757,7 +757,8 @@ fn seed_guess(model: &Model, seed: &GeoPath, params: &Parameters) -> Guess {
     let mesh: Vec<f64> = (0..SEED_POINTS)
         .map(|j| j as f64 / (SEED_POINTS - 1) as f64)
         .collect();
-    Guess::from_fn(2 * d + 1, mesh, |s, y| {
+    let l = model.layout();
+    Guess::from_fn(l.n(), mesh, |s, y| {
         let j = ((s * (SEED_POINTS - 1) as f64).round() as usize).min(SEED_POINTS - 1);
         let (p, h) = pts[j];
         y[0] = p[0];
@@ -771,11 +772,11 @@ fn seed_guess(model: &Model, seed: &GeoPath, params: &Parameters) -> Guess {
             y[2] = model.x0[2] + s * dz;
             dir[2] = dz / total;
         }
-        let scale = 1.0 + problem.penalty(&y[..d]).max(0.0);
-        for a in 0..d {
-            y[d + a] = -scale * dir[a];
+        let scale = 1.0 + problem.penalty(l.pos(y)).max(0.0);
+        for (lam, dir) in l.costate_mut(y).iter_mut().zip(dir) {
+            *lam = -scale * dir;
         }
-        y[2 * d] = total;
+        l.set_tf(y, total);
     })
 }
 
@@ -883,21 +884,21 @@ fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
 /// A BVP guess from a 3D polyline: `x` uniform in arc length, `λ = −(1 + P(x)) · direction`,
 /// `tf` = route length.
 fn route_guess(model: &Model, route: &Route3, params: &Parameters) -> Guess {
-    let d = model.d;
+    let l = model.layout();
     let problem = params.problem(model);
     let pts = route.resample_with_directions(SEED_POINTS);
     let mesh: Vec<f64> = (0..SEED_POINTS)
         .map(|j| j as f64 / (SEED_POINTS - 1) as f64)
         .collect();
-    Guess::from_fn(2 * d + 1, mesh, |s, y| {
+    Guess::from_fn(l.n(), mesh, |s, y| {
         let j = ((s * (SEED_POINTS - 1) as f64).round() as usize).min(SEED_POINTS - 1);
         let (p, dir) = pts[j];
-        y[..d].copy_from_slice(&p[..d]);
-        let scale = 1.0 + problem.penalty(&y[..d]).max(0.0);
-        for a in 0..d {
-            y[d + a] = -scale * dir[a];
+        l.pos_mut(y).copy_from_slice(&p[..l.dim]);
+        let scale = 1.0 + problem.penalty(l.pos(y)).max(0.0);
+        for (lam, dir) in l.costate_mut(y).iter_mut().zip(dir) {
+            *lam = -scale * dir;
         }
-        y[2 * d] = route.length;
+        l.set_tf(y, route.length);
     })
 }
 

@@ -738,17 +738,17 @@ fn assemble(
 
 /// `m` samples uniform in time of a solution, in scenario units, with the controls.
 fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint> {
-    let d = model.d;
+    let l = model.layout();
     let tf = Model::tf(sol);
     let mut y = vec![0.0; sol.n];
     (0..m)
         .map(|j| {
             let s = j as f64 / (m - 1) as f64;
             sol.eval(s, &mut y);
-            let (yaw, pitch) = controls(d, &y[d..2 * d]);
+            let (yaw, pitch) = controls(l.dim, l.costate(&y));
             TrajectoryPoint {
                 t: model.frame.time_to_world(s * tf),
-                position: model.frame.to_world(&y[..d]),
+                position: model.frame.to_world(l.pos(&y)),
                 yaw,
                 pitch,
                 local_position: None,
