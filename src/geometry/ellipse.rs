@@ -38,6 +38,17 @@ impl Ellipse {
         }
     }
 
+    /// The ellipse with both semi-axes multiplied by `sqrt(1 + margin)` (its boundary is the
+    /// level set `g = margin` of the original).
+    pub fn inflated(&self, margin: f64) -> Self {
+        let f = (1.0 + margin).sqrt();
+        let mut e = *self;
+        for a in &mut e.semi_axes {
+            *a *= f;
+        }
+        e
+    }
+
     /// A circle of radius `r` centred at `center`.
     pub fn circle(center: [f64; 2], r: f64) -> Self {
         Ellipse::new(center, [r, r], 0.0)
@@ -285,10 +296,14 @@ impl Prepared {
     pub fn dot2(&self, v: [f64; 2]) -> f64 {
         v[0] * self.e2[0] + v[1] * self.e2[1]
     }
+    /// A vector `v` in the unit coordinates: `(v·e₁ / a, v·e₂ / b)`.
+    #[inline]
+    pub fn unit_vec(&self, v: [f64; 2]) -> [f64; 2] {
+        [self.dot1(v) / self.a, self.dot2(v) / self.b]
+    }
     #[inline]
     pub fn unit_coords(&self, p: [f64; 2]) -> [f64; 2] {
-        let d = [p[0] - self.c[0], p[1] - self.c[1]];
-        [self.dot1(d) / self.a, self.dot2(d) / self.b]
+        self.unit_vec([p[0] - self.c[0], p[1] - self.c[1]])
     }
     #[inline]
     pub fn g(&self, p: [f64; 2]) -> f64 {

@@ -39,6 +39,8 @@
 
 use std::f64::consts::PI;
 
+use super::Ellipse;
+
 /// An obstacle: an ellipsoid or an infinite vertical cylinder, rotated by `rotation` about the
 /// vertical axis. With `(u, v) = R(−rotation)·(p − c)_xy` and `w = p_z − c_z`:
 /// `q(p) = (u/a)² + (v/b)² + (w/c)²` (no `w` term for a cylinder); the open interior
@@ -92,6 +94,16 @@ impl Obstacle3 {
         o
     }
 
+    /// The horizontal cross-section through the centre, as an ellipse (for a cylinder: its
+    /// every cross-section).
+    pub fn xy(&self) -> Ellipse {
+        Ellipse::new(
+            [self.center[0], self.center[1]],
+            [self.semi_axes[0], self.semi_axes[1]],
+            self.rotation,
+        )
+    }
+
     /// `p − c` in the obstacle's unit coordinates (`|·|² = q`).
     #[inline]
     fn unit(&self, p: &[f64; 3]) -> [f64; 3] {
@@ -105,15 +117,14 @@ impl Obstacle3 {
     /// A vector in the obstacle's unit coordinates.
     #[inline]
     fn unit_vec(&self, r: [f64; 3]) -> [f64; 3] {
-        let (s, c) = self.rotation.sin_cos();
-        let u = c * r[0] + s * r[1];
-        let v = -s * r[0] + c * r[1];
+        // The xy part is the cross-section's (same operations: r·e₁ / a, r·e₂ / b).
+        let [u, v] = self.xy().prep().unit_vec([r[0], r[1]]);
         let w = if self.cylinder {
             0.0
         } else {
             r[2] / self.semi_axes[2]
         };
-        [u / self.semi_axes[0], v / self.semi_axes[1], w]
+        [u, v, w]
     }
 
     /// `q(p)`.

@@ -52,18 +52,13 @@ pub fn planar(model: &Model) -> bool {
     model.d == 2 || model.obstacles.iter().all(|q| q.cylinder)
 }
 
+/// The obstacles as given, as the geometry's ellipses (xy cross-sections), inflated to
+/// `g = inflate`.
 fn ellipses(model: &Model, inflate: f64) -> Vec<Ellipse> {
-    let f = (1.0 + inflate).sqrt();
     model
         .original
         .iter()
-        .map(|q| {
-            Ellipse::new(
-                [q.center[0], q.center[1]],
-                [q.semi_axes[0] * f, q.semi_axes[1] * f],
-                q.rotation,
-            )
-        })
+        .map(|q| Ellipse::from(q).inflated(inflate))
         .collect()
 }
 
@@ -786,15 +781,7 @@ fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
     model
         .obstacles
         .iter()
-        .map(|q| {
-            Obstacle3 {
-                center: q.center,
-                semi_axes: q.semi_axes,
-                rotation: q.rotation,
-                cylinder: q.cylinder,
-            }
-            .inflated(inflate)
-        })
+        .map(|q| Obstacle3::from(q).inflated(inflate))
         .collect()
 }
 

@@ -16,6 +16,7 @@ use crate::model::Model;
 
 mod global;
 mod settings;
+mod views;
 
 use crate::scenario::{Scenario, ScenarioError};
 use settings::Layers;
