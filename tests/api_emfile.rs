@@ -2,11 +2,12 @@
 //! answers again once descriptors are free. Its own test binary: it lowers the process's
 //! descriptor limit.
 #![cfg(target_os = "linux")]
-mod api;
+#[path = "api/helpers/mod.rs"]
+mod helpers;
 
 use std::time::{Duration, Instant};
 
-use api::*;
+use helpers::*;
 
 fn open_fds() -> u64 {
     std::fs::read_dir("/proc/self/fd").unwrap().count() as u64

@@ -21,7 +21,8 @@
 //! Chromium: `$UAVPLAN_CHROMIUM`, else `chromium`, `chromium-browser`, `google-chrome` on the
 //! PATH. Without one the test fails when `CI` is set (`.ci/run` installs Debian's `chromium`),
 //! and is skipped, with a message, otherwise.
-mod api;
+#[path = "api/helpers/mod.rs"]
+mod helpers;
 
 use std::io::{BufRead, BufReader, ErrorKind};
 use std::net::TcpStream;
@@ -31,8 +32,8 @@ use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use api::*;
 use base64::Engine;
+use helpers::*;
 use serde_json::{json, Value};
 use tungstenite::{Message, WebSocket};
 

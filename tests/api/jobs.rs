@@ -1,10 +1,9 @@
 //! Job mechanics over a real socket, with the controllable fake planner: SSE, resume, cancel,
 //! queue full, idempotency, time limits, panics, shutdown, metrics.
-mod api;
 
 use std::time::{Duration, Instant};
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
 
 #[tokio::test]
@@ -108,12 +107,7 @@ async fn cancel_a_running_job() {
             }
         }
         let t0 = Instant::now();
-        let r = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{id}")))
-            .send()
-            .await
-            .unwrap();
+        let r = app.cancel(&id).await;
         assert_eq!(r.status(), 202);
         let rest = s.until_final().await;
         let fin = rest.last().unwrap();
@@ -127,12 +121,7 @@ async fn cancel_a_running_job() {
             .unwrap()
             .contains("client"));
         // Cancelling again is fine (200); the job stays cancelled.
-        let r = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{id}")))
-            .send()
-            .await
-            .unwrap();
+        let r = app.cancel(&id).await;
         assert_eq!(r.status(), 200);
     })
     .await
@@ -146,12 +135,7 @@ async fn cancel_a_queued_job_and_conflict_on_finished() {
         app.wait_status(&running, &["running"]).await;
         let queued = app.submit(&fake("fast")).await;
         assert_eq!(app.get_job(&queued).await["status"], "queued");
-        let r = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{queued}")))
-            .send()
-            .await
-            .unwrap();
+        let r = app.cancel(&queued).await;
         assert_eq!(r.status(), 200);
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["status"], "cancelled");
@@ -160,20 +144,11 @@ async fn cancel_a_queued_job_and_conflict_on_finished() {
         assert_eq!(kinds, ["queued", "cancelled"]);
 
         // Cancel the slow one; then a finished (succeeded) job gives 409.
-        app.client
-            .delete(app.at(&format!("/v1/plans/{running}")))
-            .send()
-            .await
-            .unwrap();
+        app.cancel(&running).await;
         app.wait_status(&running, &["cancelled"]).await;
         let done = app.submit(&fake("fast")).await;
         app.wait_status(&done, &["succeeded"]).await;
-        let r = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{done}")))
-            .send()
-            .await
-            .unwrap();
+        let r = app.cancel(&done).await;
         assert_eq!(r.status(), 409);
         // Unknown ids: 404 everywhere.
         for path in ["/v1/plans/nope", "/v1/plans/nope/events"] {
@@ -182,12 +157,7 @@ async fn cancel_a_queued_job_and_conflict_on_finished() {
             let e: Value = r.json().await.unwrap();
             assert_eq!(e["error"]["code"], "job_not_found");
         }
-        let r = app
-            .client
-            .delete(app.at("/v1/plans/nope"))
-            .send()
-            .await
-            .unwrap();
+        let r = app.cancel("nope").await;
         assert_eq!(r.status(), 404);
     })
     .await
@@ -217,11 +187,7 @@ async fn full_queue_gives_429_with_retry_after() {
         }
         // Nothing accepted was lost: both jobs are still there and cancellable.
         for id in [&a, &b] {
-            app.client
-                .delete(app.at(&format!("/v1/plans/{id}")))
-                .send()
-                .await
-                .unwrap();
+            app.cancel(id).await;
         }
         app.wait_status(&a, &["cancelled"]).await;
         app.wait_status(&b, &["cancelled"]).await;
@@ -538,11 +504,7 @@ async fn finished_jobs_are_evicted_oldest_first() {
             app.wait_status(&id, &["succeeded"]).await;
         }
         assert_eq!(app.get_job(&running).await["status"], "running");
-        app.client
-            .delete(app.at(&format!("/v1/plans/{running}")))
-            .send()
-            .await
-            .unwrap();
+        app.cancel(&running).await;
     })
     .await
 }
@@ -699,11 +661,7 @@ async fn finished_jobs_and_exports_revalidate_with_etag_and_304() {
             assert_eq!(r.status(), 200);
             assert_eq!(r.bytes().await.unwrap(), body, "the same representation");
         }
-        app.client
-            .delete(app.at(&format!("/v1/plans/{running}")))
-            .send()
-            .await
-            .unwrap();
+        app.cancel(&running).await;
     })
     .await
 }

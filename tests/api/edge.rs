@@ -1,11 +1,10 @@
 //! The HTTP edge over real loopback sockets: header, body and idle timeouts, the connection cap,
 //! HTTP/2 prior knowledge, ambiguous framing refused, bounded shutdown. The timeouts are set
 //! small here; the bounds checked are generous multiples of them.
-mod api;
 
 use std::time::{Duration, Instant};
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;

@@ -1,7 +1,6 @@
 //! `uavplan serve` as a process: settings from flags and environment, a real solve, SIGTERM.
 //! Needs `src/main.rs` to dispatch `serve` to `uavplan::http::serve_main`.
 #![cfg(unix)]
-mod api;
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -23,7 +22,7 @@ impl Drop for Guard {
 
 #[tokio::test]
 async fn serve_process_solves_and_stops_on_sigterm() {
-    api::bounded(async {
+    crate::helpers::bounded(async {
         let child = Command::new(env!("CARGO_BIN_EXE_uavplan"))
             .args([
                 "serve",
@@ -142,8 +141,8 @@ async fn loadgen(args: Vec<String>) -> Value {
 
 #[tokio::test]
 async fn loadgen_counts_outcomes_and_reports_latencies() {
-    api::bounded(async {
-        let app = api::spawn_real().await;
+    crate::helpers::bounded(async {
+        let app = crate::helpers::spawn_real().await;
         let dir = std::env::temp_dir().join(format!("uavplan-loadgen-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let bad = dir.join("bad.json");

@@ -1,22 +1,16 @@
 //! With the real planner (`uavplan::planner::plan`): the service's answers equal the
 //! library's (the real solver, not a test double).
-mod api;
 
 use std::sync::atomic::AtomicBool;
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
 use uavplan::planner::{self, PlanResult, PlanStatus};
 use uavplan::scenario::Scenario;
 
-fn ex1_text() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/ex1.json"))
-        .expect("scenarios/ex1.json")
-}
-
 /// The library's own answer for ex1, and its progress reports.
 fn library_ex1() -> (PlanResult, usize) {
-    let s = Scenario::from_json(&ex1_text()).unwrap();
+    let s = Scenario::from_json(&scenario_text("ex1")).unwrap();
     let mut n = 0;
     let r = planner::plan(&s, &mut |_| n += 1, &AtomicBool::new(false)).expect("ex1 is valid");
     assert_eq!(
@@ -44,7 +38,7 @@ async fn ex1_over_sse_then_get_matches_the_library() {
     bounded(async {
         let (lib, lib_progress) = library_ex1();
         let app = spawn_real().await;
-        let id = app.submit(&ex1_text()).await;
+        let id = app.submit(&scenario_text("ex1")).await;
         let evs = app.events(&id, None).await.until_final().await;
         let kinds: Vec<_> = evs.iter().map(|e| e.event.as_str()).collect();
         assert_eq!(kinds[0], "queued");
@@ -80,7 +74,7 @@ async fn solve_matches_the_library() {
     bounded(async {
         let (lib, lib_progress) = library_ex1();
         let app = spawn_real().await;
-        let r = app.post_json("/v1/solve", &ex1_text()).await;
+        let r = app.post_json("/v1/solve", &scenario_text("ex1")).await;
         assert_eq!(r.status(), 200);
         assert_eq!(r.headers()["content-type"], "application/json");
         assert_eq!(r.headers()["x-plan-status"], "succeeded");

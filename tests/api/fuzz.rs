@@ -1,8 +1,7 @@
 //! Hostile input over HTTP: random and mutated bodies never get a 5xx, a hang or a dead worker.
 //!
 //! CI runs a bounded number of cases; `UAVPLAN_FUZZ_CASES=100000 cargo test --release --test
-//! api_fuzz` runs a long campaign (not in CI).
-mod api;
+//! api fuzz::` runs a long campaign (not in CI).
 
 use std::time::Duration;
 
@@ -16,10 +15,6 @@ fn cases(default: u32) -> u32 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
-}
-
-fn ex1() -> String {
-    std::fs::read_to_string(format!("{}/scenarios/ex1.json", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
 /// A body: ex1 with a slice cut, a slice duplicated, a character replaced, or a hostile
@@ -39,7 +34,7 @@ fn body() -> impl Strategy<Value = String> {
     ];
     (0usize..2000, 0usize..2000, any::<char>(), fragments, 0u8..4).prop_map(
         |(a, b, ch, frag, kind)| {
-            let text: Vec<char> = ex1().chars().collect();
+            let text: Vec<char> = crate::helpers::scenario_text("ex1").chars().collect();
             let n = text.len();
             let (a, b) = (a % n, b % n);
             let (lo, hi) = (a.min(b), a.max(b));
@@ -66,7 +61,7 @@ fn body() -> impl Strategy<Value = String> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn mutated_bodies_get_a_4xx_or_an_accepted_job_and_the_service_survives() {
     // Keep every finished job, so that each accepted one can be checked at the end.
-    let app = api::spawn_app_with(
+    let app = crate::helpers::spawn_app_with(
         |a| a.keep_jobs = 1_000_000,
         uavplan::http::default_planner(),
     )
@@ -119,7 +114,7 @@ async fn mutated_bodies_get_a_4xx_or_an_accepted_job_and_the_service_survives() 
         }
     }
     // The workers are alive: a normal job still succeeds.
-    let id = app.submit(&ex1()).await;
+    let id = app.submit(&crate::helpers::scenario_text("ex1")).await;
     let job = app
         .wait_status(&id, &["succeeded", "failed", "cancelled"])
         .await;

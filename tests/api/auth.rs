@@ -1,10 +1,9 @@
 //! Access control: API keys (401 without a valid one, jobs owned by their key, idempotency
 //! keys per API key), protected mode, the CORS allowlist.
-mod api;
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
 
 const ALPHA: &str = "alpha-token-0123456789";

@@ -1,13 +1,11 @@
 //! The Redis store: replicas sharing one queue, jobs and events on a real `redis-server`.
 //! In-process replicas with the fake planner for the job mechanics; `uavplan serve` processes
 //! with the real planner for `kill -9`, SIGTERM and restarts.
-mod api;
-mod redis;
 
 use std::time::{Duration, Instant};
 
-use api::*;
-use redis::{RedisServer, Replica};
+use crate::helpers::redis::{RedisServer, Replica};
+use crate::helpers::*;
 use serde_json::Value;
 use uavplan::http::ServeArgs;
 
@@ -31,14 +29,6 @@ async fn replicas(redis: &RedisServer, n: usize) -> Vec<TestApp> {
 }
 
 /// `DELETE /v1/plans/{id}` on `app`.
-async fn cancel(app: &TestApp, id: &str) -> reqwest::Response {
-    app.client
-        .delete(app.at(&format!("/v1/plans/{id}")))
-        .send()
-        .await
-        .unwrap()
-}
-
 fn finals(events: &[Sse]) -> usize {
     events.iter().filter(|e| e.is_final()).count()
 }
@@ -118,7 +108,7 @@ async fn a_cancel_on_one_replica_stops_the_job_on_another() {
         }
         for id in [&a, &b] {
             let t0 = Instant::now();
-            assert_eq!(cancel(&r[1], id).await.status(), 202);
+            assert_eq!(r[1].cancel(id).await.status(), 202);
             let v = r[0]
                 .wait_status(id, &["cancelled", "failed", "succeeded"])
                 .await;
@@ -146,12 +136,12 @@ async fn a_queued_job_cancelled_anywhere_never_runs() {
         ];
         let queued = r[0].submit(&fake("fast")).await;
         assert_eq!(r[1].get_job(&queued).await["status"], "queued");
-        assert_eq!(cancel(&r[1], &queued).await.status(), 200);
+        assert_eq!(r[1].cancel(&queued).await.status(), 200);
         let v = r[0].wait_status(&queued, &["cancelled", "succeeded"]).await;
         assert_eq!(v["status"], "cancelled");
         assert!(v["started_at"].is_null(), "it never ran: {v}");
         for id in &busy {
-            cancel(&r[0], id).await;
+            r[0].cancel(id).await;
         }
     })
     .await
@@ -194,7 +184,7 @@ async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
         assert_eq!(r4.status(), 429);
         assert!(r4.headers().contains_key("retry-after"));
         for (app, id) in [(&a, id["id"].as_str().unwrap()), (&b, second.as_str())] {
-            cancel(app, id).await;
+            app.cancel(id).await;
         }
     })
     .await

@@ -1,5 +1,8 @@
-//! Test helpers: spawn the service on 127.0.0.1:0, a controllable fake planner, an SSE reader.
+//! Test helpers: spawn the service on 127.0.0.1:0, a controllable fake planner, an SSE reader;
+//! [`redis`]: a real `redis-server` and `uavplan serve` replicas.
 #![allow(dead_code)]
+pub mod redis;
+
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -43,6 +46,15 @@ impl TestApp {
         assert_eq!(r.status(), 202, "submit: {:?}", r.text().await);
         let v: Value = r.json().await.unwrap();
         v["id"].as_str().unwrap().to_string()
+    }
+
+    /// DELETE a job (cancel it).
+    pub async fn cancel(&self, id: &str) -> reqwest::Response {
+        self.client
+            .delete(self.at(&format!("/v1/plans/{id}")))
+            .send()
+            .await
+            .unwrap()
     }
 
     /// The Prometheus text of `/metrics`.
@@ -481,10 +493,15 @@ pub fn first_report(_: &Progress) -> bool {
     true
 }
 
+/// The text of a bundled scenario, `scenarios/NAME.json`.
+pub fn scenario_text(name: &str) -> String {
+    let path = format!("{}/scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).expect(&path)
+}
+
 /// Paper example 1 (2D, four ellipses) with these solver settings (a JSON object's inside).
 pub fn ex1_with(solver: &str) -> String {
-    let mut v: Value =
-        serde_json::from_str(include_str!("../../scenarios/ex1.json")).expect("ex1 parses");
+    let mut v: Value = serde_json::from_str(&scenario_text("ex1")).expect("ex1 parses");
     v["solver"] = serde_json::from_str(&format!("{{{solver}}}")).expect("solver settings");
     v.to_string()
 }

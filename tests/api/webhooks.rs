@@ -1,13 +1,12 @@
 //! Completion webhooks over loopback: the signature checked with an HMAC computed here from
 //! SHA-256 alone (not the service's `hmac` crate), retries with one `webhook-id`, 410 and
 //! exhausted attempts, the 422s of `callback_url`, and shutdown with a receiver that hangs.
-mod api;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use api::*;
+use crate::helpers::*;
 use axum::http::{HeaderMap, StatusCode};
 use base64::engine::general_purpose::STANDARD;
 use base64::Engine as _;
@@ -416,12 +415,7 @@ async fn pending_webhooks_are_bounded() {
         // A job without a callback_url is not affected.
         app.submit(&fake("fast")).await;
         // Once the first delivery is over, its slot is free again.
-        let d = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{slow}")))
-            .send()
-            .await
-            .unwrap();
+        let d = app.cancel(&slow).await;
         assert!(d.status().is_success());
         assert_eq!(
             webhook_done(&app, &slow).await["webhook"]["state"],

@@ -1,19 +1,17 @@
 //! The download routes of a job (`plot.svg`, `trajectory.csv`, `trajectory.geojson`,
 //! `mission.plan`) and `GET /v1/scenarios`, over a real socket: the real planner on
 //! `scenarios/ex1.json` and a 3D scenario, the fake one for the 404/409 states.
-mod api;
-#[path = "render_support/mod.rs"]
+#[path = "../render_support/mod.rs"]
 mod render_support;
 
 use std::collections::BTreeSet;
 
-use api::*;
+use crate::helpers::*;
 use serde_json::{json, Value};
 use uavplan::scenario::Scenario;
 
 fn scenario_file(name: &str) -> Value {
-    let path = format!("{}/scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(&path).expect(&path)).unwrap()
+    serde_json::from_str(&scenario_text(name)).unwrap()
 }
 
 struct Got {
@@ -270,12 +268,7 @@ async fn running_is_409_then_a_cancelled_job_plots_but_has_no_trajectory() {
             assert_eq!(g.status, 409, "{e}: {}", g.body);
             assert_eq!(g.error().0, "job_not_finished", "{e}");
         }
-        let r = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{id}")))
-            .send()
-            .await
-            .unwrap();
+        let r = app.cancel(&id).await;
         assert!(r.status().is_success());
         app.wait_status(&id, &["cancelled"]).await;
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
@@ -322,11 +315,7 @@ async fn the_filename_is_the_sanitised_scenario_name() {
         let sc = json!({"name": "we\"ird/ name é", "start": [0, 0], "goal": [10, 10], "speed": 1});
         let id = app.submit(&sc.to_string()).await;
         app.wait_status(&id, &["running"]).await;
-        app.client
-            .delete(app.at(&format!("/v1/plans/{id}")))
-            .send()
-            .await
-            .unwrap();
+        app.cancel(&id).await;
         app.wait_status(&id, &["cancelled"]).await;
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
         assert_eq!(g.status, 200);

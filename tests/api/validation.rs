@@ -1,8 +1,7 @@
 //! Bad input: every kind gets the right 4xx, the JSON error shape and the field named; nothing
 //! panics or hangs.
-mod api;
 
-use api::*;
+use crate::helpers::*;
 use serde_json::{json, Value};
 
 fn base() -> Value {

@@ -1,10 +1,9 @@
 //! `api/openapi.yaml` against the router and the types: the same routes, request examples that
 //! are valid scenarios, resolvable references.
-mod api;
 
 use std::collections::BTreeSet;
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
 use uavplan::http::ROUTES;
 use uavplan::scenario::Scenario;

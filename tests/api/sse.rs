@@ -1,11 +1,10 @@
 //! Server-sent events that cannot exhaust memory: shared event bytes, caps per job and in all,
 //! a stalled subscriber dropped by the write timeout (and resuming with Last-Event-ID), the
 //! `retry:` field.
-mod api;
 
 use std::time::{Duration, Instant};
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 
@@ -67,11 +66,7 @@ async fn streams_are_capped_per_job_and_in_all() {
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
         for id in [&a, &b, &c] {
-            app.client
-                .delete(app.at(&format!("/v1/plans/{id}")))
-                .send()
-                .await
-                .unwrap();
+            app.cancel(id).await;
         }
         drop((a2, b1));
     })

@@ -1,22 +1,14 @@
 //! Job outcomes mean what they say: after a 202 cancel the job ends `cancelled`, an expired time
 //! limit ends `failed` / `timeout`, shutdown and a `/v1/solve` client gone end `cancelled`; a
 //! route found before the stop comes as `best_so_far`, never as a success. The real planner is
-//! paused at a known phase of its search (see [`api::gated_planner`]) while the test cancels.
-mod api;
+//! paused at a known phase of its search (see [`crate::helpers::gated_planner`]) while the
+//! test cancels.
 
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use api::*;
+use crate::helpers::*;
 use serde_json::Value;
-
-async fn delete(app: &TestApp, id: &str) -> reqwest::Response {
-    app.client
-        .delete(app.at(&format!("/v1/plans/{id}")))
-        .send()
-        .await
-        .unwrap()
-}
 
 /// The final SSE event and the job view of a finished job; checks they agree and that a
 /// job that did not succeed has no `result` in its view.
@@ -44,7 +36,7 @@ async fn cancel_at_gate(app: &TestApp, gate: &Gate, body: &str) -> (Value, Value
     let id = app.submit(body).await;
     gate.wait_paused(1).await;
     assert_eq!(app.get_job(&id).await["status"], "running");
-    assert_eq!(delete(app, &id).await.status(), 202);
+    assert_eq!(app.cancel(&id).await.status(), 202);
     let (fin, job) = final_state(app, &id).await;
     assert_eq!(job["status"], "cancelled", "{job}");
     assert_eq!(job["failure"]["code"], "cancelled");
@@ -125,13 +117,13 @@ async fn a_queued_real_job_cancelled_is_cancelled_and_never_runs() {
         let blocker = app.submit(&ex1_with(r#""strategy":"sequential""#)).await;
         gate.wait_paused(1).await;
         let queued = app.submit(&ex1_with(r#""strategy":"global""#)).await;
-        let r = delete(&app, &queued).await;
+        let r = app.cancel(&queued).await;
         assert_eq!(r.status(), 200);
         let (fin, job) = final_state(&app, &queued).await;
         assert_eq!(job["status"], "cancelled");
         assert!(job["started_at"].is_null(), "never ran");
         assert!(fin.get("result").is_none());
-        assert_eq!(delete(&app, &blocker).await.status(), 202);
+        assert_eq!(app.cancel(&blocker).await.status(), 202);
         app.wait_status(&blocker, &["cancelled"]).await;
     })
     .await
@@ -271,7 +263,7 @@ async fn a_planner_that_returns_success_after_a_cancel_still_ends_cancelled() {
         let app = spawn_fake(|_| {}).await;
         let id = app.submit(&fake("stubborn")).await;
         app.wait_status(&id, &["running"]).await;
-        assert_eq!(delete(&app, &id).await.status(), 202);
+        assert_eq!(app.cancel(&id).await.status(), 202);
         let (fin, job) = final_state(&app, &id).await;
         assert_eq!(job["status"], "cancelled");
         assert_eq!(fin["result"]["status"], "failed");
