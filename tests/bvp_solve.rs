@@ -1,5 +1,6 @@
 //! Full solves against exact solutions, every failure status, settings/guess validation,
-//! coarsening, the domain rule, and a statistics snapshot.
+//! coarsening, the domain rule, a warm-started sequence, and a statistics snapshot.
+mod bvp_common;
 
 use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
@@ -639,5 +640,32 @@ fn two_boundary_layers() {
         let err = max_error(&out, exact);
         assert!(err <= 10.0 * tol, "eps {eps}: error {err}");
         assert!(out.stats.mesh_points <= bound, "{}", out.stats.mesh_points);
+    }
+}
+
+/// The UAV use case: a cold solve, then [`bvp_common::STEPS`] solves of a slowly moving problem,
+/// each from the previous solution; every one converges (`benches/bvp_warm.rs` times them).
+#[test]
+fn warm_started_sequences_converge() {
+    for (three_d, tol) in bvp_common::CASES {
+        let mut p = bvp_common::Steer::new(three_d);
+        let settings = settings(tol);
+        let cold = solve(&p, p.cold_guess(), &settings, None).unwrap();
+        assert_eq!(
+            cold.status,
+            Status::Converged,
+            "cold, 3d {three_d}, tol {tol:e}"
+        );
+        let mut prev = cold.solution;
+        for k in 0..bvp_common::STEPS {
+            p.step(k);
+            let out = solve(&p, Guess::from_solution(&prev), &settings, None).unwrap();
+            assert_eq!(
+                out.status,
+                Status::Converged,
+                "warm step {k}, 3d {three_d}, tol {tol:e}"
+            );
+            prev = out.solution;
+        }
     }
 }
