@@ -21,7 +21,8 @@
 //! Chromium: `$UAVPLAN_CHROMIUM`, else `chromium`, `chromium-browser`, `google-chrome` on the
 //! PATH. Without one the test fails when `CI` is set (`.ci/run` installs Debian's `chromium`),
 //! and is skipped, with a message, otherwise.
-mod api;
+#[path = "api/helpers/mod.rs"]
+mod helpers;
 
 use std::io::{BufRead, BufReader, ErrorKind};
 use std::net::TcpStream;
@@ -31,8 +32,8 @@ use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use api::*;
 use base64::Engine;
+use helpers::*;
 use serde_json::{json, Value};
 use tungstenite::{Message, WebSocket};
 
@@ -174,9 +175,12 @@ impl Cdp {
             .and_then(|r| r.split('/').next())
             .unwrap_or_else(|| panic!("unexpected DevTools URL {url}"));
         let tcp = TcpStream::connect(hostport).expect("connect to DevTools");
-        tcp.set_read_timeout(Some(Duration::from_millis(500)))
-            .unwrap();
+        // A busy machine can take seconds to answer the handshake; reads poll every 0.5 s after.
+        tcp.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
         let (ws, _) = tungstenite::client::client(url, tcp).expect("DevTools websocket handshake");
+        ws.get_ref()
+            .set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
         Self {
             ws,
             next_id: 1,

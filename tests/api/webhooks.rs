@@ -3,14 +3,13 @@
 //! exhausted attempts, the 422s of `callback_url`, and shutdown with a receiver that hangs;
 //! with the Redis store, delivery from the replica that ends the job, the record seen on every
 //! replica, a delivery taken over after its replica's death, and the shared pending bound.
-mod api;
-mod redis;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use api::*;
+use crate::helpers::redis;
+use crate::helpers::*;
 use axum::http::{HeaderMap, StatusCode};
 use base64::engine::general_purpose::STANDARD;
 use base64::Engine as _;
@@ -420,12 +419,7 @@ async fn pending_webhooks_are_bounded() {
         // A job without a callback_url is not affected.
         app.submit(&fake("fast")).await;
         // Once the first delivery is over, its slot is free again.
-        let d = app
-            .client
-            .delete(app.at(&format!("/v1/plans/{slow}")))
-            .send()
-            .await
-            .unwrap();
+        let d = app.cancel(&slow).await;
         assert!(d.status().is_success());
         assert_eq!(
             webhook_done(&app, &slow).await["webhook"]["state"],
