@@ -36,7 +36,9 @@ fn finals(events: &[Sse]) -> usize {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn any_replica_reads_streams_and_resumes_any_job() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let r = replicas(&redis, 3).await;
         let id = r[0].submit(&fake("sleep-300")).await;
         let all = r[2].events(&id, None).await.until_final().await;
@@ -79,7 +81,9 @@ async fn streams_opened_at_once_on_the_running_replica_reach_the_final_event() {
     bounded(async {
         // A stream opened while the same replica takes the job follows the copy it runs (a
         // copy replaced under the stream would leave it waiting forever).
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let a = spawn_fake(on(&redis.url())).await;
         for _ in 0..60 {
             let id = a.submit(&fake("fast")).await;
@@ -98,7 +102,9 @@ async fn streams_opened_at_once_on_the_running_replica_reach_the_final_event() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cancel_on_one_replica_stops_the_job_on_another() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let r = replicas(&redis, 2).await;
         // Two long jobs: one runs on each replica (one worker each).
         let a = r[0].submit(&fake("slow")).await;
@@ -128,7 +134,9 @@ async fn a_cancel_on_one_replica_stops_the_job_on_another() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_queued_job_cancelled_anywhere_never_runs() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let r = replicas(&redis, 2).await;
         let busy: Vec<String> = vec![
             r[0].submit(&fake("slow")).await,
@@ -150,7 +158,9 @@ async fn a_queued_job_cancelled_anywhere_never_runs() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let url = redis.url();
         let tweak = |u: String| {
             move |a: &mut ServeArgs| {
@@ -193,7 +203,9 @@ async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn jobs_belong_to_their_key_on_every_replica_and_solve_stays_local() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let keys = std::env::temp_dir().join(format!("uavplan-redis-keys-{}", std::process::id()));
         std::fs::write(
             &keys,
@@ -254,7 +266,9 @@ async fn jobs_belong_to_their_key_on_every_replica_and_solve_stays_local() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_running_while_redis_restarts_still_ends_once() {
     bounded(async {
-        let mut redis = RedisServer::start(true);
+        let Some(mut redis) = RedisServer::start(true) else {
+            return;
+        };
         let a = spawn_fake(on(&redis.url())).await;
         let id = a.submit(&fake("sleep-1500")).await;
         a.wait_status(&id, &["running"]).await;
@@ -276,7 +290,9 @@ async fn a_job_running_while_redis_restarts_still_ends_once() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn redis_down_answers_503_and_recovers_by_itself() {
     bounded(async {
-        let mut redis = RedisServer::start(true);
+        let Some(mut redis) = RedisServer::start(true) else {
+            return;
+        };
         let a = spawn_fake(on(&redis.url())).await;
         let before = a.submit(&fake("fast")).await;
         a.wait_status(&before, &["succeeded"]).await;
@@ -320,7 +336,9 @@ async fn redis_down_answers_503_and_recovers_by_itself() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn retention_bounds_what_redis_holds() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let url = redis.url();
         let a = spawn_fake(move |s: &mut ServeArgs| {
             on(&url)(s);
@@ -411,7 +429,9 @@ async fn sse_all(url: &str, id: &str) -> Vec<(u64, String)> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
         let t0 = Instant::now();
         let id = post_to(&a.url, &long_real_job()).await;
@@ -452,7 +472,9 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_whose_replicas_keep_dying_fails_worker_lost() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let flags = ["--lease-timeout", "1", "--max-attempts", "1"];
         let mut a = Replica::start(&redis.url(), &flags);
         let id = post_to(&a.url, &long_real_job()).await;
@@ -475,7 +497,9 @@ async fn a_job_whose_replicas_keep_dying_fails_worker_lost() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
     bounded(async {
-        let redis = RedisServer::start(false);
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
         let mut a = Replica::start(&redis.url(), &["--shutdown-grace", "0.2"]);
         let mut ids = Vec::new();
         for _ in 0..3 {
@@ -518,7 +542,9 @@ async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn with_aof_a_restart_of_redis_and_every_replica_loses_no_job() {
     bounded(async {
-        let mut redis = RedisServer::start(true);
+        let Some(mut redis) = RedisServer::start(true) else {
+            return;
+        };
         let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
         let mut ids = Vec::new();
         for _ in 0..4 {

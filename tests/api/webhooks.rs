@@ -544,7 +544,9 @@ async fn webhook_done_at(url: &str, id: &str, within: Duration) -> Value {
 async fn with_redis_the_webhook_is_sent_once_and_seen_on_every_replica() {
     bounded(async {
         let rx = Receiver::start(vec![], false).await;
-        let server = redis::RedisServer::start(false);
+        let Some(server) = redis::RedisServer::start(false) else {
+            return;
+        };
         let flags = replica_hook_flags(rx.port, &secret_file(&secret()));
         let (a, b) = (
             start_replica(&server, &flags),
@@ -585,7 +587,9 @@ async fn with_redis_a_delivery_outlives_the_replica_that_began_it() {
     bounded(async {
         // The first attempt hangs; its replica is killed while it waits.
         let rx = Receiver::start(vec![0], false).await;
-        let server = redis::RedisServer::start(false);
+        let Some(server) = redis::RedisServer::start(false) else {
+            return;
+        };
         let flags = replica_hook_flags(rx.port, &secret_file(&secret()));
         let mut a = start_replica(&server, &flags);
         let r = post_at(&a.url, &with_callback("orphan", &rx.url)).await;
@@ -621,7 +625,9 @@ async fn with_redis_a_delivery_outlives_the_replica_that_began_it() {
 async fn with_redis_pending_webhooks_are_bounded_over_all_replicas() {
     bounded(async {
         let rx = Receiver::start(vec![], true).await;
-        let server = redis::RedisServer::start(false);
+        let Some(server) = redis::RedisServer::start(false) else {
+            return;
+        };
         let mut flags = replica_hook_flags(rx.port, &secret_file(&secret()));
         flags.extend(["--webhook-max-pending", "1"].map(String::from));
         let (a, b) = (

@@ -24,9 +24,33 @@ pub struct RedisServer {
     aof: bool,
 }
 
+/// Whether `redis-server` can be run here.
+fn installed() -> bool {
+    Command::new("redis-server")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 impl RedisServer {
-    /// Start one (`aof`: append-only persistence, fsync every write).
-    pub fn start(aof: bool) -> Self {
+    /// Start one (`aof`: append-only persistence, fsync every write). `None` when
+    /// `redis-server` is not installed and `CI` is not set: the calling test is skipped, saying
+    /// so (under `CI`, which `.ci/run` sets up with Debian's package, it fails instead).
+    pub fn start(aof: bool) -> Option<Self> {
+        if !installed() {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but redis-server is missing: .ci/run installs Debian's redis-server with apt-get; see its output for why that failed"
+            );
+            eprintln!("SKIPPED: redis-server is not installed (Debian: apt-get install redis-server); this test never skips when CI is set");
+            return None;
+        }
+        Some(Self::start_installed(aof))
+    }
+
+    fn start_installed(aof: bool) -> Self {
         let port = free_port();
         let dir = std::env::temp_dir().join(format!("uavplan-redis-{}-{port}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
