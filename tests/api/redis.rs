@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::helpers::redis::{RedisServer, Replica};
+use crate::helpers::redis::{submit_to, RedisServer, Replica};
 use crate::helpers::*;
 use serde_json::Value;
 use uavplan::http::ServeArgs;
@@ -370,19 +370,6 @@ fn long_real_job() -> String {
     v.to_string()
 }
 
-async fn post_to(url: &str, body: &str) -> String {
-    let r = reqwest::Client::new()
-        .post(format!("{url}/v1/plans"))
-        .header("content-type", "application/json")
-        .body(body.to_string())
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 202);
-    let v: Value = r.json().await.unwrap();
-    v["id"].as_str().unwrap().to_string()
-}
-
 async fn wait_at(url: &str, id: &str, statuses: &[&str], within: Duration) -> Value {
     let t0 = Instant::now();
     loop {
@@ -434,7 +421,7 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         };
         let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
         let t0 = Instant::now();
-        let id = post_to(&a.url, &long_real_job()).await;
+        let id = submit_to(&a.url, &long_real_job()).await;
         wait_at(&a.url, &id, &["running"], Duration::from_secs(10)).await;
         println!("running after {:?}", t0.elapsed());
         // Killed before the second replica starts: the run on A cannot finish first.
@@ -477,7 +464,7 @@ async fn a_job_whose_replicas_keep_dying_fails_worker_lost() {
         };
         let flags = ["--lease-timeout", "1", "--max-attempts", "1"];
         let mut a = Replica::start(&redis.url(), &flags);
-        let id = post_to(&a.url, &long_real_job()).await;
+        let id = submit_to(&a.url, &long_real_job()).await;
         wait_at(&a.url, &id, &["running"], Duration::from_secs(10)).await;
         a.kill();
         let b = Replica::start(&redis.url(), &flags);
@@ -503,7 +490,7 @@ async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
         let mut a = Replica::start(&redis.url(), &["--shutdown-grace", "0.2"]);
         let mut ids = Vec::new();
         for _ in 0..3 {
-            ids.push(post_to(&a.url, &long_real_job()).await);
+            ids.push(submit_to(&a.url, &long_real_job()).await);
         }
         wait_at(&a.url, &ids[0], &["running"], Duration::from_secs(10)).await;
         assert!(
@@ -548,7 +535,7 @@ async fn with_aof_a_restart_of_redis_and_every_replica_loses_no_job() {
         let mut a = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
         let mut ids = Vec::new();
         for _ in 0..4 {
-            ids.push(post_to(&a.url, &long_real_job()).await);
+            ids.push(submit_to(&a.url, &long_real_job()).await);
         }
         a.kill();
         redis.restart();

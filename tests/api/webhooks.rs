@@ -516,16 +516,6 @@ fn start_replica(redis: &redis::RedisServer, flags: &[String]) -> redis::Replica
     redis::Replica::start(&redis.url(), &flags)
 }
 
-async fn post_at(url: &str, body: &str) -> reqwest::Response {
-    reqwest::Client::new()
-        .post(format!("{url}/v1/plans"))
-        .header("content-type", "application/json")
-        .body(body.to_string())
-        .send()
-        .await
-        .unwrap()
-}
-
 /// Poll a replica until the job's webhook is delivered or failed.
 async fn webhook_done_at(url: &str, id: &str, within: Duration) -> Value {
     let t0 = Instant::now();
@@ -552,12 +542,7 @@ async fn with_redis_the_webhook_is_sent_once_and_seen_on_every_replica() {
             start_replica(&server, &flags),
             start_replica(&server, &flags),
         );
-        let r = post_at(&a.url, &with_callback("shared", &rx.url)).await;
-        assert_eq!(r.status(), 202);
-        let id = r.json::<Value>().await.unwrap()["id"]
-            .as_str()
-            .unwrap()
-            .to_string();
+        let id = redis::submit_to(&a.url, &with_callback("shared", &rx.url)).await;
         let v = webhook_done_at(&b.url, &id, Duration::from_secs(20)).await;
         let w = &v["webhook"];
         assert_eq!(w["state"], "delivered", "{v}");
@@ -592,11 +577,7 @@ async fn with_redis_a_delivery_outlives_the_replica_that_began_it() {
         };
         let flags = replica_hook_flags(rx.port, &secret_file(&secret()));
         let mut a = start_replica(&server, &flags);
-        let r = post_at(&a.url, &with_callback("orphan", &rx.url)).await;
-        let id = r.json::<Value>().await.unwrap()["id"]
-            .as_str()
-            .unwrap()
-            .to_string();
+        let id = redis::submit_to(&a.url, &with_callback("orphan", &rx.url)).await;
         let t0 = Instant::now();
         while rx.hits().is_empty() {
             assert!(t0.elapsed() < Duration::from_secs(20), "no first attempt");
@@ -635,18 +616,18 @@ async fn with_redis_pending_webhooks_are_bounded_over_all_replicas() {
             start_replica(&server, &flags),
         );
         assert_eq!(
-            post_at(&a.url, &with_callback("one", &rx.url))
+            redis::post_plan(&a.url, &with_callback("one", &rx.url))
                 .await
                 .status(),
             202
         );
-        let r = post_at(&b.url, &with_callback("two", &rx.url)).await;
+        let r = redis::post_plan(&b.url, &with_callback("two", &rx.url)).await;
         assert_eq!(r.status(), 429);
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["error"]["code"], "webhooks_busy", "{v}");
         // Without a callback the queue still takes jobs.
         let plain = r#"{"start":[0,0],"goal":[10,10],"speed":1}"#;
-        assert_eq!(post_at(&b.url, plain).await.status(), 202);
+        assert_eq!(redis::post_plan(&b.url, plain).await.status(), 202);
     })
     .await
 }

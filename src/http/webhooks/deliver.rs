@@ -57,7 +57,7 @@ impl Task {
 
     /// Shutdown: with a shared store, let another replica take the delivery over at once.
     async fn abandoned(&self) {
-        if self.held.is_some() {
+        if let Some(h) = &self.held {
             self.status
                 .local
                 .store(false, std::sync::atomic::Ordering::SeqCst);
@@ -66,11 +66,10 @@ impl Task {
                     r.state = DeliveryState::Pending;
                 }
             });
-            if let Some(h) = &self.held {
-                let record = self.status.record();
-                let now = Some(Duration::ZERO);
-                h.ledger.save(&self.job.id, &h.holder, &record, now).await;
-            }
+            // Held until now: the next sweep of any replica takes it.
+            let record = self.status.record();
+            let now = Some(Duration::ZERO);
+            h.ledger.save(&self.job.id, &h.holder, &record, now).await;
         }
         self.hooks.metrics.webhook_delivery("abandoned");
         tracing::debug!(job_id = %self.job.id, "webhook delivery abandoned at shutdown");

@@ -224,3 +224,22 @@ impl Drop for Replica {
         self.kill();
     }
 }
+
+/// `POST /v1/plans` with `body` to the replica at `url`.
+pub async fn post_plan(url: &str, body: &str) -> reqwest::Response {
+    reqwest::Client::new()
+        .post(format!("{url}/v1/plans"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap()
+}
+
+/// [`post_plan`], asserting 202; the job's id.
+pub async fn submit_to(url: &str, body: &str) -> String {
+    let r = post_plan(url, body).await;
+    assert_eq!(r.status(), 202);
+    let v: serde_json::Value = r.json().await.unwrap();
+    v["id"].as_str().unwrap().to_string()
+}

@@ -27,9 +27,7 @@ impl RedisStore {
         holder: String,
         record: Option<DeliveryRecord>,
     ) {
-        let (Some(me), Some(_)) = (self.myself(), job.webhook.get()) else {
-            return;
-        };
+        let Some(me) = self.myself() else { return };
         let held = Held {
             ledger: me,
             holder,

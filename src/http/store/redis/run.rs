@@ -186,17 +186,13 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
 }
 
 /// The copy a run works on: this replica's if it has one (SSE streams here follow that object),
-/// caught up unless it already holds the `last` event; else one loaded from Redis.
+/// else one loaded from Redis; caught up unless it already holds the `last` event.
 async fn run_copy(s: &RedisStore, id: &str, last: u64) -> Option<Arc<Job>> {
-    if let Some(job) = s.index.get(id) {
-        if job.next_event_id() <= last {
-            follow::catch_up(s, &job).await;
-        }
-        return Some(job);
-    }
-    let loaded = follow::load(s, id).await.ok().flatten()?;
-    let job = s.index.insert(loaded.clone());
-    if !Arc::ptr_eq(&job, &loaded) {
+    let job = match s.index.get(id) {
+        Some(job) => job,
+        None => s.index.insert(follow::load(s, id).await.ok().flatten()?),
+    };
+    if job.next_event_id() <= last {
         follow::catch_up(s, &job).await;
     }
     Some(job)
