@@ -321,13 +321,26 @@ impl<'a> Runner<'a> {
             obstacle,
         };
         let mut budget = self.cx.settings.max_bisections;
+        // While a failed step can still be bisected, a failed solve gives up without refining
+        // its mesh (a smaller step is the cheaper cure); the first solve and the last try get
+        // the BVP settings as given.
+        let full = self.cx.bvp;
+        let quick = bvp::Settings {
+            max_newton_halvings: 0,
+            ..full.clone()
+        };
         // Stack of targets still to reach; the last one is tried first.
         let mut pending = vec![target.clone()];
         while let Some(p) = pending.last().cloned() {
             if self.cx.cancelled() {
                 return Err(fail(FailureKind::Cancelled));
             }
-            let status = self.solve_once(&p, step, obstacle);
+            let bvp = if budget > 0 && self.solved_any {
+                &quick
+            } else {
+                full
+            };
+            let status = self.solve_once(&p, step, obstacle, bvp);
             match status {
                 Status::Converged => {
                     pending.pop();
@@ -348,13 +361,19 @@ impl<'a> Runner<'a> {
     }
 
     /// One BVP solve from the current solution; reports to the observer.
-    fn solve_once(&mut self, params: &Parameters, step: u32, obstacle: Option<usize>) -> Status {
+    fn solve_once(
+        &mut self,
+        params: &Parameters,
+        step: u32,
+        obstacle: Option<usize>,
+        bvp: &bvp::Settings,
+    ) -> Status {
         let problem = params.problem(self.cx.model);
         let guess = self.predict(params, &problem);
         let outcome = match bvp::solve_in(
             &problem,
             guess,
-            self.cx.bvp,
+            bvp,
             Some(self.cx.cancel),
             &mut self.workspace,
         ) {
@@ -642,7 +661,7 @@ pub fn refine_k(
             k: current.k.iter().map(|&k| (k * factor).max(floor)).collect(),
         };
         let before = (runner.current.clone(), current);
-        let ok = runner.solve_once(&target, 0, None) == Status::Converged
+        let ok = runner.solve_once(&target, 0, None, runner.cx.bvp) == Status::Converged
             && certified_clearance(model, &runner.current) >= 0.0;
         if !ok {
             // Back to the last feasible solution and take a gentler step.
@@ -669,7 +688,7 @@ pub fn solve_from_guess(
 ) -> Option<(Solution, Statistics, Totals)> {
     let current = solution_from_guess(&parameters.problem(cx.model), guess);
     let mut runner = Runner::new(cx.reborrow(), None, current, parameters.clone(), false);
-    if runner.solve_once(parameters, 0, None) == Status::Converged {
+    if runner.solve_once(parameters, 0, None, runner.cx.bvp) == Status::Converged {
         Some((runner.current, runner.last, runner.totals))
     } else {
         None

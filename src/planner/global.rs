@@ -221,6 +221,9 @@ fn run_with(
         // 3D with ellipsoids: seeds from the 3D roadmap, solved at full size and k-refined.
         (roadmap_candidates(settings, &mut cx.with_model(&own)), None)
     };
+    // Only certified-feasible candidates compete: an infeasible one must not hide a feasible
+    // one (the paper candidates below are certified as they are made).
+    out.retain(|c| certified(model, &c.outcome));
     let best = out
         .iter()
         .map(|c| tf_of(&c.outcome))
@@ -235,18 +238,11 @@ fn run_with(
             if cx.cancelled() {
                 break;
             }
-            if let Some(c) = paper_candidate(settings, cx, growth, &union) {
+            if let Some(c) = paper_candidate(settings, cx, growth, &union, best) {
                 out.push(c);
             }
         }
     }
-    // Only certified-feasible candidates compete: an infeasible one must not hide a feasible one.
-    out.retain(|c| {
-        c.outcome
-            .solution
-            .as_ref()
-            .is_some_and(|s| continuation::certified_clearance(model, s) >= 0.0)
-    });
     out.sort_by(|a, b| tf_of(&a.outcome).total_cmp(&tf_of(&b.outcome)));
     if !planar {
         // Several seeds may converge to one local minimum: report it once.
@@ -268,13 +264,15 @@ fn run_with(
 }
 
 /// One of the paper's strategies as a candidate of `global`: run on the obstacles of `keep`
-/// (the others are left out of the penalty), k-refined; certified against every obstacle, and
+/// (the others are left out of the penalty), k-refined unless it is no better than `own_best`
+/// as it stands; certified against every obstacle, and
 /// re-run with any left-out obstacle that the result approaches put back.
 fn paper_candidate(
     settings: &Settings,
     cx: &mut Context,
     growth: Growth,
     keep: &[bool],
+    own_best: f64,
 ) -> Option<Candidate> {
     let model = cx.model;
     let source = match growth {
@@ -293,7 +291,13 @@ fn paper_candidate(
         if o.failure.is_some() {
             return None;
         }
-        let o = refine(settings, cx, o)?;
+        // Already beaten as the paper strategy gives it: no need to refine it to stay never
+        // worse than the paper (on 20 held-out 3D scenarios the answers stay within 1e-9).
+        let o = if tf_of(&o) >= own_best {
+            o
+        } else {
+            refine(settings, cx, o)?
+        };
         let o = widen(model, &index, o);
         let sol = o.solution.as_ref()?;
         let near = approached(model, sol, &o.parameters);
@@ -403,6 +407,13 @@ fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
         0.0
     };
     (a[0] + u * vx - c[0]).hypot(a[1] + u * vy - c[1])
+}
+
+/// Whether the outcome has a solution certified clear of every obstacle of `model`.
+fn certified(model: &Model, o: &continuation::Outcome) -> bool {
+    o.solution
+        .as_ref()
+        .is_some_and(|s| continuation::certified_clearance(model, s) >= 0.0)
 }
 
 fn tf_of(o: &continuation::Outcome) -> f64 {
@@ -787,21 +798,27 @@ fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
 
 /// Candidates of the 3D-with-ellipsoids case seeded by roadmap routes.
 ///
-/// Phase 1 (cheap): the routes around the obstacles inflated by the tight margin, each solved
-/// at full size from `k = initial_k` with a small budget (no mesh doubling on a Newton
-/// failure, at most 20 Newton iterations), since a bad seed fails slowly with the full budget
-/// and a good one converges in a few iterations. Phase 2 (only if phase 1 found nothing):
-/// the routes of every seed margin, grouped by [`Route3::passes`], each class from its first
-/// seed that converges to a feasible answer, from `k = initial_k`, then larger, with the full
-/// budget. Then k-refinement best first, with the planar case's pruning rule.
+/// Every seed is solved at full size with a small budget (no mesh halving after a Newton
+/// failure, at most 20 Newton iterations): a bad seed fails slowly with the full budget and a
+/// good one converges in a few iterations. Phase 1: the routes around the obstacles inflated
+/// by the tight margin, from `k = initial_k`. Phase 2 (only if phase 1 found nothing): the
+/// routes of every seed margin, grouped by [`Route3::passes`], each class from its first seed
+/// that converges to a feasible answer, at larger `k` too (nothing tried twice). Then
+/// k-refinement best first, with the planar case's pruning rule.
 fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
     let model = cx.model;
     if model.d != 3 || cx.cancelled() {
         return Vec::new();
     }
     let p = model.obstacles.len();
-    let full = cx.bvp.clone();
-    let attempt = |cx: &mut Context, route: &Route3, factor: f64, bvp: &crate::bvp::Settings| {
+    // A seed either converges from its guess or is dropped: no mesh halvings after a Newton
+    // failure, at most 20 iterations (the converging seeds need about 8–16).
+    let seed_bvp = crate::bvp::Settings {
+        max_newton_iterations: cx.bvp.max_newton_iterations.min(20),
+        max_newton_halvings: 0,
+        ..cx.bvp.clone()
+    };
+    let attempt = |cx: &mut Context, route: &Route3, factor: f64| {
         if cx.cancelled() {
             return None;
         }
@@ -811,7 +828,7 @@ fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
         };
         let guess = route_guess(model, route, &params);
         let (sol, last, totals) =
-            continuation::solve_from_guess(&mut cx.with_bvp(bvp), guess, &params)?;
+            continuation::solve_from_guess(&mut cx.with_bvp(&seed_bvp), guess, &params)?;
         if continuation::certified_clearance(model, &sol) < 0.0 {
             return None;
         }
@@ -826,31 +843,25 @@ fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
         )
     };
     let tight = routes_of(SEED_MARGINS[0]);
-    let cheap = crate::bvp::Settings {
-        max_mesh_points: full.max_mesh_points.min(2 * SEED_POINTS - 2),
-        max_newton_iterations: full.max_newton_iterations.min(20),
-        ..full.clone()
-    };
     let mut solved: Vec<(continuation::Outcome, usize)> = tight
         .iter()
         .enumerate()
-        .filter_map(|(j, r)| attempt(cx, r, 1.0, &cheap).map(|o| (o, j)))
+        .filter_map(|(j, r)| attempt(cx, r, 1.0).map(|o| (o, j)))
         .collect();
     if solved.is_empty() {
-        let mut classes: Vec<(Vec<i8>, Vec<Route3>)> = Vec::new();
-        for r in tight
-            .into_iter()
-            .chain(SEED_MARGINS[1..].iter().flat_map(|&m| routes_of(m)))
-        {
-            match classes.iter_mut().find(|(s, _)| *s == r.passes) {
-                Some((_, list)) => list.push(r),
-                None => classes.push((r.passes.clone(), vec![r])),
-            }
-        }
-        'class: for (j, (_, routes)) in classes.iter().enumerate() {
-            for route in routes {
-                for factor in SEED_K_FACTORS {
-                    if let Some(o) = attempt(cx, route, factor, &full) {
+        // Each class from its first seed that converges: the tight routes at larger k (they
+        // failed at `initial_k` above), then the wide routes from `initial_k`.
+        let wide = SEED_MARGINS[1..].iter().flat_map(|&m| routes_of(m));
+        let classes = by_class(
+            tight
+                .into_iter()
+                .map(|r| (r, 1))
+                .chain(wide.map(|r| (r, 0))),
+        );
+        'class: for (j, routes) in classes.iter().enumerate() {
+            for (route, tried) in routes {
+                for &factor in &SEED_K_FACTORS[*tried..] {
+                    if let Some(o) = attempt(cx, route, factor) {
                         solved.push((o, j));
                         continue 'class;
                     }
@@ -866,6 +877,18 @@ fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
         .map(|(o, j)| (o, info(CandidateSource::Roadmap, j, Vec::new())))
         .collect();
     refine_winners(settings, cx, solved)
+}
+
+/// Routes grouped by [`Route3::passes`] (in order of first appearance), each with a tag.
+fn by_class<T>(routes: impl Iterator<Item = (Route3, T)>) -> Vec<Vec<(Route3, T)>> {
+    let mut classes: Vec<Vec<(Route3, T)>> = Vec::new();
+    for (r, tag) in routes {
+        match classes.iter_mut().find(|c| c[0].0.passes == r.passes) {
+            Some(list) => list.push((r, tag)),
+            None => classes.push(vec![(r, tag)]),
+        }
+    }
+    classes
 }
 
 /// A BVP guess from a 3D polyline: `x` uniform in arc length, `λ = −(1 + P(x)) · direction`,
