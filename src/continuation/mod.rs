@@ -16,8 +16,9 @@
 //!   reported `N` imply); the obstacles already grown are kept at full size, the later ones absent.
 //!
 //! Beyond the paper, a failed BVP is retried through intermediate problems (bisection of the
-//! change of every `σ_i`, `k_i` since the last solved problem, [`Settings::max_bisections`]), and
-//! after convergence `k` can be lowered toward a floor ([`refine_k`]).
+//! change of every `σ_i`, `k_i` since the last solved problem, [`Settings::max_bisections`]);
+//! while a step can still be bisected, its failed solves skip the BVP's mesh halvings. After
+//! convergence `k` can be lowered toward a floor ([`refine_k`]).
 pub mod settings;
 
 use std::sync::atomic::{AtomicBool, Ordering};
