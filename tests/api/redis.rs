@@ -142,6 +142,10 @@ async fn a_queued_job_cancelled_anywhere_never_runs() {
             r[0].submit(&fake("slow")).await,
             r[0].submit(&fake("slow")).await,
         ];
+        // Both workers busy (one per replica) before the third job comes.
+        for id in &busy {
+            r[1].wait_status(id, &["running"]).await;
+        }
         let queued = r[0].submit(&fake("fast")).await;
         assert_eq!(r[1].get_job(&queued).await["status"], "queued");
         assert_eq!(r[1].cancel(&queued).await.status(), 200);
@@ -361,13 +365,27 @@ async fn retention_bounds_what_redis_holds() {
 }
 
 /// A real job of about a second on one worker (ex4, `global` with many candidates).
+/// A real job of about a second: a row of 50 small ellipsoids along a 64-unit leg (no exact
+/// bound with ellipsoids, so `global` runs the paper's strategies over all of them too).
 fn long_real_job() -> String {
-    let s = std::fs::read_to_string("scenarios/ex4.json").unwrap();
-    let mut v: Value = serde_json::from_str(&s).unwrap();
-    v["solver"]["strategy"] = "global".into();
-    v["solver"]["candidates"] = 32.into();
-    v["solver"]["tolerance"] = 1e-10.into();
-    v.to_string()
+    let obstacles: Vec<Value> = (0..50)
+        .map(|i| {
+            let (y, z) = (
+                if i % 2 == 1 { 0.6 } else { -0.6 },
+                if i % 3 == 0 { -0.4 } else { 0.4 },
+            );
+            serde_json::json!({
+                "type": "ellipsoid",
+                "center": [2.0 + 1.2 * f64::from(i), y, z],
+                "semi_axes": [0.5, 0.5, 0.5],
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "name": "long", "start": [0, 0, 0], "goal": [64, 0, 0], "speed": 1,
+        "obstacles": obstacles, "solver": {"strategy": "global", "tolerance": 1e-10},
+    })
+    .to_string()
 }
 
 async fn wait_at(url: &str, id: &str, statuses: &[&str], within: Duration) -> Value {
@@ -493,6 +511,17 @@ async fn sigterm_leaves_queued_jobs_to_the_other_replicas() {
             ids.push(submit_to(&a.url, &long_real_job()).await);
         }
         wait_at(&a.url, &ids[0], &["running"], Duration::from_secs(10)).await;
+        // A's copy runs before its `started` reaches Redis (events are written in batches):
+        // wait for Redis, or the hand-back rightly shows no run of A's.
+        let key = format!("uavplan:job:{}", ids[0]);
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while redis.string(&["HGET", &key, "status"]).as_deref() != Some("running") {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "`started` never reached Redis"
+            );
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
         assert!(
             a.terminate(Duration::from_secs(10)),
             "SIGTERM did not stop the replica"

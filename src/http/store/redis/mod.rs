@@ -5,6 +5,8 @@
 //!   entry, claims the job (a fencing token per run) and keeps a lease on the entry
 //!   (renewed every third of `--lease-timeout`). An entry idle for longer (its replica died)
 //!   is reclaimed by another replica and the job runs again, up to `--max-attempts` runs.
+//!   A replica with a free worker reads the queue's next entry in the submit script itself,
+//!   so a job submitted there starts without a trip through the feeder.
 //! * A job's events go to a per-job stream whose entry ids are the SSE ids, so any replica
 //!   serves `GET`, SSE (with exact `Last-Event-ID` resumption) and the exports from a copy it
 //!   rebuilds from the stream and keeps in step ([`follow`]).
@@ -18,7 +20,7 @@ mod run;
 pub mod scripts;
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -124,6 +126,8 @@ pub struct RedisStore {
     followers: Mutex<HashMap<String, Arc<Notify>>>,
     /// A worker became free.
     free: Notify,
+    /// Workers reserved by submissions that take their job here.
+    taking: AtomicUsize,
     closed: AtomicBool,
     rt: tokio::runtime::Handle,
     me: std::sync::Weak<RedisStore>,
@@ -151,6 +155,7 @@ impl RedisStore {
             running: Mutex::new(HashMap::new()),
             followers: Mutex::new(HashMap::new()),
             free: Notify::new(),
+            taking: AtomicUsize::new(0),
             closed: AtomicBool::new(false),
             rt: tokio::runtime::Handle::current(),
             me: me.clone(),
@@ -242,7 +247,14 @@ impl RedisStore {
             .idempotency_key
             .as_deref()
             .map(|k| format!("{PREFIX}idem:{k}"));
-        let r: Vec<String> = self
+        // A free worker here takes the job in the same script (no trip through the feeder).
+        let take_here = self.reserve_worker();
+        let (consumer, token) = if take_here {
+            (self.settings.replica.as_str(), run::new_token(self))
+        } else {
+            ("", String::new())
+        };
+        let r: redis::RedisResult<Vec<String>> = self
             .scripts
             .submit
             .key(job_key(&job.id))
@@ -260,17 +272,34 @@ impl RedisStore {
             .arg(if idem.is_some() { "1" } else { "0" })
             .arg(if n.callback.is_some() { "1" } else { "0" })
             .arg(self.webhooks.config.max_pending)
+            .arg(consumer)
+            .arg(&token)
             .invoke_async(&mut c)
-            .await
-            .map_err(unavailable)?;
+            .await;
+        let r = match r {
+            Ok(r) => r,
+            Err(e) => {
+                self.release_worker(take_here);
+                return Err(unavailable(e));
+            }
+        };
         let metrics = &self.settings.metrics;
         match r.first().map(String::as_str) {
             Some("new") => {
                 metrics.job_accepted();
                 // Kept here as it is (queued, in step): reads on this replica need no load.
-                Ok((self.keep_copy(job), true))
+                let job = self.keep_copy(job);
+                self.start_taken(
+                    r.get(2..).unwrap_or_default(),
+                    job.clone(),
+                    token,
+                    take_here,
+                )
+                .await;
+                Ok((job, true))
             }
             Some("existing") => {
+                self.release_worker(take_here);
                 let id = r.get(1).cloned().unwrap_or_default();
                 match self.get_inner(&id).await {
                     Ok(Some(j)) if j.fingerprint == job.fingerprint => Ok((j, false)),
@@ -281,8 +310,12 @@ impl RedisStore {
                     Err(e) => Err(SubmitError::Unavailable(e.0)),
                 }
             }
-            Some("hooks_full") => Err(SubmitError::WebhooksBusy),
+            Some("hooks_full") => {
+                self.release_worker(take_here);
+                Err(SubmitError::WebhooksBusy)
+            }
             _ => {
+                self.release_worker(take_here);
                 metrics.job_rejected("queue_full");
                 let active: usize = r.get(1).and_then(|a| a.parse().ok()).unwrap_or(0);
                 let workers = self.pool.workers().max(1);
@@ -290,6 +323,58 @@ impl RedisStore {
                     self.pool.retry_after(active.saturating_sub(workers)),
                 ))
             }
+        }
+    }
+
+    /// Workers free for the feeder: the pool's, less those submissions are taking.
+    fn free_workers(&self) -> usize {
+        self.pool
+            .free_workers()
+            .saturating_sub(self.taking.load(Ordering::SeqCst))
+    }
+
+    /// Reserve a free worker for a job being submitted (false: none is free).
+    fn reserve_worker(&self) -> bool {
+        let taking = self.taking.fetch_add(1, Ordering::SeqCst);
+        if self.pool.free_workers() > taking && !self.closed.load(Ordering::SeqCst) {
+            return true;
+        }
+        self.taking.fetch_sub(1, Ordering::SeqCst);
+        false
+    }
+
+    fn release_worker(&self, reserved: bool) {
+        if reserved {
+            self.taking.fetch_sub(1, Ordering::SeqCst);
+            self.free.notify_one();
+        }
+    }
+
+    /// After a submission: start the run its script claimed here (`run`, entry), or claim
+    /// the older job it read from the queue (`other`, entry, id); then free the reservation.
+    async fn start_taken(&self, taken: &[String], job: Arc<Job>, token: String, reserved: bool) {
+        let Some(me) = self.myself() else {
+            return self.release_worker(reserved);
+        };
+        match taken {
+            [v, entry] if v == "run" => {
+                let claimed = run::Claimed {
+                    token,
+                    entry: entry.clone(),
+                    attempts: 1,
+                    cancel: String::new(),
+                };
+                run::start(&me, job, claimed).await;
+                self.release_worker(reserved);
+            }
+            [v, entry, id] if v == "other" => {
+                let (entry, id) = (entry.clone(), id.clone());
+                tokio::spawn(async move {
+                    run::take(&me, &entry, &id).await;
+                    me.release_worker(reserved);
+                });
+            }
+            _ => self.release_worker(reserved),
         }
     }
 

@@ -48,7 +48,7 @@ pub(super) async fn feeder(s: Arc<RedisStore>) {
     let mut conn: Option<ConnectionManager> = None;
     let mut last_reclaim = tokio::time::Instant::now();
     while !s.closed.load(Ordering::SeqCst) {
-        let free = s.pool.free_workers();
+        let free = s.free_workers();
         if free == 0 {
             let _ = tokio::time::timeout(Duration::from_millis(200), s.free.notified()).await;
             continue;
@@ -78,7 +78,12 @@ pub(super) async fn feeder(s: Arc<RedisStore>) {
         match entries {
             Ok(es) => {
                 for (entry, id) in es {
-                    take(&s, &entry, &id).await;
+                    // A submission may have taken a worker while the read was blocked.
+                    if !reclaim && s.free_workers() == 0 {
+                        release(&s, &entry, &id).await;
+                    } else {
+                        take(&s, &entry, &id).await;
+                    }
                 }
             }
             Err(e) => {
@@ -133,9 +138,42 @@ async fn reclaimed(s: &RedisStore, c: &mut ConnectionManager, n: usize) -> Entri
         .collect())
 }
 
+/// Put a fresh entry back at the queue's end (no worker is free here now).
+async fn release(s: &RedisStore, entry: &str, id: &str) {
+    let Ok(mut c) = s.conn() else { return };
+    let r: redis::RedisResult<Vec<String>> = s
+        .scripts
+        .release
+        .key(job_key(id))
+        .key(QUEUE)
+        .arg(entry)
+        .arg(id)
+        .invoke_async(&mut c)
+        .await;
+    if let Err(e) = r {
+        // The entry stays pending here; its lease lapses and another replica reclaims it.
+        tracing::debug!(error = %e, "Redis store: cannot put an entry back");
+    }
+}
+
+/// A fresh run token of this replica.
+pub(super) fn new_token(s: &RedisStore) -> String {
+    format!("{}:{}", s.settings.replica, uuid::Uuid::new_v4().simple())
+}
+
+/// A run of a job this replica has claimed in Redis.
+pub(super) struct Claimed {
+    pub token: String,
+    pub entry: String,
+    /// The run's number (1 for the first).
+    pub attempts: u32,
+    /// The cancel recorded for the job ('' none).
+    pub cancel: String,
+}
+
 /// Claim one entry's job and hand it to a worker (or fail it `worker_lost` after too many runs).
-async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
-    let token = format!("{}:{}", s.settings.replica, uuid::Uuid::new_v4().simple());
+pub(super) async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
+    let token = new_token(s);
     let Ok(mut c) = s.conn() else { return };
     let r: redis::RedisResult<Vec<String>> = s
         .scripts
@@ -156,25 +194,41 @@ async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
     let Some(job) = run_copy(s, id, last).await else {
         return;
     };
+    let entry = entry.to_string();
+    start(
+        s,
+        job,
+        Claimed {
+            token,
+            entry,
+            attempts,
+            cancel,
+        },
+    )
+    .await;
+}
+
+/// Start a claimed run on this replica's copy: its publisher, then a worker.
+pub(super) async fn start(s: &Arc<RedisStore>, job: Arc<Job>, claimed: Claimed) {
     if job.status().is_final() {
         return;
     }
     job.requeue_local();
-    if !cancel.is_empty() {
-        job.raise_stored_cancel(&cancel);
+    if !claimed.cancel.is_empty() {
+        job.raise_stored_cancel(&claimed.cancel);
     }
     let run = Arc::new(Running {
         job: job.clone(),
-        token,
-        entry: entry.to_string(),
+        token: claimed.token,
+        entry: claimed.entry,
         published: tokio::sync::Mutex::new(job.next_event_id() - 1),
     });
     s.running
         .lock()
         .unwrap_or_else(|e| e.into_inner())
-        .insert(id.to_string(), run.clone());
-    if attempts > s.settings.max_attempts {
-        let o = worker_lost(attempts - 1);
+        .insert(job.id.clone(), run.clone());
+    if claimed.attempts > s.settings.max_attempts {
+        let o = worker_lost(claimed.attempts - 1);
         let _ = write_final(s, &job, o, &run.token, "", &[]).await;
         forget(s, &run);
         return;

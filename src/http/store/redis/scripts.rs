@@ -12,7 +12,10 @@ use redis::Script;
 
 /// KEYS: job, events, queue, idem, owner index, active, seq, hooks.
 /// ARGV: id, meta, queued event data, capacity, use idem (1/0), has a webhook (1/0),
-/// most webhooks pending.
+/// most webhooks pending, consumer ('' none), run token. With a consumer (the submitting
+/// replica has a free worker) the script also reads the queue's next entry for it: its own
+/// job's, claimed at once (`new`, seq, `run`, entry), or an older one's (`new`, seq, `other`,
+/// entry, job id) for the replica to claim as its feeder would.
 pub const SUBMIT: &str = r#"
 if ARGV[5] == '1' then
   local existing = redis.call('GET', KEYS[4])
@@ -34,6 +37,16 @@ redis.call('HSET', KEYS[1], 'meta', ARGV[2], 'seq', seq, 'status', 'queued', 'en
 redis.call('XADD', KEYS[2], '0-1', 'kind', 'queued', 'data', ARGV[3])
 redis.call('ZADD', KEYS[5], seq, ARGV[1])
 redis.call('INCR', KEYS[6])
+if ARGV[8] ~= '' then
+  local r = redis.call('XREADGROUP', 'GROUP', 'workers', ARGV[8], 'COUNT', 1, 'STREAMS', KEYS[3], '>')
+  local e = r and r[1][2][1]
+  if e and e[1] == entry then
+    redis.call('HINCRBY', KEYS[1], 'attempts', 1)
+    redis.call('HSET', KEYS[1], 'runner', ARGV[9])
+    return {'new', tostring(seq), 'run', entry}
+  end
+  if e and e[2][2] then return {'new', tostring(seq), 'other', e[1], e[2][2]} end
+end
 return {'new', tostring(seq)}
 "#;
 
@@ -53,6 +66,23 @@ local last = redis.call('XREVRANGE', KEYS[3], '+', '-', 'COUNT', 1)
 local seq = '0'
 if #last > 0 then seq = string.match(last[1][1], '-(%d+)$') end
 return {'run', tostring(a), redis.call('HGET', KEYS[1], 'cancel') or '', seq}
+"#;
+
+/// Put back a queue entry read when no worker was free any more (a submission took it), at
+/// the queue's end for any replica. KEYS: job, queue. ARGV: entry id, job id.
+pub const RELEASE: &str = r#"
+local st = redis.call('HGET', KEYS[1], 'status')
+local entry = redis.call('HGET', KEYS[1], 'entry')
+if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' or entry ~= ARGV[1] then
+  redis.call('XACK', KEYS[2], 'workers', ARGV[1])
+  redis.call('XDEL', KEYS[2], ARGV[1])
+  return {'skip'}
+end
+if st ~= 'queued' or redis.call('HGET', KEYS[1], 'runner') ~= '' then return {'busy'} end
+redis.call('XACK', KEYS[2], 'workers', ARGV[1])
+redis.call('XDEL', KEYS[2], ARGV[1])
+redis.call('HSET', KEYS[1], 'entry', redis.call('XADD', KEYS[2], '*', 'id', ARGV[2]))
+return {'ok'}
 "#;
 
 /// Append events of the run. KEYS: job, events. ARGV: token, job id, then (id, kind, data)*.
@@ -223,6 +253,8 @@ pub struct Scripts {
     pub submit: Script,
     /// [`CLAIM`].
     pub claim: Script,
+    /// [`RELEASE`].
+    pub release: Script,
     /// [`APPEND`].
     pub append: Script,
     /// [`FINISH`].
@@ -244,6 +276,7 @@ impl Default for Scripts {
         Self {
             submit: Script::new(SUBMIT),
             claim: Script::new(CLAIM),
+            release: Script::new(RELEASE),
             append: Script::new(APPEND),
             finish: Script::new(FINISH),
             cancel: Script::new(CANCEL),
