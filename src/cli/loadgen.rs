@@ -189,14 +189,15 @@ async fn drive(args: LoadgenArgs, body: String) -> Result<(), String> {
         t.latencies_ms[i - 1]
     };
     let sps = t.succeeded as f64 / elapsed;
-    let (p50, p95, p99) = (pct(0.50), pct(0.95), pct(0.99));
+    let (p10, p50, p95, p99) = (pct(0.10), pct(0.50), pct(0.95), pct(0.99));
+    let min = t.latencies_ms.first().copied().unwrap_or(0.0);
     let max = t.latencies_ms.last().copied().unwrap_or(0.0);
     if args.json {
         println!(
             "{}",
             serde_json::json!({
                 "solves_per_second": sps,
-                "latency_ms": {"p50": p50, "p95": p95, "p99": p99, "max": max},
+                "latency_ms": {"min": min, "p10": p10, "p50": p50, "p95": p95, "p99": p99, "max": max},
                 "outcomes": {"succeeded": t.succeeded, "failed": t.failed, "cancelled": t.cancelled,
                              "429": t.too_many, "other_errors": t.errors},
                 "duration_s": elapsed,

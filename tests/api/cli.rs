@@ -166,7 +166,11 @@ async fn loadgen_counts_outcomes_and_reports_latencies() {
             }
             let l = &v["latency_ms"];
             let q = |k: &str| l[k].as_f64().unwrap();
-            assert!(0.0 < q("p50") && q("p50") <= q("p95"), "{v}");
+            assert!(
+                0.0 < q("min") && q("min") <= q("p10") && q("p10") <= q("p50"),
+                "{v}"
+            );
+            assert!(q("p50") <= q("p95"), "{v}");
             assert!(q("p95") <= q("p99") && q("p99") <= q("max"), "{v}");
             let sps = v["solves_per_second"].as_f64().unwrap();
             let d = v["duration_s"].as_f64().unwrap();
