@@ -42,6 +42,10 @@ const G_PRUNE: f64 = 3.0;
 /// A pruned obstacle whose certified `min g` on a solution falls below this is put back into
 /// the penalty and the solve repeated (never only checked).
 const G_READD: f64 = 1.5;
+/// A 3D roadmap route whose length exceeds the best converged candidate's flight time by more
+/// than this fraction is not solved (its class would have to be that much shorter than the
+/// route around the slightly inflated obstacles to win).
+const ROUTE_SLACK: f64 = 0.03;
 /// `global` also runs the paper's strategies when its best own candidate is further than this
 /// (relative) above the exact lower bound, or when it has none.
 const PAPER_FALLBACK_GAP: f64 = 1e-3;
@@ -801,7 +805,8 @@ fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
 /// Every seed is solved at full size with a small budget (no mesh halving after a Newton
 /// failure, at most 20 Newton iterations): a bad seed fails slowly with the full budget and a
 /// good one converges in a few iterations. Phase 1: the routes around the obstacles inflated
-/// by the tight margin, from `k = initial_k`. Phase 2 (only if phase 1 found nothing): the
+/// by the tight margin, from `k = initial_k`, shortest first, skipping those longer than
+/// [`ROUTE_SLACK`] above the best converged flight time. Phase 2 (only if phase 1 found nothing): the
 /// routes of every seed margin, grouped by [`Route3::passes`], each class from its first seed
 /// that converges to a feasible answer, at larger `k` too (nothing tried twice). Then
 /// k-refinement best first, with the planar case's pruning rule.
@@ -843,11 +848,18 @@ fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
         )
     };
     let tight = routes_of(SEED_MARGINS[0]);
-    let mut solved: Vec<(continuation::Outcome, usize)> = tight
-        .iter()
-        .enumerate()
-        .filter_map(|(j, r)| attempt(cx, r, 1.0).map(|o| (o, j)))
-        .collect();
+    let mut solved: Vec<(continuation::Outcome, usize)> = Vec::new();
+    let mut best = f64::INFINITY;
+    for (j, r) in tight.iter().enumerate() {
+        // A route this much longer than a converged candidate is not worth its solve.
+        if best < r.length * (1.0 - ROUTE_SLACK) {
+            continue;
+        }
+        if let Some(o) = attempt(cx, r, 1.0) {
+            best = best.min(tf_of(&o));
+            solved.push((o, j));
+        }
+    }
     if solved.is_empty() {
         // Each class from its first seed that converges: the tight routes at larger k (they
         // failed at `initial_k` above), then the wide routes from `initial_k`.
