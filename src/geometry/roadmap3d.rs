@@ -39,6 +39,7 @@
 
 use std::f64::consts::PI;
 
+use super::ellipse::Prepared;
 use super::Ellipse;
 
 /// An obstacle: an ellipsoid or an infinite vertical cylinder, rotated by `rotation` about the
@@ -117,14 +118,7 @@ impl Obstacle3 {
     /// A vector in the obstacle's unit coordinates.
     #[inline]
     fn unit_vec(&self, r: [f64; 3]) -> [f64; 3] {
-        // The xy part is the cross-section's (same operations: r·e₁ / a, r·e₂ / b).
-        let [u, v] = self.xy().prep().unit_vec([r[0], r[1]]);
-        let w = if self.cylinder {
-            0.0
-        } else {
-            r[2] / self.semi_axes[2]
-        };
-        [u, v, w]
+        Fast::new(self).unit_vec(r)
     }
 
     /// `q(p)`.
@@ -136,16 +130,7 @@ impl Obstacle3 {
     /// `min_{t ∈ [0, 1]} q(a + t(b − a))` and the minimising `t` (exact: `q` is a convex
     /// quadratic in `t`).
     pub fn segment_min_q(&self, a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
-        let u = self.unit(a);
-        let d = self.unit_vec(sub(b, a));
-        let dd = dot(&d, &d);
-        let t = if dd > 0.0 {
-            (-dot(&u, &d) / dd).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let p = [u[0] + t * d[0], u[1] + t * d[1], u[2] + t * d[2]];
-        (dot(&p, &p), t)
+        Fast::new(self).segment_min_q(a, b)
     }
 
     /// Smallest semi-axis that matters (xy only for a cylinder).
@@ -175,6 +160,58 @@ impl Obstacle3 {
             },
         ]
     }
+}
+
+/// An obstacle with its cross-section's axis directions computed once, for the segment tests
+/// of the roadmap (`O(nodes²)` of them): no trigonometry per test.
+struct Fast<'a> {
+    o: &'a Obstacle3,
+    xy: Prepared,
+}
+
+impl<'a> Fast<'a> {
+    fn new(o: &'a Obstacle3) -> Self {
+        Fast {
+            o,
+            xy: o.xy().prep(),
+        }
+    }
+
+    /// A vector in the obstacle's unit coordinates.
+    #[inline]
+    fn unit_vec(&self, r: [f64; 3]) -> [f64; 3] {
+        // The xy part is the cross-section's (same operations: r·e₁ / a, r·e₂ / b).
+        let [u, v] = self.xy.unit_vec([r[0], r[1]]);
+        let w = if self.o.cylinder {
+            0.0
+        } else {
+            r[2] / self.o.semi_axes[2]
+        };
+        [u, v, w]
+    }
+
+    /// [`Obstacle3::segment_min_q`].
+    #[inline]
+    fn segment_min_q(&self, a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
+        let c = &self.o.center;
+        let u = self.unit_vec([a[0] - c[0], a[1] - c[1], a[2] - c[2]]);
+        let d = self.unit_vec(sub(b, a));
+        let dd = dot(&d, &d);
+        let t = if dd > 0.0 {
+            (-dot(&u, &d) / dd).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let p = [u[0] + t * d[0], u[1] + t * d[1], u[2] + t * d[2]];
+        (dot(&p, &p), t)
+    }
+}
+
+/// [`segment_free`] on prepared obstacles.
+fn free_of(a: &[f64; 3], b: &[f64; 3], obstacles: &[Fast], clearance: f64) -> bool {
+    obstacles
+        .iter()
+        .all(|o| o.segment_min_q(a, b).0 >= 1.0 + clearance)
 }
 
 /// How a route passes an obstacle ([`Route3::passes`]).
@@ -304,9 +341,8 @@ impl Default for RoadmapSettings {
 
 /// Whether the segment `a → b` stays outside every obstacle (`min q ≥ 1 + clearance`).
 pub fn segment_free(a: &[f64; 3], b: &[f64; 3], obstacles: &[Obstacle3], clearance: f64) -> bool {
-    obstacles
-        .iter()
-        .all(|o| o.segment_min_q(a, b).0 >= 1.0 + clearance)
+    let fast: Vec<Fast> = obstacles.iter().map(Fast::new).collect();
+    free_of(a, b, &fast, clearance)
 }
 
 /// Up to `k` short, distinct routes from `start` to `goal`, sorted by length, with the default
@@ -345,6 +381,8 @@ pub fn best_routes_with(
 
 struct Roadmap<'a> {
     obstacles: &'a [Obstacle3],
+    /// The same, prepared for segment tests.
+    fast: Vec<Fast<'a>>,
     settings: &'a RoadmapSettings,
     nodes: Vec<[f64; 3]>,
     /// Obstacle of each node (`usize::MAX` for start and goal).
@@ -416,7 +454,7 @@ fn surface_points(
 /// when the start (node 0) or the goal (node 1) is inside an obstacle.
 fn visibility_weights(
     nodes: &[[f64; 3]],
-    obstacles: &[Obstacle3],
+    obstacles: &[Fast],
     settings: &RoadmapSettings,
 ) -> Vec<f64> {
     let clear = 1.0 + settings.clearance;
@@ -426,11 +464,11 @@ fn visibility_weights(
     // Start and goal must be outside every obstacle.
     let endpoints_ok = obstacles
         .iter()
-        .all(|o| o.q(&start) >= clear && o.q(&goal) >= clear);
+        .all(|f| f.o.q(&start) >= clear && f.o.q(&goal) >= clear);
     if endpoints_ok {
         for i in 0..n {
             for j in i + 1..n {
-                if segment_free(&nodes[i], &nodes[j], obstacles, settings.clearance) {
+                if free_of(&nodes[i], &nodes[j], obstacles, settings.clearance) {
                     let l = norm(&sub(&nodes[j], &nodes[i]));
                     w[i * n + j] = l;
                     w[j * n + i] = l;
@@ -482,9 +520,11 @@ impl<'a> Roadmap<'a> {
                 }
             }
         }
-        let w = visibility_weights(&nodes, obstacles, settings);
+        let fast: Vec<Fast> = obstacles.iter().map(Fast::new).collect();
+        let w = visibility_weights(&nodes, &fast, settings);
         Roadmap {
             obstacles,
+            fast,
             settings,
             nodes,
             owner,
@@ -593,7 +633,7 @@ impl<'a> Roadmap<'a> {
     }
 
     fn free(&self, a: &[f64; 3], b: &[f64; 3]) -> bool {
-        segment_free(a, b, self.obstacles, self.settings.clearance)
+        free_of(a, b, &self.fast, self.settings.clearance)
     }
 
     /// Greedy shortcutting: from each kept vertex jump to the farthest visible one.
