@@ -108,17 +108,7 @@ impl Obstacle3 {
     /// `p − c` in the obstacle's unit coordinates (`|·|² = q`).
     #[inline]
     fn unit(&self, p: &[f64; 3]) -> [f64; 3] {
-        self.unit_vec([
-            p[0] - self.center[0],
-            p[1] - self.center[1],
-            p[2] - self.center[2],
-        ])
-    }
-
-    /// A vector in the obstacle's unit coordinates.
-    #[inline]
-    fn unit_vec(&self, r: [f64; 3]) -> [f64; 3] {
-        Fast::new(self).unit_vec(r)
+        Fast::new(self).unit(p)
     }
 
     /// `q(p)`.
@@ -190,11 +180,16 @@ impl<'a> Fast<'a> {
         [u, v, w]
     }
 
+    /// `p − c` in the obstacle's unit coordinates (`|·|² = q`).
+    #[inline]
+    fn unit(&self, p: &[f64; 3]) -> [f64; 3] {
+        self.unit_vec(sub(p, &self.o.center))
+    }
+
     /// [`Obstacle3::segment_min_q`].
     #[inline]
     fn segment_min_q(&self, a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
-        let c = &self.o.center;
-        let u = self.unit_vec([a[0] - c[0], a[1] - c[1], a[2] - c[2]]);
+        let u = self.unit(a);
         let d = self.unit_vec(sub(b, a));
         let dd = dot(&d, &d);
         let t = if dd > 0.0 {
@@ -341,8 +336,9 @@ impl Default for RoadmapSettings {
 
 /// Whether the segment `a → b` stays outside every obstacle (`min q ≥ 1 + clearance`).
 pub fn segment_free(a: &[f64; 3], b: &[f64; 3], obstacles: &[Obstacle3], clearance: f64) -> bool {
-    let fast: Vec<Fast> = obstacles.iter().map(Fast::new).collect();
-    free_of(a, b, &fast, clearance)
+    obstacles
+        .iter()
+        .all(|o| o.segment_min_q(a, b).0 >= 1.0 + clearance)
 }
 
 /// Up to `k` short, distinct routes from `start` to `goal`, sorted by length, with the default

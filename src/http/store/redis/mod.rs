@@ -276,13 +276,11 @@ impl RedisStore {
             .arg(&token)
             .invoke_async(&mut c)
             .await;
-        let r = match r {
-            Ok(r) => r,
-            Err(e) => {
-                self.release_worker(take_here);
-                return Err(unavailable(e));
-            }
-        };
+        // Only an accepted job can use the reserved worker (see `start_taken`).
+        if !matches!(r.as_deref().map(<[String]>::first), Ok(Some(v)) if v == "new") {
+            self.release_worker(take_here);
+        }
+        let r = r.map_err(unavailable)?;
         let metrics = &self.settings.metrics;
         match r.first().map(String::as_str) {
             Some("new") => {
@@ -299,7 +297,6 @@ impl RedisStore {
                 Ok((job, true))
             }
             Some("existing") => {
-                self.release_worker(take_here);
                 let id = r.get(1).cloned().unwrap_or_default();
                 match self.get_inner(&id).await {
                     Ok(Some(j)) if j.fingerprint == job.fingerprint => Ok((j, false)),
@@ -310,12 +307,8 @@ impl RedisStore {
                     Err(e) => Err(SubmitError::Unavailable(e.0)),
                 }
             }
-            Some("hooks_full") => {
-                self.release_worker(take_here);
-                Err(SubmitError::WebhooksBusy)
-            }
+            Some("hooks_full") => Err(SubmitError::WebhooksBusy),
             _ => {
-                self.release_worker(take_here);
                 metrics.job_rejected("queue_full");
                 let active: usize = r.get(1).and_then(|a| a.parse().ok()).unwrap_or(0);
                 let workers = self.pool.workers().max(1);
