@@ -1,8 +1,11 @@
 //! Rotated ellipses: implicit function, parametrisation, support function, tangents from a
 //! point, exact segment test, boundary arc length and boundary parts covered by other ellipses.
 
+use nalgebra::Rotation2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
+
+use super::{length, V2};
 
 /// A rotated ellipse (an obstacle: its open interior is forbidden).
 ///
@@ -57,17 +60,27 @@ impl Ellipse {
     /// The unit axis directions `(e₁, e₂)`, `e₁ = (cos θ, sin θ)`, `e₂ = (−sin θ, cos θ)`.
     #[inline]
     pub fn axes(&self) -> ([f64; 2], [f64; 2]) {
-        let (s, c) = self.rotation.sin_cos();
-        ([c, s], [-s, c])
+        let (e1, e2) = self.axis_vectors();
+        (e1.into(), e2.into())
+    }
+
+    /// [`Ellipse::axes`] as the columns of the rotation `R(θ)`.
+    #[inline]
+    fn axis_vectors(&self) -> (V2, V2) {
+        let r = Rotation2::new(self.rotation);
+        (
+            r.matrix().column(0).into_owned(),
+            r.matrix().column(1).into_owned(),
+        )
     }
 
     /// The ellipse with its axis directions precomputed (no trigonometry of `rotation`
     /// in the hot loops).
     #[inline]
     pub(crate) fn prep(&self) -> Prepared {
-        let (e1, e2) = self.axes();
+        let (e1, e2) = self.axis_vectors();
         Prepared {
-            c: self.center,
+            c: self.center.into(),
             a: self.semi_axes[0],
             b: self.semi_axes[1],
             e1,
@@ -79,35 +92,35 @@ impl Ellipse {
     /// becomes the unit circle.
     #[inline]
     pub fn to_unit(&self, p: [f64; 2]) -> [f64; 2] {
-        self.prep().unit_coords(p)
+        self.prep().unit_coords(p.into()).into()
     }
 
     /// The implicit function `g(p) = (u/a)² + (v/b)² − 1` (negative inside).
     #[inline]
     pub fn g(&self, p: [f64; 2]) -> f64 {
-        self.prep().g(p)
+        self.prep().g(p.into())
     }
 
     /// The boundary point `p(t) = center + a cos t e₁ + b sin t e₂`.
     #[inline]
     pub fn point(&self, t: f64) -> [f64; 2] {
-        self.prep().point_scaled(t, 1.0)
+        self.prep().point_scaled(t, 1.0).into()
     }
 
     /// `center + ρ (a cos t e₁ + b sin t e₂)`: the point of parameter `t` on the ellipse
     /// scaled by `ρ` about its centre.
     #[inline]
     pub fn point_scaled(&self, t: f64, rho: f64) -> [f64; 2] {
-        self.prep().point_scaled(t, rho)
+        self.prep().point_scaled(t, rho).into()
     }
 
     /// The derivative `p'(t) = −a sin t e₁ + b cos t e₂` (counterclockwise tangent).
     #[inline]
     pub fn derivative(&self, t: f64) -> [f64; 2] {
-        let (e1, e2) = self.axes();
+        let (e1, e2) = self.axis_vectors();
         let (s, c) = t.sin_cos();
         let (x, y) = (-self.semi_axes[0] * s, self.semi_axes[1] * c);
-        [x * e1[0] + y * e2[0], x * e1[1] + y * e2[1]]
+        (e1 * x + e2 * y).into()
     }
 
     /// The speed `|p'(t)| = sqrt(a² sin² t + b² cos² t)`.
@@ -119,20 +132,21 @@ impl Ellipse {
     /// The support function `h(n) = max_{g(x) ≤ 0} n·x = n·center + sqrt(a²(n·e₁)² + b²(n·e₂)²)`.
     #[inline]
     pub fn support(&self, n: [f64; 2]) -> f64 {
-        self.prep().support(n)
+        self.prep().support(n.into())
     }
 
     /// The parameter `t` of the support point in direction `n` (where the outward normal is
     /// `n`): `(cos t, sin t) ∝ (a n·e₁, b n·e₂)`.
     #[inline]
     pub fn support_param(&self, n: [f64; 2]) -> f64 {
-        self.prep().support_param(n)
+        self.prep().support_param(n.into())
     }
 
     /// Half-width of the ellipse along the unit direction `w`: `sqrt(a²(w·e₁)² + b²(w·e₂)²)`.
     #[inline]
     pub fn half_width(&self, w: [f64; 2]) -> f64 {
-        self.support(w) - (w[0] * self.center[0] + w[1] * self.center[1])
+        let w = V2::from(w);
+        self.prep().support(w) - w.dot(&V2::from(self.center))
     }
 
     /// Radius of a disc about the centre containing the ellipse (`max(a, b)`).
@@ -146,18 +160,18 @@ impl Ellipse {
     /// In unit coordinates `P(s) = P₀ + s D`, `s ∈ [0, 1]`, `g = |P(s)|² − 1` is a convex
     /// quadratic in `s`, minimised at `s* = clamp(−P₀·D / |D|², 0, 1)`.
     pub fn segment_min_g(&self, p: [f64; 2], q: [f64; 2]) -> f64 {
-        self.prep().segment_min_g(p, q)
+        self.prep().segment_min_g(p.into(), q.into())
     }
 
     /// The two tangent parameters from an external point `q`: with `Q = to_unit(q)`,
     /// `t = atan2(Q) ± acos(1/|Q|)`. Returns `None` if `|Q| ≤ 1` (q not strictly outside).
     pub fn tangent_params_from(&self, q: [f64; 2]) -> Option<[f64; 2]> {
-        let qu = self.to_unit(q);
-        let r = qu[0].hypot(qu[1]);
+        let qu = self.prep().unit_coords(q.into());
+        let r = length(qu);
         if r <= 1.0 {
             return None;
         }
-        let phi = qu[1].atan2(qu[0]);
+        let phi = qu.y.atan2(qu.x);
         let delta = (1.0 / r).acos();
         Some([phi + delta, phi - delta])
     }
@@ -196,29 +210,22 @@ impl Ellipse {
     /// roots and those of `h'` are bracketed on a 256-point grid and refined by bisection.
     /// A full turn inside gives `[(0, 2π)]`.
     pub fn intervals_inside(&self, other: &Ellipse) -> Vec<(f64, f64)> {
-        let dc = [
-            self.center[0] - other.center[0],
-            self.center[1] - other.center[1],
-        ];
-        if dc[0].hypot(dc[1]) >= self.bounding_radius() + other.bounding_radius() {
+        let (ps, po) = (self.prep(), other.prep());
+        if length(ps.c - po.c) >= self.bounding_radius() + other.bounding_radius() {
             return Vec::new();
         }
         // h(t) = |w0 + w1 cos t + w2 sin t|² − 1 in other's unit coordinates
-        let (ps, po) = (self.prep(), other.prep());
-        let w0 = po.unit_coords(self.center);
-        let lin = |v: [f64; 2]| [po.dot1(v) / po.a, po.dot2(v) / po.b];
-        let w1 = lin([ps.a * ps.e1[0], ps.a * ps.e1[1]]);
-        let w2 = lin([ps.b * ps.e2[0], ps.b * ps.e2[1]]);
+        let w0 = po.unit_coords(ps.c);
+        let w1 = po.unit_vec(ps.e1 * ps.a);
+        let w2 = po.unit_vec(ps.e2 * ps.b);
         let h = |t: f64| {
             let (s, c) = t.sin_cos();
-            let x = [w0[0] + w1[0] * c + w2[0] * s, w0[1] + w1[1] * c + w2[1] * s];
-            x[0] * x[0] + x[1] * x[1] - 1.0 + INSIDE_TOL
+            (w0 + w1 * c + w2 * s).norm_squared() - 1.0 + INSIDE_TOL
         };
         let hd = |t: f64| {
             let (s, c) = t.sin_cos();
-            let x = [w0[0] + w1[0] * c + w2[0] * s, w0[1] + w1[1] * c + w2[1] * s];
-            let dx = [w2[0] * c - w1[0] * s, w2[1] * c - w1[1] * s];
-            x[0] * dx[0] + x[1] * dx[1]
+            let x = w0 + w1 * c + w2 * s;
+            x.dot(&(w2 * c - w1 * s))
         };
         const N: usize = 256;
         let dt = TAU / N as f64;
@@ -226,9 +233,8 @@ impl Ellipse {
         // roots of h; minima of h detected through h' sign changes (catch thin lenses)
         let mut roots: Vec<f64> = Vec::new();
         // |h''| ≤ M on the circle: a cell with min(h_a, h_b) > M dt²/8 has no dip below 0
-        let nrm = |v: [f64; 2]| v[0].hypot(v[1]);
-        let w = nrm(w1) + nrm(w2);
-        let curv = 2.0 * (w * w + (nrm(w0) + w) * w) * dt * dt / 8.0;
+        let w = length(w1) + length(w2);
+        let curv = 2.0 * (w * w + (length(w0) + w) * w) * dt * dt / 8.0;
         for k in 0..N {
             let (ta, tb) = (k as f64 * dt, (k + 1) as f64 * dt);
             let (fa, fb) = (vals[k], vals[k + 1]);
@@ -277,47 +283,40 @@ impl Ellipse {
 /// Tolerance on `g` for "inside" in [`Ellipse::intervals_inside`].
 const INSIDE_TOL: f64 = 1e-10;
 
-/// An ellipse with precomputed axis directions (see [`Ellipse`] for the formulas).
+/// An ellipse with precomputed axis directions (see [`Ellipse`] for the formulas): the
+/// columns `e₁`, `e₂` of its rotation `R(θ)`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Prepared {
-    pub c: [f64; 2],
+    pub c: V2,
     pub a: f64,
     pub b: f64,
-    pub e1: [f64; 2],
-    pub e2: [f64; 2],
+    pub e1: V2,
+    pub e2: V2,
 }
 
 impl Prepared {
+    /// A vector `v` in the unit coordinates: `diag(1/a, 1/b) R(θ)ᵀ v`.
     #[inline]
-    pub fn dot1(&self, v: [f64; 2]) -> f64 {
-        v[0] * self.e1[0] + v[1] * self.e1[1]
+    pub fn unit_vec(&self, v: V2) -> V2 {
+        V2::new(v.dot(&self.e1) / self.a, v.dot(&self.e2) / self.b)
     }
     #[inline]
-    pub fn dot2(&self, v: [f64; 2]) -> f64 {
-        v[0] * self.e2[0] + v[1] * self.e2[1]
-    }
-    /// A vector `v` in the unit coordinates: `(v·e₁ / a, v·e₂ / b)`.
-    #[inline]
-    pub fn unit_vec(&self, v: [f64; 2]) -> [f64; 2] {
-        [self.dot1(v) / self.a, self.dot2(v) / self.b]
+    pub fn unit_coords(&self, p: V2) -> V2 {
+        self.unit_vec(p - self.c)
     }
     #[inline]
-    pub fn unit_coords(&self, p: [f64; 2]) -> [f64; 2] {
-        self.unit_vec([p[0] - self.c[0], p[1] - self.c[1]])
+    pub fn g(&self, p: V2) -> f64 {
+        self.unit_coords(p).norm_squared() - 1.0
+    }
+    /// `c + x e₁ + y e₂`: the point of local coordinates `(x, y)`.
+    #[inline]
+    pub fn local(&self, x: f64, y: f64) -> V2 {
+        self.c + self.e1 * x + self.e2 * y
     }
     #[inline]
-    pub fn g(&self, p: [f64; 2]) -> f64 {
-        let q = self.unit_coords(p);
-        q[0] * q[0] + q[1] * q[1] - 1.0
-    }
-    #[inline]
-    pub fn point_scaled(&self, t: f64, rho: f64) -> [f64; 2] {
+    pub fn point_scaled(&self, t: f64, rho: f64) -> V2 {
         let (s, c) = t.sin_cos();
-        let (x, y) = (rho * self.a * c, rho * self.b * s);
-        [
-            self.c[0] + x * self.e1[0] + y * self.e2[0],
-            self.c[1] + x * self.e1[1] + y * self.e2[1],
-        ]
+        self.local(rho * self.a * c, rho * self.b * s)
     }
     #[inline]
     pub fn speed(&self, t: f64) -> f64 {
@@ -325,27 +324,25 @@ impl Prepared {
         (self.a * self.a * s * s + self.b * self.b * c * c).sqrt()
     }
     #[inline]
-    pub fn support(&self, n: [f64; 2]) -> f64 {
-        let (n1, n2) = (self.a * self.dot1(n), self.b * self.dot2(n));
-        n[0] * self.c[0] + n[1] * self.c[1] + n1.hypot(n2)
+    pub fn support(&self, n: V2) -> f64 {
+        let (n1, n2) = (self.a * n.dot(&self.e1), self.b * n.dot(&self.e2));
+        n.dot(&self.c) + n1.hypot(n2)
     }
     #[inline]
-    pub fn support_param(&self, n: [f64; 2]) -> f64 {
-        (self.b * self.dot2(n)).atan2(self.a * self.dot1(n))
+    pub fn support_param(&self, n: V2) -> f64 {
+        (self.b * n.dot(&self.e2)).atan2(self.a * n.dot(&self.e1))
     }
     #[inline]
-    pub fn segment_min_g(&self, p: [f64; 2], q: [f64; 2]) -> f64 {
+    pub fn segment_min_g(&self, p: V2, q: V2) -> f64 {
         let p0 = self.unit_coords(p);
-        let p1 = self.unit_coords(q);
-        let d = [p1[0] - p0[0], p1[1] - p0[1]];
-        let dd = d[0] * d[0] + d[1] * d[1];
+        let d = self.unit_coords(q) - p0;
+        let dd = d.norm_squared();
         let s = if dd > 0.0 {
-            (-(p0[0] * d[0] + p0[1] * d[1]) / dd).clamp(0.0, 1.0)
+            (-p0.dot(&d) / dd).clamp(0.0, 1.0)
         } else {
             0.0
         };
-        let x = [p0[0] + s * d[0], p0[1] + s * d[1]];
-        x[0] * x[0] + x[1] * x[1] - 1.0
+        (p0 + d * s).norm_squared() - 1.0
     }
 }
 

@@ -4,7 +4,7 @@
 use super::ellipse::{ArcTable, Ellipse, Prepared};
 use super::homotopy::SideFrame;
 use super::tangents::{common_tangents, support_table, tangent_grid};
-use super::GeoPath;
+use super::{length, GeoPath, V2};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
@@ -49,10 +49,10 @@ pub(crate) struct Edge {
 /// The tangent visibility graph. Node 0 is the start, node 1 the goal.
 pub(crate) struct Graph<'a> {
     pub obstacles: &'a [Ellipse],
-    pub start: [f64; 2],
-    pub goal: [f64; 2],
+    pub start: V2,
+    pub goal: V2,
     pub nodes: Vec<Node>,
-    pub pos: Vec<[f64; 2]>,
+    pub pos: Vec<V2>,
     pub edges: Vec<Edge>,
     pub out: Vec<Vec<usize>>,
 }
@@ -64,23 +64,10 @@ enum End {
     B(usize, i8, f64),
 }
 
-/// The 2D cross product `a × b`.
-fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-/// `a − b`.
-pub(super) fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] - b[0], a[1] - b[1]]
-}
-/// Euclidean length of `a`.
-pub(super) fn norm(a: [f64; 2]) -> f64 {
-    a[0].hypot(a[1])
-}
-
 /// Orientation when moving along direction `d` at boundary point `p` of `e`: `+1` if the
 /// ellipse (its centre) is on the left of `d` (counterclockwise travel), else `−1`.
-fn orientation(e: &Ellipse, p: [f64; 2], d: [f64; 2]) -> i8 {
-    if cross(d, sub(e.center, p)) > 0.0 {
+fn orientation(e: &Prepared, p: V2, d: V2) -> i8 {
+    if d.perp(&(e.c - p)) > 0.0 {
         1
     } else {
         -1
@@ -88,15 +75,12 @@ fn orientation(e: &Ellipse, p: [f64; 2], d: [f64; 2]) -> i8 {
 }
 
 /// True if the closed segment `[p, q]` enters the open interior of no ellipse.
-pub(crate) fn segment_free(obstacles: &[Prepared], p: [f64; 2], q: [f64; 2]) -> bool {
+pub(crate) fn segment_free(obstacles: &[Prepared], p: V2, q: V2) -> bool {
     // cheap bounding test first
-    let (lo, hi) = (
-        [p[0].min(q[0]), p[1].min(q[1])],
-        [p[0].max(q[0]), p[1].max(q[1])],
-    );
+    let (lo, hi) = (p.inf(&q), p.sup(&q));
     obstacles.iter().all(|e| {
         let r = e.a.max(e.b);
-        if e.c[0] + r < lo[0] || e.c[0] - r > hi[0] || e.c[1] + r < lo[1] || e.c[1] - r > hi[1] {
+        if e.c.x + r < lo.x || e.c.x - r > hi.x || e.c.y + r < lo.y || e.c.y - r > hi.y {
             return true;
         }
         e.segment_min_g(p, q) >= -SEG_TOL
@@ -120,14 +104,14 @@ fn arc_blocked(blocked: &[(f64, f64)], t0: f64, dt: f64) -> bool {
 type Seg = (End, End, f64);
 
 /// The segment from end `a` at `pa` to end `b` at `pb`.
-fn seg(a: End, pa: [f64; 2], b: End, pb: [f64; 2]) -> Seg {
-    (a, b, norm(sub(pb, pa)))
+fn seg(a: End, pa: V2, b: End, pb: V2) -> Seg {
+    (a, b, length(pb - pa))
 }
 
 /// The graph's nodes, merged from the segments' ends.
 struct Nodes {
     nodes: Vec<Node>,
-    pos: Vec<[f64; 2]>,
+    pos: Vec<V2>,
     /// Node of each segment end (`2k`: from, `2k + 1`: to, of segment `k`).
     end_node: Vec<usize>,
     /// Per (ellipse `e`, orientation): its nodes sorted by `t`, at `2e` (`+1`) and `2e + 1` (`−1`).
@@ -141,15 +125,16 @@ impl<'a> Graph<'a> {
         if !valid_input(start, goal, obstacles) {
             return None;
         }
+        let (start, goal) = (V2::from(start), V2::from(goal));
         let preps: Vec<Prepared> = obstacles.iter().map(|e| e.prep()).collect();
         let mut segs = point_segments(start, goal, obstacles, &preps);
-        pair_segments(obstacles, &preps, &mut segs);
+        pair_segments(&preps, &mut segs);
         let Nodes {
             nodes,
             pos,
             end_node,
             ring,
-        } = merge_nodes(start, goal, obstacles, &segs);
+        } = merge_nodes(start, goal, &preps, &segs);
         let mut edges: Vec<Edge> = segs
             .iter()
             .enumerate()
@@ -227,7 +212,7 @@ impl<'a> Graph<'a> {
     /// Assembles a [`GeoPath`] from an edge sequence (arcs drawn with at most
     /// [`ARC_PIECES_PER_TURN`] pieces per revolution).
     pub fn assemble(&self, seq: &[usize], frame: &SideFrame) -> GeoPath {
-        let mut points = vec![self.start];
+        let mut points: Vec<[f64; 2]> = vec![self.start.into()];
         let mut length = 0.0;
         let mut sides = vec![0i8; self.obstacles.len()];
         for &k in seq {
@@ -256,22 +241,18 @@ impl<'a> Graph<'a> {
                         if i % 256 == 255 {
                             (sn, cs) = (t0 + f64::from(o) * (i as f64 + 0.5) * h).sin_cos();
                         }
-                        let (x, y) = (rho * pr.a * cs, rho * pr.b * sn);
-                        points.push([
-                            pr.c[0] + x * pr.e1[0] + y * pr.e2[0],
-                            pr.c[1] + x * pr.e1[1] + y * pr.e2[1],
-                        ]);
+                        points.push(pr.local(rho * pr.a * cs, rho * pr.b * sn).into());
                         (sn, cs) = (sn * ch + cs * sh, cs * ch - sn * sh);
                     }
                 }
             }
-            let p = self.pos[ed.to];
+            let p: [f64; 2] = self.pos[ed.to].into();
             if *points.last().unwrap() != p {
                 points.push(p);
             }
         }
         if points.len() == 1 {
-            points.push(self.goal);
+            points.push(self.goal.into());
         }
         GeoPath {
             length,
@@ -305,38 +286,33 @@ fn valid_input(start: [f64; 2], goal: [f64; 2], obstacles: &[Ellipse]) -> bool {
 
 /// The free segments start → goal, start → tangent points and tangent points → goal (a start
 /// or goal on a boundary links to both orientations there, with length 0).
-fn point_segments(
-    start: [f64; 2],
-    goal: [f64; 2],
-    obstacles: &[Ellipse],
-    preps: &[Prepared],
-) -> Vec<Seg> {
+fn point_segments(start: V2, goal: V2, obstacles: &[Ellipse], preps: &[Prepared]) -> Vec<Seg> {
     let mut segs: Vec<Seg> = Vec::new();
     if segment_free(preps, start, goal) {
         segs.push(seg(End::Start, start, End::Goal, goal));
     }
-    for (i, e) in obstacles.iter().enumerate() {
+    for (i, (e, pe)) in obstacles.iter().zip(preps).enumerate() {
         for (is_start, q) in [(true, start), (false, goal)] {
-            match e.tangent_params_from(q) {
+            match e.tangent_params_from(q.into()) {
                 Some(ts) => {
                     for t in ts {
-                        let p = e.point(t);
+                        let p = pe.point_scaled(t, 1.0);
                         if !segment_free(preps, q, p) {
                             continue;
                         }
                         if is_start {
-                            let o = orientation(e, p, sub(p, q));
+                            let o = orientation(pe, p, p - q);
                             segs.push(seg(End::Start, q, End::B(i, o, t), p));
                         } else {
-                            let o = orientation(e, p, sub(q, p));
+                            let o = orientation(pe, p, q - p);
                             segs.push(seg(End::B(i, o, t), p, End::Goal, q));
                         }
                     }
                 }
                 None => {
                     // q on the boundary: zero-length link to both orientations
-                    let qu = e.to_unit(q);
-                    let t = qu[1].atan2(qu[0]);
+                    let qu = pe.unit_coords(q);
+                    let t = qu.y.atan2(qu.x);
                     for o in [1i8, -1] {
                         if is_start {
                             segs.push(seg(End::Start, q, End::B(i, o, t), q));
@@ -352,18 +328,17 @@ fn point_segments(
 }
 
 /// The free common tangents of each pair of ellipses, both directions of each.
-fn pair_segments(obstacles: &[Ellipse], preps: &[Prepared], segs: &mut Vec<Seg>) {
-    let n = obstacles.len();
+fn pair_segments(preps: &[Prepared], segs: &mut Vec<Seg>) {
+    let n = preps.len();
     let grid = tangent_grid();
     let tables: Vec<Vec<f64>> = preps.iter().map(|e| support_table(e, &grid)).collect();
     for i in 0..n {
         for j in (i + 1)..n {
-            let (a, b) = (&obstacles[i], &obstacles[j]);
-            let (pa_, pb_) = (&preps[i], &preps[j]);
-            for (ta, tb) in common_tangents(pa_, pb_, &tables[i], &tables[j], &grid) {
-                let (pa, pb) = (pa_.point_scaled(ta, 1.0), pb_.point_scaled(tb, 1.0));
-                let d = sub(pb, pa);
-                if norm(d) < 1e-12 || !segment_free(preps, pa, pb) {
+            let (a, b) = (&preps[i], &preps[j]);
+            for (ta, tb) in common_tangents(a, b, &tables[i], &tables[j], &grid) {
+                let (pa, pb) = (a.point_scaled(ta, 1.0), b.point_scaled(tb, 1.0));
+                let d = pb - pa;
+                if length(d) < 1e-12 || !segment_free(preps, pa, pb) {
                     continue;
                 }
                 let (oa, ob) = (orientation(a, pa, d), orientation(b, pb, d));
@@ -376,7 +351,7 @@ fn pair_segments(obstacles: &[Ellipse], preps: &[Prepared], segs: &mut Vec<Seg>)
 
 /// Merges the segments' boundary ends per (ellipse, orientation) into nodes: ends closer than
 /// `MERGE_TOL` in `t` (also across the wrap at 2π) are one node.
-fn merge_nodes(start: [f64; 2], goal: [f64; 2], obstacles: &[Ellipse], segs: &[Seg]) -> Nodes {
+fn merge_nodes(start: V2, goal: V2, obstacles: &[Prepared], segs: &[Seg]) -> Nodes {
     let n = obstacles.len();
     let mut nodes = vec![Node::Start, Node::Goal];
     let mut pos = vec![start, goal];
@@ -417,7 +392,7 @@ fn merge_nodes(start: [f64; 2], goal: [f64; 2], obstacles: &[Ellipse], segs: &[S
             }
             if t - last_t >= MERGE_TOL {
                 nodes.push(Node::Boundary { t });
-                pos.push(obstacles[e].point(t));
+                pos.push(obstacles[e].point_scaled(t, 1.0));
                 ring[li].push(nodes.len() - 1);
                 last_t = t;
             }

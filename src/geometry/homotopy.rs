@@ -4,7 +4,8 @@ use std::collections::{BinaryHeap, HashMap};
 use std::f64::consts::TAU;
 
 use super::ellipse::Ellipse;
-use super::graph::{norm, sub, Graph, HeapItem};
+use super::graph::{Graph, HeapItem};
+use super::{length, V2};
 
 /// A state of the A* search: a node with the partial signature of the path reaching it.
 struct State {
@@ -54,7 +55,7 @@ impl Graph<'_> {
         let n = self.obstacles.len();
         // Edge signatures on first use: the search expands a fraction of the graph.
         let mut contrib: Vec<Option<Vec<(usize, i8)>>> = vec![None; self.edges.len()];
-        let hn: Vec<f64> = self.pos.iter().map(|&p| norm(sub(p, self.goal))).collect();
+        let hn: Vec<f64> = self.pos.iter().map(|&p| length(p - self.goal)).collect();
         let mut states: Vec<State> = vec![State {
             node: 0,
             sig: vec![0i8; n].into_boxed_slice(),
@@ -135,34 +136,31 @@ impl Graph<'_> {
 /// the unit vector start→goal and `ν` its left normal; one reference point `r_j` inside
 /// each obstacle.
 pub(crate) struct SideFrame {
-    s: [f64; 2],
-    u: [f64; 2],
-    nu: [f64; 2],
-    refs: Vec<[f64; 2]>, // (x'_j, y'_j)
+    s: V2,
+    u: V2,
+    nu: V2,
+    refs: Vec<V2>, // (x'_j, y'_j)
 }
 
 impl SideFrame {
     pub fn new(start: [f64; 2], goal: [f64; 2], obstacles: &[Ellipse]) -> Self {
-        let d = sub(goal, start);
-        let l = norm(d);
-        let u = if l > 0.0 {
-            [d[0] / l, d[1] / l]
-        } else {
-            [1.0, 0.0]
-        };
-        let nu = [-u[1], u[0]];
+        let start = V2::from(start);
+        let d = V2::from(goal) - start;
+        let l = length(d);
+        let u = if l > 0.0 { d / l } else { V2::x() };
+        let nu = V2::new(-u.y, u.x);
         let refs = obstacles
             .iter()
             .map(|e| {
-                let c = sub(e.center, start);
-                let mut x = c[0] * u[0] + c[1] * u[1];
-                let y = c[0] * nu[0] + c[1] * nu[1];
+                let c = V2::from(e.center) - start;
+                let mut x = c.dot(&u);
+                let y = c.dot(&nu);
                 let tol = 1e-9 * (1.0 + l);
                 if x.abs() < tol || (x - l).abs() < tol {
                     // keep the reference ray off the start and goal: move inside along u
-                    x += 0.25 * e.half_width(u);
+                    x += 0.25 * e.half_width(u.into());
                 }
-                [x, y]
+                V2::new(x, y)
             })
             .collect();
         SideFrame {
@@ -173,12 +171,9 @@ impl SideFrame {
         }
     }
 
-    fn xy(&self, p: [f64; 2]) -> [f64; 2] {
-        let d = sub(p, self.s);
-        [
-            d[0] * self.u[0] + d[1] * self.u[1],
-            d[0] * self.nu[0] + d[1] * self.nu[1],
-        ]
+    fn xy(&self, p: V2) -> V2 {
+        let d = p - self.s;
+        V2::new(d.dot(&self.u), d.dot(&self.nu))
     }
 
     /// Crossing contribution: a crossing of the line `x' = x'_j` in direction `dir` (±1 in
@@ -187,13 +182,13 @@ impl SideFrame {
         *acc += if above { -dir } else { dir };
     }
 
-    pub fn segment(&self, p: [f64; 2], q: [f64; 2], acc: &mut [i8]) {
+    pub fn segment(&self, p: V2, q: V2, acc: &mut [i8]) {
         let (a, b) = (self.xy(p), self.xy(q));
         for (j, r) in self.refs.iter().enumerate() {
-            let (xa, xb) = (a[0] - r[0], b[0] - r[0]);
+            let (xa, xb) = (a.x - r.x, b.x - r.x);
             if (xa < 0.0) != (xb < 0.0) {
                 let lam = xa / (xa - xb);
-                let y = a[1] + lam * (b[1] - a[1]) - r[1];
+                let y = a.y + lam * (b.y - a.y) - r.y;
                 Self::add(&mut acc[j], if xb >= 0.0 { 1 } else { -1 }, y > 0.0);
             }
         }
@@ -201,15 +196,14 @@ impl SideFrame {
 
     pub fn arc(&self, e: &Ellipse, o: i8, t0: f64, dt: f64, acc: &mut [i8]) {
         // x'(t) = α cos t + β sin t + γ0
-        let (e1, e2) = e.axes();
-        let [a, b] = e.semi_axes;
-        let alpha = a * (e1[0] * self.u[0] + e1[1] * self.u[1]);
-        let beta = b * (e2[0] * self.u[0] + e2[1] * self.u[1]);
-        let c = self.xy(e.center);
+        let pe = e.prep();
+        let alpha = pe.a * pe.e1.dot(&self.u);
+        let beta = pe.b * pe.e2.dot(&self.u);
+        let c = self.xy(pe.c);
         let rho = alpha.hypot(beta);
         let phi = beta.atan2(alpha);
         for (j, r) in self.refs.iter().enumerate() {
-            let gamma = c[0] - r[0];
+            let gamma = c.x - r.x;
             if gamma.abs() >= rho {
                 continue;
             }
@@ -223,7 +217,7 @@ impl SideFrame {
                 if dx == 0.0 {
                     continue;
                 }
-                let y = self.xy(e.point(ts))[1] - r[1];
+                let y = self.xy(pe.point_scaled(ts, 1.0)).y - r.y;
                 Self::add(&mut acc[j], if dx > 0.0 { 1 } else { -1 }, y > 0.0);
             }
         }
@@ -233,7 +227,7 @@ impl SideFrame {
     pub fn polyline(&self, pts: &[[f64; 2]], n: usize) -> Vec<i8> {
         let mut acc = vec![0i8; n];
         for w in pts.windows(2) {
-            self.segment(w[0], w[1], &mut acc);
+            self.segment(w[0].into(), w[1].into(), &mut acc);
         }
         acc
     }

@@ -45,10 +45,24 @@
 mod ellipse;
 mod graph;
 mod homotopy;
+mod polyline;
 pub mod roadmap3d;
 mod tangents;
 
 pub use ellipse::Ellipse;
+
+/// A 2D vector of the geometry's maths (points and directions; the public API speaks
+/// `[f64; 2]`, the serde wire type, and converts at the boundary).
+pub(crate) type V2 = nalgebra::Vector2<f64>;
+/// A 3D vector of the roadmap's maths.
+pub(crate) type V3 = nalgebra::Vector3<f64>;
+
+/// The Euclidean length of a 2D vector by `hypot` (no overflow or underflow in the squares,
+/// unlike `norm()`; every 2D length of the geometry is taken this way).
+#[inline]
+pub(crate) fn length(v: V2) -> f64 {
+    v.x.hypot(v.y)
+}
 
 use graph::Graph;
 use homotopy::SideFrame;
@@ -97,21 +111,16 @@ pub struct GeoPath {
 }
 
 impl GeoPath {
-    /// Cumulative polyline length at each point of [`GeoPath::points`].
-    fn cumulative(&self) -> Vec<f64> {
-        let mut c = Vec::with_capacity(self.points.len());
-        let mut s = 0.0;
-        c.push(0.0);
-        for w in self.points.windows(2) {
-            s += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-            c.push(s);
-        }
-        c
+    /// The polyline [`GeoPath::points`] as vectors, with its cumulative length per vertex.
+    fn vertices(&self) -> (Vec<V2>, Vec<f64>) {
+        let pts: Vec<V2> = self.points.iter().map(|&p| V2::from(p)).collect();
+        let cum = polyline::cumulative(&pts, length);
+        (pts, cum)
     }
 
     /// Length of the polyline [`GeoPath::points`] (≈ `length`, see there).
     pub fn polyline_length(&self) -> f64 {
-        *self.cumulative().last().unwrap_or(&0.0)
+        *self.vertices().1.last().unwrap_or(&0.0)
     }
 
     /// `m` points equally spaced by arc length along the polyline, `s_i = i·L/(m−1)`,
@@ -136,56 +145,17 @@ impl GeoPath {
 
     /// [`GeoPath::resample_uniform`] and [`GeoPath::headings`] together: `(point, heading)`.
     pub fn resample_with_headings(&self, m: usize) -> Vec<([f64; 2], f64)> {
-        let pts = &self.points;
-        if m == 0 || pts.is_empty() {
-            return Vec::new();
-        }
-        let cum = self.cumulative();
-        let total = *cum.last().unwrap();
-        let heading_of = |i: usize| {
-            // first non-degenerate piece at or after i, else before
-            let n = pts.len();
-            let dir = |k: usize| (pts[k + 1][1] - pts[k][1]).atan2(pts[k + 1][0] - pts[k][0]);
-            for k in i..n.saturating_sub(1) {
-                if cum[k + 1] > cum[k] {
-                    return dir(k);
-                }
-            }
-            for k in (0..i.min(n.saturating_sub(1))).rev() {
-                if cum[k + 1] > cum[k] {
-                    return dir(k);
-                }
-            }
-            0.0
-        };
-        let mut out = Vec::with_capacity(m);
-        let mut k = 0;
-        for i in 0..m {
-            let s = if m == 1 {
-                0.0
-            } else {
-                total * i as f64 / (m - 1) as f64
-            };
-            while k + 2 < pts.len() && cum[k + 1] <= s {
-                k += 1;
-            }
-            if pts.len() == 1 {
-                out.push((pts[0], 0.0));
-                continue;
-            }
-            let seg = cum[k + 1] - cum[k];
-            let lam = if seg > 0.0 {
-                ((s - cum[k]) / seg).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let p = [
-                pts[k][0] + lam * (pts[k + 1][0] - pts[k][0]),
-                pts[k][1] + lam * (pts[k + 1][1] - pts[k][1]),
-            ];
-            out.push((p, heading_of(k)));
-        }
-        out
+        let (pts, cum) = self.vertices();
+        polyline::resample(&pts, &cum, m)
+            .into_iter()
+            .map(|st| {
+                let heading = st.piece.map_or(0.0, |k| {
+                    let d = pts[k + 1] - pts[k];
+                    d.y.atan2(d.x)
+                });
+                (st.point.into(), heading)
+            })
+            .collect()
     }
 }
 

@@ -39,8 +39,11 @@
 
 use std::f64::consts::PI;
 
+use nalgebra::Rotation2;
+
 use super::ellipse::Prepared;
-use super::Ellipse;
+use super::polyline::{self, lerp};
+use super::{Ellipse, V2, V3};
 
 /// An obstacle: an ellipsoid or an infinite vertical cylinder, rotated by `rotation` about the
 /// vertical axis. With `(u, v) = R(−rotation)·(p − c)_xy` and `w = p_z − c_z`:
@@ -105,22 +108,15 @@ impl Obstacle3 {
         )
     }
 
-    /// `p − c` in the obstacle's unit coordinates (`|·|² = q`).
-    #[inline]
-    fn unit(&self, p: &[f64; 3]) -> [f64; 3] {
-        Fast::new(self).unit(p)
-    }
-
     /// `q(p)`.
     pub fn q(&self, p: &[f64; 3]) -> f64 {
-        let u = self.unit(p);
-        dot(&u, &u)
+        Fast::new(self).q(V3::from(*p))
     }
 
     /// `min_{t ∈ [0, 1]} q(a + t(b − a))` and the minimising `t` (exact: `q` is a convex
     /// quadratic in `t`).
     pub fn segment_min_q(&self, a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
-        Fast::new(self).segment_min_q(a, b)
+        Fast::new(self).segment_min_q(V3::from(*a), V3::from(*b))
     }
 
     /// Smallest semi-axis that matters (xy only for a cylinder).
@@ -135,20 +131,18 @@ impl Obstacle3 {
 
     /// The surface point of unit-coordinate direction `(u, v, w)` (`|·| = 1`), on the surface
     /// inflated by `margin`.
-    fn surface(&self, s: [f64; 3], margin: f64, z: f64) -> [f64; 3] {
+    fn surface(&self, s: V3, margin: f64, z: f64) -> V3 {
         let f = (1.0 + margin).sqrt();
-        let (sn, cs) = self.rotation.sin_cos();
-        let u = s[0] * self.semi_axes[0] * f;
-        let v = s[1] * self.semi_axes[1] * f;
-        [
-            self.center[0] + cs * u - sn * v,
-            self.center[1] + sn * u + cs * v,
-            if self.cylinder {
-                z
-            } else {
-                self.center[2] + s[2] * self.semi_axes[2] * f
-            },
-        ]
+        let u = s.x * self.semi_axes[0] * f;
+        let v = s.y * self.semi_axes[1] * f;
+        let xy =
+            V2::new(self.center[0], self.center[1]) + Rotation2::new(self.rotation) * V2::new(u, v);
+        let z = if self.cylinder {
+            z
+        } else {
+            self.center[2] + s.z * self.semi_axes[2] * f
+        };
+        V3::new(xy.x, xy.y, z)
     }
 }
 
@@ -169,41 +163,46 @@ impl<'a> Fast<'a> {
 
     /// A vector in the obstacle's unit coordinates.
     #[inline]
-    fn unit_vec(&self, r: [f64; 3]) -> [f64; 3] {
-        // The xy part is the cross-section's (same operations: r·e₁ / a, r·e₂ / b).
-        let [u, v] = self.xy.unit_vec([r[0], r[1]]);
+    fn unit_vec(&self, r: V3) -> V3 {
+        // The xy part is the cross-section's (r·e₁ / a, r·e₂ / b).
+        let uv = self.xy.unit_vec(r.xy());
         let w = if self.o.cylinder {
             0.0
         } else {
-            r[2] / self.o.semi_axes[2]
+            r.z / self.o.semi_axes[2]
         };
-        [u, v, w]
+        V3::new(uv.x, uv.y, w)
     }
 
     /// `p − c` in the obstacle's unit coordinates (`|·|² = q`).
     #[inline]
-    fn unit(&self, p: &[f64; 3]) -> [f64; 3] {
-        self.unit_vec(sub(p, &self.o.center))
+    fn unit(&self, p: V3) -> V3 {
+        self.unit_vec(p - V3::from(self.o.center))
+    }
+
+    /// [`Obstacle3::q`].
+    #[inline]
+    fn q(&self, p: V3) -> f64 {
+        self.unit(p).norm_squared()
     }
 
     /// [`Obstacle3::segment_min_q`].
     #[inline]
-    fn segment_min_q(&self, a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
+    fn segment_min_q(&self, a: V3, b: V3) -> (f64, f64) {
         let u = self.unit(a);
-        let d = self.unit_vec(sub(b, a));
-        let dd = dot(&d, &d);
+        let d = self.unit_vec(b - a);
+        let dd = d.norm_squared();
         let t = if dd > 0.0 {
-            (-dot(&u, &d) / dd).clamp(0.0, 1.0)
+            (-u.dot(&d) / dd).clamp(0.0, 1.0)
         } else {
             0.0
         };
-        let p = [u[0] + t * d[0], u[1] + t * d[1], u[2] + t * d[2]];
-        (dot(&p, &p), t)
+        ((u + d * t).norm_squared(), t)
     }
 }
 
 /// [`segment_free`] on prepared obstacles.
-fn free_of(a: &[f64; 3], b: &[f64; 3], obstacles: &[Fast], clearance: f64) -> bool {
+fn free_of(a: V3, b: V3, obstacles: &[Fast], clearance: f64) -> bool {
     obstacles
         .iter()
         .all(|o| o.segment_min_q(a, b).0 >= 1.0 + clearance)
@@ -244,57 +243,17 @@ impl Route3 {
     /// `m` points equally spaced by arc length along the polyline (first = start, last =
     /// goal), each with the unit direction of the polyline piece containing it.
     pub fn resample_with_directions(&self, m: usize) -> Vec<([f64; 3], [f64; 3])> {
-        let pts = &self.points;
-        if m == 0 || pts.is_empty() {
-            return Vec::new();
-        }
-        let mut cum = vec![0.0];
-        for w in pts.windows(2) {
-            cum.push(cum.last().unwrap() + norm(&sub(&w[1], &w[0])));
-        }
-        let total = *cum.last().unwrap();
-        let dir = |k: usize| -> [f64; 3] {
-            // first non-degenerate piece at or after k, else before
-            let n = pts.len();
-            let piece = (k..n.saturating_sub(1))
-                .chain((0..k.min(n.saturating_sub(1))).rev())
-                .find(|&i| cum[i + 1] > cum[i]);
-            match piece {
-                Some(i) => scale(&sub(&pts[i + 1], &pts[i]), 1.0 / (cum[i + 1] - cum[i])),
-                None => [1.0, 0.0, 0.0],
-            }
-        };
-        let mut out = Vec::with_capacity(m);
-        let mut k = 0;
-        for i in 0..m {
-            if pts.len() == 1 {
-                out.push((pts[0], dir(0)));
-                continue;
-            }
-            let s = if m == 1 {
-                0.0
-            } else {
-                total * i as f64 / (m - 1) as f64
-            };
-            while k + 2 < pts.len() && cum[k + 1] <= s {
-                k += 1;
-            }
-            let seg = cum[k + 1] - cum[k];
-            let lam = if seg > 0.0 {
-                ((s - cum[k]) / seg).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let a = pts[k];
-            let b = pts[k + 1];
-            let p = [
-                a[0] + lam * (b[0] - a[0]),
-                a[1] + lam * (b[1] - a[1]),
-                a[2] + lam * (b[2] - a[2]),
-            ];
-            out.push((p, dir(k)));
-        }
-        out
+        let pts = vectors(&self.points);
+        let cum = polyline::cumulative(&pts, |d| d.norm());
+        polyline::resample(&pts, &cum, m)
+            .into_iter()
+            .map(|st| {
+                let dir = st.piece.map_or(V3::x(), |i| {
+                    (pts[i + 1] - pts[i]) * (1.0 / (cum[i + 1] - cum[i]))
+                });
+                (st.point.into(), dir.into())
+            })
+            .collect()
     }
 }
 
@@ -371,7 +330,7 @@ pub fn best_routes_with(
     if k == 0 || !finite {
         return Vec::new();
     }
-    let rm = Roadmap::build(start, goal, obstacles, settings);
+    let rm = Roadmap::build(start.into(), goal.into(), obstacles, settings);
     rm.routes(k)
 }
 
@@ -380,25 +339,19 @@ struct Roadmap<'a> {
     /// The same, prepared for segment tests.
     fast: Vec<Fast<'a>>,
     settings: &'a RoadmapSettings,
-    nodes: Vec<[f64; 3]>,
+    nodes: Vec<V3>,
     /// Obstacle of each node (`usize::MAX` for start and goal).
     owner: Vec<usize>,
     /// Dense weight matrix (`∞`: no edge).
     w: Vec<f64>,
     /// Start → goal unit direction and the two normals (left, up).
-    frame: [[f64; 3]; 3],
+    frame: [V3; 3],
 }
 
 /// Altitude range for the cylinder rings: start/goal, widened to the vertical extent of the
 /// ellipsoids (clipped to `span` beyond), plus a pad of `0.1 span`.
-fn ring_altitudes(
-    start: [f64; 3],
-    goal: [f64; 3],
-    obstacles: &[Obstacle3],
-    m: f64,
-    span: f64,
-) -> (f64, f64) {
-    let (mut zlo, mut zhi) = (start[2].min(goal[2]), start[2].max(goal[2]));
+fn ring_altitudes(start: V3, goal: V3, obstacles: &[Obstacle3], m: f64, span: f64) -> (f64, f64) {
+    let (mut zlo, mut zhi) = (start.z.min(goal.z), start.z.max(goal.z));
     for o in obstacles.iter().filter(|o| !o.cylinder) {
         let f = (1.0 + m).sqrt();
         zlo = zlo.min((o.center[2] - o.semi_axes[2] * f).max(zlo - span));
@@ -416,7 +369,7 @@ fn surface_points(
     budget: usize,
     zlo: f64,
     zhi: f64,
-) -> Vec<[f64; 3]> {
+) -> Vec<V3> {
     let m = settings.margin;
     let mut pts = Vec::new();
     if o.cylinder {
@@ -430,7 +383,7 @@ fn surface_points(
             };
             for i in 0..per {
                 let t = 2.0 * PI * (i as f64 + 0.5 * (r % 2) as f64) / per as f64;
-                pts.push(o.surface([t.cos(), t.sin(), 0.0], m, z));
+                pts.push(o.surface(V3::new(t.cos(), t.sin(), 0.0), m, z));
             }
         }
     } else {
@@ -440,7 +393,7 @@ fn surface_points(
             let w = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
             let r = (1.0 - w * w).max(0.0).sqrt();
             let t = golden * i as f64;
-            pts.push(o.surface([r * t.cos(), r * t.sin(), w], m, 0.0));
+            pts.push(o.surface(V3::new(r * t.cos(), r * t.sin(), w), m, 0.0));
         }
     }
     pts
@@ -448,11 +401,7 @@ fn surface_points(
 
 /// The dense weight matrix of the free segments between nodes (`∞`: no edge); no edges at all
 /// when the start (node 0) or the goal (node 1) is inside an obstacle.
-fn visibility_weights(
-    nodes: &[[f64; 3]],
-    obstacles: &[Fast],
-    settings: &RoadmapSettings,
-) -> Vec<f64> {
+fn visibility_weights(nodes: &[V3], obstacles: &[Fast], settings: &RoadmapSettings) -> Vec<f64> {
     let clear = 1.0 + settings.clearance;
     let (start, goal) = (nodes[0], nodes[1]);
     let n = nodes.len();
@@ -460,12 +409,12 @@ fn visibility_weights(
     // Start and goal must be outside every obstacle.
     let endpoints_ok = obstacles
         .iter()
-        .all(|f| f.o.q(&start) >= clear && f.o.q(&goal) >= clear);
+        .all(|f| f.q(start) >= clear && f.q(goal) >= clear);
     if endpoints_ok {
         for i in 0..n {
             for j in i + 1..n {
-                if free_of(&nodes[i], &nodes[j], obstacles, settings.clearance) {
-                    let l = norm(&sub(&nodes[j], &nodes[i]));
+                if free_of(nodes[i], nodes[j], obstacles, settings.clearance) {
+                    let l = (nodes[j] - nodes[i]).norm();
                     w[i * n + j] = l;
                     w[j * n + i] = l;
                 }
@@ -476,14 +425,14 @@ fn visibility_weights(
 }
 
 /// The start → goal unit direction and its two normals (left, up).
-fn route_frame(start: [f64; 3], goal: [f64; 3], span: f64) -> [[f64; 3]; 3] {
-    let u = scale(&sub(&goal, &start), 1.0 / span);
-    let mut left = cross(&[0.0, 0.0, 1.0], &u);
-    if norm(&left) < 1e-6 {
-        left = [0.0, 1.0, 0.0];
+fn route_frame(start: V3, goal: V3, span: f64) -> [V3; 3] {
+    let u = (goal - start) * (1.0 / span);
+    let mut left = V3::z().cross(&u);
+    if left.norm() < 1e-6 {
+        left = V3::y();
     }
-    let left = scale(&left, 1.0 / norm(&left));
-    let up = cross(&u, &left);
+    let left = left * (1.0 / left.norm());
+    let up = u.cross(&left);
     [u, left, up]
 }
 
@@ -491,32 +440,32 @@ impl<'a> Roadmap<'a> {
     /// Nodes on the inflated obstacle surfaces (those free of the other obstacles), with the
     /// start and goal as nodes 0 and 1, and every free segment between two nodes as an edge.
     fn build(
-        start: [f64; 3],
-        goal: [f64; 3],
+        start: V3,
+        goal: V3,
         obstacles: &'a [Obstacle3],
         settings: &'a RoadmapSettings,
     ) -> Self {
         let m = settings.margin;
         let clear = 1.0 + settings.clearance;
+        let fast: Vec<Fast> = obstacles.iter().map(Fast::new).collect();
         let mut nodes = vec![start, goal];
         let mut owner = vec![usize::MAX, usize::MAX];
         let n_obs = obstacles.len().max(1);
         let budget = settings.max_nodes.saturating_sub(2) / n_obs;
-        let span = norm(&sub(&goal, &start)).max(1e-9);
+        let span = (goal - start).norm().max(1e-9);
         let (zlo, zhi) = ring_altitudes(start, goal, obstacles, m, span);
         for (j, o) in obstacles.iter().enumerate() {
             for p in surface_points(o, settings, budget, zlo, zhi) {
-                if obstacles
+                if fast
                     .iter()
                     .enumerate()
-                    .all(|(i, oi)| i == j || oi.q(&p) >= clear)
+                    .all(|(i, oi)| i == j || oi.q(p) >= clear)
                 {
                     nodes.push(p);
                     owner.push(j);
                 }
             }
         }
-        let fast: Vec<Fast> = obstacles.iter().map(Fast::new).collect();
         let w = visibility_weights(&nodes, &fast, settings);
         Roadmap {
             obstacles,
@@ -571,7 +520,6 @@ impl<'a> Roadmap<'a> {
     }
 
     fn routes(&self, k: usize) -> Vec<Route3> {
-        let n = self.nodes.len();
         let mut w = self.w.clone();
         let mut out: Vec<Route3> = Vec::new();
         let mut seen_raw: Vec<Vec<usize>> = Vec::new();
@@ -583,15 +531,15 @@ impl<'a> Roadmap<'a> {
             if seen_raw.contains(&seq) {
                 break; // the penalties no longer change anything
             }
-            let raw: Vec<[f64; 3]> = seq.iter().map(|&i| self.nodes[i]).collect();
+            let raw: Vec<V3> = seq.iter().map(|&i| self.nodes[i]).collect();
             let raw_sig = self.passes(&raw);
             if !seen_sig.contains(&raw_sig) {
                 seen_sig.push(raw_sig);
                 let pts = self.smooth(raw.clone());
                 let route = Route3 {
-                    length: polyline_length(&pts),
+                    length: length_of(&pts),
                     passes: self.passes(&pts),
-                    points: pts,
+                    points: pts.iter().map(|&p| p.into()).collect(),
                 };
                 match out.iter_mut().find(|r| r.passes == route.passes) {
                     Some(r) if route.length < r.length => *r = route,
@@ -606,39 +554,44 @@ impl<'a> Roadmap<'a> {
             if out.len() >= k {
                 break;
             }
-            // Penalise the edges of every node near this round's route.
-            let f = 1.0 + self.settings.penalty;
-            for i in 2..n {
-                let o = &self.obstacles[self.owner[i]];
-                let r = 0.5 * o.min_axis();
-                let p = self.nodes[i];
-                let near = raw
-                    .windows(2)
-                    .any(|s| point_segment_distance(&p, &s[0], &s[1]) < r);
-                if near {
-                    for j in 0..n {
-                        w[i * n + j] *= f;
-                        w[j * n + i] *= f;
-                    }
-                }
-            }
+            self.penalise_near(&raw, &mut w);
         }
         out.sort_by(|a, b| a.length.total_cmp(&b.length));
         out.truncate(k);
         out
     }
 
-    fn free(&self, a: &[f64; 3], b: &[f64; 3]) -> bool {
+    /// Multiplies by `1 + β` the edges of every node near the route `raw`.
+    fn penalise_near(&self, raw: &[V3], w: &mut [f64]) {
+        let n = self.nodes.len();
+        let f = 1.0 + self.settings.penalty;
+        for i in 2..n {
+            let o = &self.obstacles[self.owner[i]];
+            let r = 0.5 * o.min_axis();
+            let p = self.nodes[i];
+            let near = raw
+                .windows(2)
+                .any(|s| (p - closest_on_segment(p, s[0], s[1])).norm() < r);
+            if near {
+                for j in 0..n {
+                    w[i * n + j] *= f;
+                    w[j * n + i] *= f;
+                }
+            }
+        }
+    }
+
+    fn free(&self, a: V3, b: V3) -> bool {
         free_of(a, b, &self.fast, self.settings.clearance)
     }
 
     /// Greedy shortcutting: from each kept vertex jump to the farthest visible one.
-    fn shortcut(&self, pts: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    fn shortcut(&self, pts: &[V3]) -> Vec<V3> {
         let mut out = vec![pts[0]];
         let mut i = 0;
         while i + 1 < pts.len() {
             let mut j = pts.len() - 1;
-            while j > i + 1 && !self.free(&pts[i], &pts[j]) {
+            while j > i + 1 && !self.free(pts[i], pts[j]) {
                 j -= 1;
             }
             out.push(pts[j]);
@@ -648,54 +601,16 @@ impl<'a> Roadmap<'a> {
     }
 
     /// Shortcutting, then densification + string pulling, then shortcutting again.
-    fn smooth(&self, pts: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
+    fn smooth(&self, pts: Vec<V3>) -> Vec<V3> {
         let mut pts = self.shortcut(&pts);
         for _ in 0..3 {
             if pts.len() <= 2 {
                 break;
             }
-            let total = polyline_length(&pts);
-            let h = total / 48.0;
-            let mut dense = vec![pts[0]];
-            for s in pts.windows(2) {
-                let l = norm(&sub(&s[1], &s[0]));
-                let m = ((l / h).ceil() as usize).clamp(1, 64);
-                for i in 1..=m {
-                    dense.push(lerp(&s[0], &s[1], i as f64 / m as f64));
-                }
-            }
-            let mut p = dense;
+            let total = length_of(&pts);
+            let mut p = densify(&pts, total / 48.0);
             for _ in 0..30 {
-                let mut moved = 0.0f64;
-                for i in 1..p.len() - 1 {
-                    let (a, b) = (p[i - 1], p[i + 1]);
-                    let target = closest_on_segment(&p[i], &a, &b);
-                    let cur = p[i];
-                    let ok = |s: f64| {
-                        let q = lerp(&cur, &target, s);
-                        self.free(&a, &q) && self.free(&q, &b)
-                    };
-                    let s = if ok(1.0) {
-                        1.0
-                    } else {
-                        let (mut lo, mut hi) = (0.0, 1.0);
-                        for _ in 0..8 {
-                            let mid = 0.5 * (lo + hi);
-                            if ok(mid) {
-                                lo = mid;
-                            } else {
-                                hi = mid;
-                            }
-                        }
-                        lo
-                    };
-                    if s > 0.0 {
-                        let q = lerp(&cur, &target, s);
-                        moved = moved.max(norm(&sub(&q, &cur)));
-                        p[i] = q;
-                    }
-                }
-                if moved < 1e-6 * total {
+                if self.pull_strings(&mut p) < 1e-6 * total {
                     break;
                 }
             }
@@ -704,36 +619,72 @@ impl<'a> Roadmap<'a> {
         pts
     }
 
+    /// One pass of string pulling: each interior vertex moves toward the chord of its
+    /// neighbours as far as both adjacent segments stay free (bisection). Returns the
+    /// largest move.
+    fn pull_strings(&self, p: &mut [V3]) -> f64 {
+        let mut moved = 0.0f64;
+        for i in 1..p.len() - 1 {
+            let (a, b) = (p[i - 1], p[i + 1]);
+            let target = closest_on_segment(p[i], a, b);
+            let cur = p[i];
+            let ok = |s: f64| {
+                let q = lerp(cur, target, s);
+                self.free(a, q) && self.free(q, b)
+            };
+            let s = if ok(1.0) {
+                1.0
+            } else {
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..8 {
+                    let mid = 0.5 * (lo + hi);
+                    if ok(mid) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                lo
+            };
+            if s > 0.0 {
+                let q = lerp(cur, target, s);
+                moved = moved.max((q - cur).norm());
+                p[i] = q;
+            }
+        }
+        moved
+    }
+
     /// [`Route3::passes`] of a polyline.
-    fn passes(&self, pts: &[[f64; 3]]) -> Vec<i8> {
+    fn passes(&self, pts: &[V3]) -> Vec<i8> {
         let [_, left, up] = self.frame;
         let near = pass::NEAR_Q * (1.0 + self.settings.margin);
-        self.obstacles
+        self.fast
             .iter()
             .map(|o| {
                 let mut best = (f64::INFINITY, pts[0]);
                 for s in pts.windows(2) {
-                    let (q, t) = o.segment_min_q(&s[0], &s[1]);
+                    let (q, t) = o.segment_min_q(s[0], s[1]);
                     if q < best.0 {
-                        best = (q, lerp(&s[0], &s[1], t));
+                        best = (q, lerp(s[0], s[1], t));
                     }
                 }
                 if pts.len() == 1 {
-                    best = (o.q(&pts[0]), pts[0]);
+                    best = (o.q(pts[0]), pts[0]);
                 }
                 if best.0 > near {
                     return pass::CLEAR;
                 }
-                let mut r = sub(&best.1, &o.center);
-                if o.cylinder {
-                    r[2] = 0.0;
-                    return if dot(&r, &left) >= 0.0 {
+                let mut r = best.1 - V3::from(o.o.center);
+                if o.o.cylinder {
+                    r.z = 0.0;
+                    return if r.dot(&left) >= 0.0 {
                         pass::LEFT
                     } else {
                         pass::RIGHT
                     };
                 }
-                let (x, y) = (dot(&r, &left), dot(&r, &up));
+                let (x, y) = (r.dot(&left), r.dot(&up));
                 if x.abs() >= y.abs() {
                     if x >= 0.0 {
                         pass::LEFT
@@ -750,59 +701,39 @@ impl<'a> Roadmap<'a> {
     }
 }
 
-/// Length of a polyline.
-pub fn polyline_length(pts: &[[f64; 3]]) -> f64 {
-    pts.windows(2).map(|s| norm(&sub(&s[1], &s[0]))).sum()
+/// The polyline with each piece cut into `⌈l / h⌉` equal pieces (at most 64).
+fn densify(pts: &[V3], h: f64) -> Vec<V3> {
+    let mut dense = vec![pts[0]];
+    for s in pts.windows(2) {
+        let l = (s[1] - s[0]).norm();
+        let m = ((l / h).ceil() as usize).clamp(1, 64);
+        for i in 1..=m {
+            dense.push(lerp(s[0], s[1], i as f64 / m as f64));
+        }
+    }
+    dense
 }
 
-fn closest_on_segment(p: &[f64; 3], a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    let d = sub(b, a);
-    let dd = dot(&d, &d);
+/// Length of a polyline.
+pub fn polyline_length(pts: &[[f64; 3]]) -> f64 {
+    length_of(&vectors(pts))
+}
+
+fn length_of(pts: &[V3]) -> f64 {
+    pts.windows(2).map(|s| (s[1] - s[0]).norm()).sum()
+}
+
+fn vectors(pts: &[[f64; 3]]) -> Vec<V3> {
+    pts.iter().map(|&p| V3::from(p)).collect()
+}
+
+fn closest_on_segment(p: V3, a: V3, b: V3) -> V3 {
+    let d = b - a;
+    let dd = d.norm_squared();
     let t = if dd > 0.0 {
-        (dot(&sub(p, a), &d) / dd).clamp(0.0, 1.0)
+        ((p - a).dot(&d) / dd).clamp(0.0, 1.0)
     } else {
         0.0
     };
     lerp(a, b, t)
-}
-
-fn point_segment_distance(p: &[f64; 3], a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    norm(&sub(p, &closest_on_segment(p, a, b)))
-}
-
-#[inline]
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn norm(a: &[f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-
-#[inline]
-fn scale(a: &[f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
-#[inline]
-fn lerp(a: &[f64; 3], b: &[f64; 3], t: f64) -> [f64; 3] {
-    [
-        a[0] + t * (b[0] - a[0]),
-        a[1] + t * (b[1] - a[1]),
-        a[2] + t * (b[2] - a[2]),
-    ]
-}
-
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }

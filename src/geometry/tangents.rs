@@ -3,22 +3,23 @@
 use std::f64::consts::TAU;
 
 use super::ellipse::Prepared;
+use super::V2;
 
 /// Samples per turn when bracketing the roots of the common-tangent conditions.
 const TANGENT_SAMPLES: usize = 192;
 
 /// The unit directions `(cos α_k, sin α_k)`, `α_k = 2πk/TANGENT_SAMPLES`, of the root bracketing.
-pub(super) fn tangent_grid() -> Vec<[f64; 2]> {
+pub(super) fn tangent_grid() -> Vec<V2> {
     (0..TANGENT_SAMPLES)
         .map(|k| {
             let al = k as f64 * TAU / TANGENT_SAMPLES as f64;
-            [al.cos(), al.sin()]
+            V2::new(al.cos(), al.sin())
         })
         .collect()
 }
 
 /// Support function of `e` sampled at `α_k = 2πk/TANGENT_SAMPLES`.
-pub(super) fn support_table(e: &Prepared, grid: &[[f64; 2]]) -> Vec<f64> {
+pub(super) fn support_table(e: &Prepared, grid: &[V2]) -> Vec<f64> {
     grid.iter().map(|&n| e.support(n)).collect()
 }
 
@@ -35,7 +36,7 @@ pub(crate) fn common_tangents(
     b: &Prepared,
     ha: &[f64],
     hb: &[f64],
-    grid: &[[f64; 2]],
+    grid: &[V2],
 ) -> Vec<(f64, f64)> {
     let m = grid.len();
     let half = m / 2; // grid[k + half] = −grid[k]
@@ -53,9 +54,9 @@ pub(crate) fn common_tangents(
             .collect();
         let fk = |k: usize| fv[if k < m { k } else { k - m }];
         let f = |al: f64| {
-            let n = [al.cos(), al.sin()];
+            let n = V2::new(al.cos(), al.sin());
             if inner {
-                a.support(n) + b.support([-n[0], -n[1]])
+                a.support(n) + b.support(-n)
             } else {
                 a.support(n) - b.support(n)
             }
@@ -95,9 +96,9 @@ pub(crate) fn common_tangents(
             }
         }
         for al in alphas {
-            let n = [al.cos(), al.sin()];
+            let n = V2::new(al.cos(), al.sin());
             let tb = if inner {
-                b.support_param([-n[0], -n[1]])
+                b.support_param(-n)
             } else {
                 b.support_param(n)
             };
