@@ -13,6 +13,7 @@
 //! of the evaluation. Branch and bound on the pieces (smallest lower bound first, bisection)
 //! stops when that lower bound is within [`TOLERANCE`]` · max(1, |U|)` of `U`, the smallest `g`
 //! actually evaluated on the path: the result brackets the true minimum, `lower ≤ min g ≤ upper`.
+use nalgebra::SVector;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -127,33 +128,29 @@ impl Quadric {
     /// `min q` over the segment `a → b`, with the segment parameter `u ∈ [0, 1]` where it is
     /// reached (`q` along a segment is a quadratic in `u`).
     pub fn chord_min(&self, a: &[f64], b: &[f64]) -> (f64, f64) {
+        let u = match self.dim {
+            2 => self.chord_argmin::<2>(a, b),
+            _ => self.chord_argmin::<3>(a, b),
+        };
         let d = self.dim;
-        let mut r = [0.0; 3];
-        let mut v = [0.0; 3];
+        let mut p = [0.0; 3];
         for i in 0..d {
-            r[i] = a[i] - self.center[i];
-            v[i] = b[i] - a[i];
+            p[i] = a[i] + u * (b[i] - a[i]);
         }
-        let (mut rv, mut vv) = (0.0, 0.0);
-        for i in 0..d {
-            let (mut mr, mut mv) = (0.0, 0.0);
-            for k in 0..d {
-                mr += self.m[i][k] * r[k];
-                mv += self.m[i][k] * v[k];
-            }
-            rv += v[i] * mr;
-            vv += v[i] * mv;
-        }
-        let u = if vv > 0.0 {
+        (self.q(&p[..d]).min(self.q(a)).min(self.q(b)), u)
+    }
+
+    /// The `u ∈ [0, 1]` minimising `q(a + u (b − a))`: `−(a − c)ᵀ M v / vᵀ M v` clamped.
+    fn chord_argmin<const D: usize>(&self, a: &[f64], b: &[f64]) -> f64 {
+        let r = SVector::<f64, D>::from_fn(|i, _| a[i] - self.center[i]);
+        let v = SVector::<f64, D>::from_fn(|i, _| b[i] - a[i]);
+        let m = self.m.fixed_view::<D, D>(0, 0);
+        let (rv, vv) = (v.dot(&(m * r)), v.dot(&(m * v)));
+        if vv > 0.0 {
             (-rv / vv).clamp(0.0, 1.0)
         } else {
             0.0
-        };
-        let mut p = [0.0; 3];
-        for i in 0..d {
-            p[i] = a[i] + u * v[i];
         }
-        (self.q(&p[..d]).min(self.q(a)).min(self.q(b)), u)
     }
 
     /// Certified bracket of `min g` over the whole continuous path (see the module docs); a

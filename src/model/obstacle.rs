@@ -12,6 +12,8 @@
 //! vertical cylinder (no dependence on z). The continuation of section 3.3 shrinks the obstacle
 //! to `g^(n) = q − n/N` (axes scaled by `sqrt(n/N)`): here `g_σ = q − σ`, `σ ∈ [0, 1]`.
 
+use nalgebra::{Matrix3, SVector, Vector3};
+
 use super::scenario::ObstacleSpec;
 
 /// A quadric obstacle `q(p) = (p − c)ᵀ M (p − c)` in `dim` (2 or 3) dimensions.
@@ -20,9 +22,9 @@ pub struct Quadric {
     /// Space dimension (2 or 3).
     pub dim: usize,
     /// Centre `c` (unused components are 0).
-    pub center: [f64; 3],
+    pub center: Vector3<f64>,
     /// Symmetric matrix `M` (unused rows/columns are 0).
-    pub m: [[f64; 3]; 3],
+    pub m: Matrix3<f64>,
     /// Semi-axes `(a, b, c)`; `c = ∞` for a cylinder, unused in 2D.
     pub semi_axes: [f64; 3],
     /// Rotation `α` of the first axis (xy-plane), radians.
@@ -62,6 +64,7 @@ impl Quadric {
         rotation: f64,
         cylinder: bool,
     ) -> Self {
+        let center = Vector3::from(center);
         let (cs, sn) = (rotation.cos(), rotation.sin());
         let (ia, ib) = (1.0 / semi_axes[0].powi(2), 1.0 / semi_axes[1].powi(2));
         let ic = if dim == 3 && !cylinder {
@@ -69,13 +72,15 @@ impl Quadric {
         } else {
             0.0
         };
-        // M = R diag(ia, ib) Rᵀ with R = [[c, −s], [s, c]].
-        let mut m = [[0.0; 3]; 3];
-        m[0][0] = cs * cs * ia + sn * sn * ib;
-        m[1][1] = sn * sn * ia + cs * cs * ib;
-        m[0][1] = cs * sn * (ia - ib);
-        m[1][0] = m[0][1];
-        m[2][2] = ic;
+        // M = R diag(ia, ib) Rᵀ with R = [[c, −s], [s, c]], in closed form (the product
+        // R D Rᵀ would round differently, and not always symmetrically).
+        let m01 = cs * sn * (ia - ib);
+        #[rustfmt::skip]
+        let m = Matrix3::new(
+            cs * cs * ia + sn * sn * ib, m01, 0.0,
+            m01, sn * sn * ia + cs * cs * ib, 0.0,
+            0.0, 0.0, ic,
+        );
         Self {
             dim,
             center,
@@ -103,33 +108,42 @@ impl Quadric {
     #[inline(always)]
     pub fn q_in(&self, p: &[f64], d: usize) -> f64 {
         debug_assert_eq!(d, self.dim);
-        let mut r = [0.0; 3];
-        for (ra, (pa, ca)) in r.iter_mut().zip(p.iter().zip(&self.center)).take(d) {
-            *ra = pa - ca;
+        match d {
+            2 => self.q_grad_d::<2>(p).0,
+            _ => self.q_grad_d::<3>(p).0,
         }
-        let mut q = 0.0;
-        for a in 0..d {
-            let row: f64 = self.m[a][..d].iter().zip(&r[..d]).map(|(m, v)| m * v).sum();
-            q += r[a] * row;
-        }
-        q
     }
 
     /// [`Quadric::q_grad`] with the dimension passed in (`d = self.dim`), as [`Quadric::q_in`].
     #[inline(always)]
     pub fn q_grad_in(&self, p: &[f64], grad: &mut [f64; 3], d: usize) -> f64 {
         debug_assert_eq!(d, self.dim);
-        let mut r = [0.0; 3];
-        for (ra, (pa, ca)) in r.iter_mut().zip(p.iter().zip(&self.center)).take(d) {
-            *ra = pa - ca;
+        match d {
+            2 => {
+                let (q, mr) = self.q_grad_d::<2>(p);
+                grad[..2].copy_from_slice((mr * 2.0).as_slice());
+                q
+            }
+            _ => {
+                let (q, mr) = self.q_grad_d::<3>(p);
+                grad[..3].copy_from_slice((mr * 2.0).as_slice());
+                q
+            }
         }
-        let mut q = 0.0;
-        for a in 0..d {
-            let row: f64 = self.m[a][..d].iter().zip(&r[..d]).map(|(m, v)| m * v).sum();
-            grad[a] = 2.0 * row;
-            q += r[a] * row;
-        }
-        q
+    }
+
+    /// `p − c` in the leading `D` coordinates.
+    #[inline(always)]
+    fn offset<const D: usize>(&self, p: &[f64]) -> SVector<f64, D> {
+        SVector::from_fn(|i, _| p[i] - self.center[i])
+    }
+
+    /// `(q(p), M (p − c))` in dimension `D` (`∇q = 2 M (p − c)`).
+    #[inline(always)]
+    fn q_grad_d<const D: usize>(&self, p: &[f64]) -> (f64, SVector<f64, D>) {
+        let r = self.offset::<D>(p);
+        let mr = self.m.fixed_view::<D, D>(0, 0) * r;
+        (r.dot(&mr), mr)
     }
 
     /// `g(p) = q(p) − 1`: negative inside the full-size obstacle.
@@ -140,10 +154,7 @@ impl Quadric {
 
     /// A copy moved by `shift` and with all semi-axes multiplied by `factor`.
     pub fn moved_and_scaled(&self, shift: &[f64; 3], factor: f64) -> Self {
-        let mut c = self.center;
-        for (ci, si) in c.iter_mut().zip(shift) {
-            *ci += si;
-        }
+        let c = (self.center + Vector3::from(*shift)).into();
         let ax = [
             self.semi_axes[0] * factor,
             self.semi_axes[1] * factor,
@@ -176,8 +187,8 @@ impl Quadric {
         let (mut b, mut c2) = (0.0, 0.0);
         for a in 0..d {
             for e in 0..d {
-                b += r0[a] * self.m[a][e] * dir[e];
-                c2 += dir[a] * self.m[a][e] * dir[e];
+                b += r0[a] * self.m[(a, e)] * dir[e];
+                c2 += dir[a] * self.m[(a, e)] * dir[e];
             }
         }
         let t = if c2 > 0.0 {
@@ -199,7 +210,7 @@ impl Quadric {
         let mut s = 0.0;
         for a in 0..d {
             for b in 0..d {
-                s += v[a] * self.m[a][b] * v[b];
+                s += v[a] * self.m[(a, b)] * v[b];
             }
         }
         s.max(0.0).sqrt()

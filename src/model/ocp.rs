@@ -127,7 +127,7 @@ impl UavProblem {
             for a in 0..d {
                 grad[a] -= c2 * gq[a];
                 for b in 0..d {
-                    hess[a][b] += c3 * gq[a] * gq[b] - 2.0 * c2 * t.quadric.m[a][b];
+                    hess[a][b] += c3 * gq[a] * gq[b] - 2.0 * c2 * t.quadric.m[(a, b)];
                 }
             }
         }

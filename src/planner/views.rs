@@ -20,7 +20,7 @@ impl From<&Quadric> for Ellipse {
 impl From<&Quadric> for Obstacle3 {
     fn from(q: &Quadric) -> Self {
         Obstacle3 {
-            center: q.center,
+            center: q.center.into(),
             semi_axes: q.semi_axes,
             rotation: q.rotation,
             cylinder: q.cylinder,
