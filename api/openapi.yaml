@@ -31,6 +31,10 @@ info:
       client that stops reading for 20 s is disconnected (`UAVPLAN_WRITE_TIMEOUT`); a
       request with both `Content-Length` and `Transfer-Encoding` is a 400 (RFC 9112 §6.3) and
       its connection is closed;
+    - requests in flight: at most 1024 requests of the `/v1` routes, the event stream excepted,
+      are handled at once (`UAVPLAN_MAX_IN_FLIGHT`; a `/v1/solve` counts until its result);
+      more get a 503 (`overloaded`) with `Retry-After: 1` at once, and `/healthz`, `/readyz`
+      and `/metrics` stay answerable;
     - job store: in memory. Queued and running jobs are always kept; finished jobs are kept for
       3600 s (`UAVPLAN_KEEP_SECS`), at most 1000 of them (`UAVPLAN_KEEP_JOBS`) and at most
       256 MiB of event history in all (`UAVPLAN_KEEP_BYTES`), the oldest finished evicted
@@ -138,7 +142,7 @@ paths:
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/InvalidScenario'}
         '429': {$ref: '#/components/responses/QueueFull'}
-        '503': {$ref: '#/components/responses/ShuttingDown'}
+        '503': {$ref: '#/components/responses/Unavailable'}
     get:
       tags: [plans]
       operationId: listPlans
@@ -185,6 +189,7 @@ paths:
                   next_cursor: {type: [string, 'null']}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '422':
           description: '`status`, `limit` or `cursor` is invalid (`invalid_parameter`, field the parameter).'
           content:
@@ -202,6 +207,7 @@ paths:
           description: Not modified (finished job, `If-None-Match` matched its `ETag`).
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: The job.
           content:
@@ -245,6 +251,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: The job is cancelled.
           content:
@@ -334,6 +341,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: The figure.
           headers:
@@ -367,6 +375,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: The trajectory samples.
           headers:
@@ -401,6 +410,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: The FeatureCollection.
           headers:
@@ -441,6 +451,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: The .plan file (JSON).
           headers:
@@ -488,6 +499,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '503': {$ref: '#/components/responses/Overloaded'}
         '200':
           description: '`[{"name": file stem, "scenario": …}]`.'
           content:
@@ -565,7 +577,7 @@ paths:
         '422': {$ref: '#/components/responses/InvalidScenario'}
         '429': {$ref: '#/components/responses/QueueFull'}
         '500': {$ref: '#/components/responses/Internal'}
-        '503': {$ref: '#/components/responses/ShuttingDown'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /healthz:
     get:
       tags: [ops]
@@ -622,7 +634,8 @@ paths:
         (histogram), `uavplan_solves_total{strategy,outcome}`, `uavplan_queue_wait_seconds`
         (histogram), `uavplan_http_requests_total{route,method,status}`,
         `uavplan_http_request_duration_seconds{route,method}` (histogram, to the response
-        head), `uavplan_build_info{version}`, `uavplan_requests_by_key_total{key}` (the API key's NAME). Labels are bounded: `route` is a path of the
+        head), `uavplan_http_requests_in_flight` (requests counted against `--max-in-flight`),
+        `uavplan_http_requests_shed_total` (refused with 503 `overloaded`), `uavplan_build_info{version}`, `uavplan_requests_by_key_total{key}` (the API key's NAME). Labels are bounded: `route` is a path of the
         route table (or `unmatched`), `method` is `GET`, `POST`, `DELETE` or `other`.
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
@@ -835,6 +848,32 @@ components:
           examples:
             per_job:
               value: {error: {code: too_many_streams, message: too many event streams are open for this job; retry later, retry_after_s: 5}}
+    Overloaded:
+      description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`); retry after `Retry-After`.
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            overloaded:
+              value: {error: {code: overloaded, message: the server is handling its limit of 1024 requests at once (--max-in-flight); retry later, retry_after_s: 1}}
+    Unavailable:
+      description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`), it is shutting down (`shutting_down`), the shared job store (Redis) cannot be reached (`store_unavailable`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            overloaded:
+              value: {error: {code: overloaded, message: the server is handling its limit of 1024 requests at once (--max-in-flight); retry later, retry_after_s: 1}}
+            shutting_down:
+              value: {error: {code: shutting_down, message: the server is shutting down and accepts no new jobs, retry_after_s: 5}}
+            queue_timeout:
+              value: {error: {code: queue_timeout, message: the job waited in the queue past its time limit; retry later, retry_after_s: 5}}
+            store_unavailable:
+              value: {error: {code: store_unavailable, message: 'the job store is unavailable (not connected to Redis); retry later', retry_after_s: 2}}
     ShuttingDown:
       description: The server is shutting down (`shutting_down`), the shared job store (Redis) cannot be reached (`store_unavailable`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
@@ -894,7 +933,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, shutting_down, store_unavailable, internal, webhooks_busy]
+              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, overloaded, shutting_down, store_unavailable, internal, webhooks_busy]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}

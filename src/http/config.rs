@@ -86,6 +86,10 @@ pub struct ServeArgs {
     /// (a stalled SSE subscriber, a slow download); then it is dropped. Valid 0.01–3600.
     #[arg(long, env = "UAVPLAN_WRITE_TIMEOUT", default_value_t = 20.0)]
     pub write_timeout: f64,
+    /// Most requests of the `/v1` routes handled at once, event streams excepted; beyond it a
+    /// request gets 503 `overloaded` at once. Valid 1–1000000.
+    #[arg(long, env = "UAVPLAN_MAX_IN_FLIGHT", default_value_t = 1024)]
+    pub max_in_flight: usize,
     /// Most open event streams of one job; more get 429. Valid 1–100000.
     #[arg(long, env = "UAVPLAN_SSE_MAX_PER_JOB", default_value_t = 16)]
     pub sse_max_per_job: usize,
@@ -166,6 +170,7 @@ impl Default for ServeArgs {
             idle_timeout: 5.0,
             max_connections: 512,
             write_timeout: 20.0,
+            max_in_flight: 1024,
             sse_max_per_job: 16,
             sse_max_streams: 256,
             api_keys_file: None,
@@ -230,6 +235,9 @@ pub struct Config {
     /// Time a connection may make no progress writing to a client before it is dropped
     /// (`--write-timeout`, default 20 s).
     pub write_timeout: Duration,
+    /// Most requests of the `/v1` routes, event streams excepted, handled at once; beyond it
+    /// 503 (`--max-in-flight`, default 1024).
+    pub max_in_flight: usize,
     /// Most open event streams of one job; more get 429 (`--sse-max-per-job`, default 16).
     pub sse_max_per_job: usize,
     /// Most open event streams in all; more get 503 (`--sse-max-streams`, default 256).
@@ -357,6 +365,7 @@ impl ServeArgs {
             idle_timeout: secs("idle-timeout", self.idle_timeout, 0.01, 3600.0)?,
             max_connections: count("max-connections", self.max_connections, 1, 1_000_000)?,
             write_timeout: secs("write-timeout", self.write_timeout, 0.01, 3600.0)?,
+            max_in_flight: count("max-in-flight", self.max_in_flight, 1, 1_000_000)?,
             sse_max_per_job: count("sse-max-per-job", self.sse_max_per_job, 1, 100_000)?,
             sse_max_streams: count("sse-max-streams", self.sse_max_streams, 1, 1_000_000)?,
             api_keys: match &self.api_keys_file {
@@ -449,6 +458,13 @@ mod tests {
         assert_eq!(c.idle_timeout, Duration::from_secs(5));
         assert_eq!(c.max_connections, 512);
         assert_eq!(c.write_timeout, Duration::from_secs(20));
+        assert_eq!(c.max_in_flight, 1024);
+        let e = Cli::try_parse_from(["uavplan", "--max-in-flight", "0"])
+            .unwrap()
+            .serve
+            .validate()
+            .unwrap_err();
+        assert_eq!(e.flag, "max-in-flight");
         assert_eq!((c.sse_max_per_job, c.sse_max_streams), (16, 256));
         assert_eq!((c.http_threads, c.http_sched), (1, HttpSched::Adaptive));
         let d = Config::default();

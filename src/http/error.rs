@@ -104,6 +104,11 @@ pub enum ApiError {
     /// 503: a `/v1/solve` job waited in the queue past its time limit.
     #[error("the job waited in the queue past its time limit; retry later")]
     QueueTimeout(Duration),
+    /// 503: the server is handling as many requests as it may at once (`--max-in-flight`).
+    #[error(
+        "the server is handling its limit of {0} requests at once (--max-in-flight); retry later"
+    )]
+    Overloaded(usize),
     /// 500.
     #[error("internal error: {0}")]
     Internal(String),
@@ -141,9 +146,10 @@ impl ApiError {
                 StatusCode::TOO_MANY_REQUESTS
             }
             Self::TooManyStreams { per_job: false } => StatusCode::SERVICE_UNAVAILABLE,
-            Self::ShuttingDown | Self::QueueTimeout(_) | Self::StoreUnavailable(_) => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            Self::ShuttingDown
+            | Self::QueueTimeout(_)
+            | Self::StoreUnavailable(_)
+            | Self::Overloaded(_) => StatusCode::SERVICE_UNAVAILABLE,
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
             Self::Other { status, .. } => *status,
         }
@@ -173,6 +179,7 @@ impl ApiError {
             Self::ShuttingDown => "shutting_down",
             Self::StoreUnavailable(_) => "store_unavailable",
             Self::QueueTimeout(_) => "queue_timeout",
+            Self::Overloaded(_) => "overloaded",
             Self::Internal(_) => "internal",
             Self::Other { code, .. } => code,
         }
@@ -255,6 +262,7 @@ impl IntoResponse for ApiError {
             Self::QueueFull(d) | Self::QueueTimeout(d) => Some(retry_secs(*d)),
             Self::ShuttingDown | Self::TooManyStreams { .. } => Some(5),
             Self::StoreUnavailable(_) => Some(2),
+            Self::Overloaded(_) => Some(1),
             _ => None,
         };
         if let Some(r) = retry {

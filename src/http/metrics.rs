@@ -19,6 +19,7 @@ pub async fn metrics(State(st): State<AppState>) -> Response {
         workers_busy: st.pool.busy(),
         jobs_stored: st.store.local().len(),
         sse_streams: st.metrics.sse_streams.load(Ordering::Relaxed) as usize,
+        http_in_flight: st.config.max_in_flight - st.in_flight.available_permits(),
     };
     (
         [(

@@ -30,12 +30,16 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
 
+use axum::error_handling::HandleErrorLayer;
 use axum::extract::{MatchedPath, Request, State};
 use axum::http::{header, HeaderName, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::routing::{delete, get, post, MethodRouter};
-use axum::Router;
+use axum::{BoxError, Router};
+use tower::limit::GlobalConcurrencyLimitLayer;
+use tower::load_shed::LoadShedLayer;
+use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
@@ -71,26 +75,84 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/openapi.yaml"),
 ];
 
-fn route_for(method: &str, path: &str, request_timeout: Duration) -> MethodRouter<AppState> {
-    let timeout = || TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, request_timeout);
-    match (method, path) {
-        ("POST", "/v1/plans") => post(plans::create).layer(timeout()),
-        ("GET", "/v1/plans") => get(plans::list).layer(timeout()),
-        ("GET", "/v1/plans/{id}") => get(plans::get_one).layer(timeout()),
-        ("DELETE", "/v1/plans/{id}") => delete(plans::cancel).layer(timeout()),
-        ("GET", "/v1/plans/{id}/events") => get(events::stream),
-        ("GET", "/v1/plans/{id}/plot.svg") => get(exports::plot_svg).layer(timeout()),
-        ("GET", "/v1/plans/{id}/trajectory.csv") => get(exports::trajectory_csv).layer(timeout()),
-        ("GET", "/v1/plans/{id}/trajectory.geojson") => {
-            get(exports::trajectory_geojson).layer(timeout())
+/// The layers a route may get: the request time limit and the limit of requests in flight.
+#[derive(Clone)]
+struct RouteLayers {
+    request_timeout: Duration,
+    in_flight: GlobalConcurrencyLimitLayer,
+    max_in_flight: usize,
+    metrics: Arc<Metrics>,
+}
+
+impl RouteLayers {
+    fn of(state: &AppState) -> Self {
+        Self {
+            request_timeout: state.config.request_timeout,
+            in_flight: GlobalConcurrencyLimitLayer::with_semaphore(state.in_flight.clone()),
+            max_in_flight: state.config.max_in_flight,
+            metrics: state.metrics.clone(),
         }
-        ("GET", "/v1/plans/{id}/mission.plan") => get(exports::mission_plan).layer(timeout()),
-        ("GET", "/v1/scenarios") => get(scenarios::list_scenarios).layer(timeout()),
-        ("POST", "/v1/solve") => post(solve::solve),
-        ("GET", "/healthz") => get(health::healthz).layer(timeout()),
-        ("GET", "/readyz") => get(health::readyz).layer(timeout()),
-        ("GET", "/metrics") => get(metrics::metrics).layer(timeout()),
-        ("GET", "/openapi.yaml") => get(health::openapi).layer(timeout()),
+    }
+
+    /// The request time limit (408).
+    fn timed(&self, route: MethodRouter<AppState>) -> MethodRouter<AppState> {
+        route.layer(TimeoutLayer::with_status_code(
+            StatusCode::REQUEST_TIMEOUT,
+            self.request_timeout,
+        ))
+    }
+
+    /// One of the shared `--max-in-flight` permits while the request is handled (up to its
+    /// response head); with none free, 503 `overloaded` at once instead of a wait.
+    fn limited(&self, route: MethodRouter<AppState>) -> MethodRouter<AppState> {
+        let (max, metrics) = (self.max_in_flight, self.metrics.clone());
+        let shed = move |e: BoxError| {
+            let metrics = metrics.clone();
+            async move {
+                if e.is::<tower::load_shed::error::Overloaded>() {
+                    metrics.request_shed();
+                    ApiError::Overloaded(max)
+                } else {
+                    ApiError::Internal(format!("request limit: {e}"))
+                }
+            }
+        };
+        route.layer(
+            ServiceBuilder::new()
+                .layer(HandleErrorLayer::new(shed))
+                .layer(LoadShedLayer::new())
+                .layer(self.in_flight.clone()),
+        )
+    }
+
+    /// Both; the time limit inside the permit, so a request that times out gives its permit
+    /// back with its 408.
+    fn api(&self, route: MethodRouter<AppState>) -> MethodRouter<AppState> {
+        self.limited(self.timed(route))
+    }
+}
+
+/// The handler of a route, with its layers. The `/v1` routes share the limit of requests in
+/// flight, except the event stream (it has its own limits, `--sse-max-*`); the probes,
+/// `/metrics` and the document stay answerable under overload.
+fn route_for(method: &str, path: &str, l: &RouteLayers) -> MethodRouter<AppState> {
+    match (method, path) {
+        ("POST", "/v1/plans") => l.api(post(plans::create)),
+        ("GET", "/v1/plans") => l.api(get(plans::list)),
+        ("GET", "/v1/plans/{id}") => l.api(get(plans::get_one)),
+        ("DELETE", "/v1/plans/{id}") => l.api(delete(plans::cancel)),
+        ("GET", "/v1/plans/{id}/events") => get(events::stream),
+        ("GET", "/v1/plans/{id}/plot.svg") => l.api(get(exports::plot_svg)),
+        ("GET", "/v1/plans/{id}/trajectory.csv") => l.api(get(exports::trajectory_csv)),
+        ("GET", "/v1/plans/{id}/trajectory.geojson") => l.api(get(exports::trajectory_geojson)),
+        ("GET", "/v1/plans/{id}/mission.plan") => l.api(get(exports::mission_plan)),
+        ("GET", "/v1/scenarios") => l.api(get(scenarios::list_scenarios)),
+        // No request timeout: it is bounded by the solve time limit.
+        ("POST", "/v1/solve") => l.limited(post(solve::solve)),
+        ("GET", "/healthz") => l.timed(get(health::healthz)),
+        ("GET", "/readyz") => l.timed(get(health::readyz)),
+        ("GET", "/metrics") => l.timed(get(metrics::metrics)),
+        ("GET", "/openapi.yaml") => l.timed(get(health::openapi)),
         _ => unreachable!("route {method} {path} of ROUTES has no handler"),
     }
 }
@@ -98,9 +160,10 @@ fn route_for(method: &str, path: &str, request_timeout: Duration) -> MethodRoute
 /// The router of the API, with its middleware.
 pub fn app(state: AppState) -> Router {
     let cfg = state.config.clone();
+    let layers = RouteLayers::of(&state);
     let mut router: Router<AppState> = Router::new();
     for (m, p) in ROUTES {
-        router = router.route(p, route_for(m, p, cfg.request_timeout));
+        router = router.route(p, route_for(m, p, &layers));
     }
     let router = match &cfg.web_dir {
         Some(dir) => router.fallback_service(tower_http::services::ServeDir::new(dir).fallback(

@@ -51,6 +51,8 @@ pub struct AppState {
     pub shutdown: ShutdownHandle,
     /// The completion-webhook deliveries.
     pub webhooks: Arc<webhooks::Webhooks>,
+    /// The permits of the requests in flight (`--max-in-flight`), shared by the limited routes.
+    pub in_flight: Arc<tokio::sync::Semaphore>,
 }
 
 impl AppState {
@@ -103,6 +105,7 @@ impl AppState {
         webhooks: Arc<webhooks::Webhooks>,
     ) -> Self {
         Self {
+            in_flight: Arc::new(tokio::sync::Semaphore::new(config.max_in_flight)),
             config: Arc::new(config),
             pool,
             store,

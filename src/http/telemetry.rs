@@ -89,6 +89,8 @@ pub struct Gauges {
     pub jobs_stored: usize,
     /// Open server-sent-event streams (`uavplan_sse_streams`).
     pub sse_streams: usize,
+    /// Requests holding one of the `--max-in-flight` permits (`uavplan_http_requests_in_flight`).
+    pub http_in_flight: usize,
 }
 
 /// All metrics of one server.
@@ -105,6 +107,7 @@ pub struct Metrics {
     /// Requests by API key NAME (bounded by the keys file).
     by_key: Mutex<BTreeMap<String, u64>>,
     pub(crate) sse_streams: AtomicU64,
+    shed: AtomicU64,
     webhooks: Mutex<BTreeMap<&'static str, u64>>,
 }
 
@@ -183,6 +186,11 @@ impl Metrics {
             .unwrap()
             .entry((strategy, outcome))
             .or_default() += 1;
+    }
+
+    /// A request refused with 503 `overloaded`: every `--max-in-flight` permit was taken.
+    pub fn request_shed(&self) {
+        self.shed.fetch_add(1, Ordering::Relaxed);
     }
 
     /// A webhook delivery ended (`delivered`, `failed`, `gone`, `abandoned`) or was
@@ -264,6 +272,12 @@ impl Metrics {
             "Open server-sent-event streams.",
             g.sse_streams,
         );
+        gauge(
+            &mut o,
+            "uavplan_http_requests_in_flight",
+            "Requests being handled that count against --max-in-flight.",
+            g.http_in_flight,
+        );
         let _ = writeln!(o, "# HELP uavplan_solve_duration_seconds Wall time of a job on its worker.\n# TYPE uavplan_solve_duration_seconds histogram");
         {
             let h = self.solve.lock().unwrap();
@@ -313,6 +327,11 @@ impl Metrics {
                 "uavplan_webhook_deliveries_total{{outcome=\"{outcome}\"}} {n}"
             );
         }
+        let _ = writeln!(
+            o,
+            "# HELP uavplan_http_requests_shed_total Requests refused with 503 overloaded (--max-in-flight reached).\n# TYPE uavplan_http_requests_shed_total counter\nuavplan_http_requests_shed_total {}",
+            self.shed.load(Ordering::Relaxed)
+        );
         let _ = writeln!(o, "# HELP uavplan_http_requests_total HTTP requests, by route, method and status.\n# TYPE uavplan_http_requests_total counter");
         for ((r, m, s), n) in self.http.lock().unwrap().iter() {
             let _ = writeln!(

@@ -1,6 +1,6 @@
 //! The HTTP edge over real loopback sockets: header, body and idle timeouts, the connection cap,
-//! HTTP/2 prior knowledge, ambiguous framing refused, bounded shutdown. The timeouts are set
-//! small here; the bounds checked are generous multiples of them.
+//! the limit of requests in flight, HTTP/2 prior knowledge, ambiguous framing refused, bounded
+//! shutdown. The timeouts are set small here; the bounds checked are generous multiples of them.
 
 use std::time::{Duration, Instant};
 
@@ -155,6 +155,92 @@ async fn connections_over_the_cap_are_refused_at_once() {
             );
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
+    })
+    .await
+}
+
+/// A `/v1/solve` on a [`held_planner`], in flight until the hold is released.
+fn held_solve(app: &TestApp) -> tokio::task::JoinHandle<reqwest::Response> {
+    let req = app
+        .client
+        .post(app.at("/v1/solve"))
+        .header("content-type", "application/json")
+        .body(fake("held"));
+    tokio::spawn(async move { req.send().await.expect("the held solve") })
+}
+
+/// The value of an unlabelled metric in Prometheus text.
+fn metric(text: &str, name: &str) -> f64 {
+    text.lines()
+        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse().ok())
+        .unwrap_or_else(|| panic!("no {name} in /metrics"))
+}
+
+#[tokio::test]
+async fn requests_over_the_in_flight_limit_are_shed_at_once() {
+    bounded(async {
+        let (planner, hold) = held_planner();
+        let app = spawn_app_with(|a| a.max_in_flight = 1, planner).await;
+        let solve = held_solve(&app);
+        hold.wait_entered(1).await;
+        // The solve holds the one permit: others get 503 while it is still held (a request that
+        // waited for the permit instead would hang here until the client's timeout).
+        let list = app.client.get(app.at("/v1/plans")).send().await.unwrap();
+        let submit = app.post_json("/v1/plans", &fake("job")).await;
+        for r in [list, submit] {
+            assert_eq!(r.status(), 503);
+            assert_eq!(r.headers()["retry-after"], "1");
+            let v: Value = r.json().await.unwrap();
+            assert_eq!(v["error"]["code"], "overloaded", "{v}");
+            assert_eq!(v["error"]["retry_after_s"], 1, "{v}");
+            let message = v["error"]["message"].as_str().unwrap();
+            assert!(message.contains("limit of 1 requests"), "{message}");
+        }
+        // Probes and metrics stay answerable.
+        for path in ["/healthz", "/readyz"] {
+            let r = app.client.get(app.at(path)).send().await.unwrap();
+            assert_eq!(r.status(), 200, "{path}");
+        }
+        let m = app.metrics().await;
+        assert_eq!(metric(&m, "uavplan_http_requests_in_flight"), 1.0, "{m}");
+        assert_eq!(metric(&m, "uavplan_http_requests_shed_total"), 2.0, "{m}");
+        assert_eq!(
+            app.server.state.store.local().len(),
+            1,
+            "the shed submission created no job"
+        );
+        hold.release();
+        let r = solve.await.unwrap();
+        assert_eq!(r.status(), 200);
+        assert_eq!(r.headers()["x-plan-status"], "succeeded");
+        // The permit went back with the solve's response.
+        let r = app.client.get(app.at("/v1/plans")).send().await.unwrap();
+        assert_eq!(r.status(), 200);
+        let m = app.metrics().await;
+        assert_eq!(metric(&m, "uavplan_http_requests_in_flight"), 0.0, "{m}");
+    })
+    .await
+}
+
+#[tokio::test]
+async fn event_streams_are_served_over_the_in_flight_limit() {
+    bounded(async {
+        let (planner, hold) = held_planner();
+        let app = spawn_app_with(|a| a.max_in_flight = 1, planner).await;
+        let id = app.submit(&fake("job")).await;
+        let solve = held_solve(&app);
+        hold.wait_entered(2).await;
+        let r = app.client.get(app.at("/v1/plans")).send().await.unwrap();
+        assert_eq!(r.status(), 503, "the solve holds the one permit");
+        // The event stream has its own limits and is not counted against this one.
+        let mut events = app.events(&id, None).await;
+        assert_eq!(events.next().await.expect("an event").event, "queued");
+        hold.release();
+        assert_eq!(
+            events.until_final().await.last().unwrap().event,
+            "succeeded"
+        );
+        assert_eq!(solve.await.unwrap().status(), 200);
     })
     .await
 }

@@ -482,6 +482,53 @@ pub fn gated_planner(at: fn(&Progress) -> bool) -> (PlanFn, Arc<Gate>) {
     (planner, gate)
 }
 
+/// Where a [`held_planner`] holds its solves: how many arrived there, and their release.
+#[derive(Default)]
+pub struct Hold {
+    pub entered: AtomicUsize,
+    released: AtomicBool,
+}
+
+impl Hold {
+    /// Wait until `n` solves are held.
+    pub async fn wait_entered(&self, n: usize) {
+        let t0 = Instant::now();
+        while self.entered.load(Ordering::SeqCst) < n {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "no solve reached the hold"
+            );
+            tokio::time::sleep(Duration::from_millis(2)).await;
+        }
+    }
+
+    /// Let every held solve (and every later one) go on and succeed.
+    pub fn release(&self) {
+        self.released.store(true, Ordering::SeqCst);
+    }
+}
+
+/// A planner whose solves wait until [`Hold::release`] (at most 20 s, or until cancelled),
+/// then succeed: a `/v1/solve` request in flight for exactly as long as a test needs.
+pub fn held_planner() -> (PlanFn, Arc<Hold>) {
+    let hold = Arc::new(Hold::default());
+    let h = hold.clone();
+    let planner: PlanFn = Arc::new(
+        move |s: &Scenario, _: &mut dyn FnMut(&Progress), cancel: &AtomicBool| {
+            h.entered.fetch_add(1, Ordering::SeqCst);
+            let t0 = Instant::now();
+            while !h.released.load(Ordering::SeqCst)
+                && !cancel.load(Ordering::SeqCst)
+                && t0.elapsed() < Duration::from_secs(20)
+            {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            Ok(result(s, PlanStatus::Succeeded, None))
+        },
+    );
+    (planner, hold)
+}
+
 /// A progress report of the k-refinement (post-processing): every obstacle full size, every
 /// `k` below the default initial 0.01. Reached only once a feasible route exists.
 pub fn refining(p: &Progress) -> bool {
