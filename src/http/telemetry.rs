@@ -207,6 +207,15 @@ impl Metrics {
             "# HELP uavplan_build_info The running build (value 1).\n# TYPE uavplan_build_info gauge\nuavplan_build_info{{version=\"{}\"}} 1",
             env!("CARGO_PKG_VERSION")
         );
+        self.render_jobs(&mut o);
+        render_gauges(&mut o, g);
+        self.render_solves(&mut o);
+        self.render_requests(&mut o);
+        o
+    }
+
+    /// Jobs accepted, refused (every reason, 0 included) and finished.
+    fn render_jobs(&self, o: &mut String) {
         let _ = writeln!(
             o,
             "# HELP uavplan_jobs_accepted_total Jobs accepted (POST /v1/plans and /v1/solve).\n# TYPE uavplan_jobs_accepted_total counter\nuavplan_jobs_accepted_total {}",
@@ -238,46 +247,10 @@ impl Metrics {
                 esc(c)
             );
         }
-        let gauge = |o: &mut String, name: &str, help: &str, v: usize| {
-            let _ = writeln!(o, "# HELP {name} {help}\n# TYPE {name} gauge\n{name} {v}");
-        };
-        gauge(
-            &mut o,
-            "uavplan_queue_depth",
-            "Jobs waiting for a worker.",
-            g.queue_depth,
-        );
-        gauge(
-            &mut o,
-            "uavplan_queue_capacity",
-            "Jobs that may wait for a worker.",
-            g.queue_capacity,
-        );
-        gauge(&mut o, "uavplan_workers", "Solver threads.", g.workers);
-        gauge(
-            &mut o,
-            "uavplan_workers_busy",
-            "Solver threads running a job.",
-            g.workers_busy,
-        );
-        gauge(
-            &mut o,
-            "uavplan_jobs_stored",
-            "Jobs held in memory (active and finished).",
-            g.jobs_stored,
-        );
-        gauge(
-            &mut o,
-            "uavplan_sse_streams",
-            "Open server-sent-event streams.",
-            g.sse_streams,
-        );
-        gauge(
-            &mut o,
-            "uavplan_http_requests_in_flight",
-            "Requests being handled that count against --max-in-flight.",
-            g.http_in_flight,
-        );
+    }
+
+    /// The solve-duration histogram, solves by strategy and outcome, the queue-wait histogram.
+    fn render_solves(&self, o: &mut String) {
         let _ = writeln!(o, "# HELP uavplan_solve_duration_seconds Wall time of a job on its worker.\n# TYPE uavplan_solve_duration_seconds histogram");
         {
             let h = self.solve.lock().unwrap();
@@ -305,11 +278,16 @@ impl Metrics {
         self.queue_wait
             .lock()
             .unwrap()
-            .render(&mut o, "uavplan_queue_wait_seconds", "");
+            .render(o, "uavplan_queue_wait_seconds", "");
+    }
+
+    /// Request durations, requests by API key, webhook deliveries, shed requests, requests by
+    /// route, method and status.
+    fn render_requests(&self, o: &mut String) {
         let _ = writeln!(o, "# HELP uavplan_http_request_duration_seconds Time to the response head, by route and method.\n# TYPE uavplan_http_request_duration_seconds histogram");
         for ((r, m), h) in self.http_duration.lock().unwrap().iter() {
             h.render(
-                &mut o,
+                o,
                 "uavplan_http_request_duration_seconds",
                 &format!("route=\"{}\",method=\"{m}\"", esc(r)),
             );
@@ -340,8 +318,51 @@ impl Metrics {
                 esc(r),
             );
         }
-        o
     }
+}
+
+/// The gauges read at render time.
+fn render_gauges(o: &mut String, g: Gauges) {
+    let gauge = |o: &mut String, name: &str, help: &str, v: usize| {
+        let _ = writeln!(o, "# HELP {name} {help}\n# TYPE {name} gauge\n{name} {v}");
+    };
+    gauge(
+        o,
+        "uavplan_queue_depth",
+        "Jobs waiting for a worker.",
+        g.queue_depth,
+    );
+    gauge(
+        o,
+        "uavplan_queue_capacity",
+        "Jobs that may wait for a worker.",
+        g.queue_capacity,
+    );
+    gauge(o, "uavplan_workers", "Solver threads.", g.workers);
+    gauge(
+        o,
+        "uavplan_workers_busy",
+        "Solver threads running a job.",
+        g.workers_busy,
+    );
+    gauge(
+        o,
+        "uavplan_jobs_stored",
+        "Jobs held in memory (active and finished).",
+        g.jobs_stored,
+    );
+    gauge(
+        o,
+        "uavplan_sse_streams",
+        "Open server-sent-event streams.",
+        g.sse_streams,
+    );
+    gauge(
+        o,
+        "uavplan_http_requests_in_flight",
+        "Requests being handled that count against --max-in-flight.",
+        g.http_in_flight,
+    );
 }
 
 fn esc(s: &str) -> String {
