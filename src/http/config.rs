@@ -322,26 +322,7 @@ impl ServeArgs {
             1,
             1024,
         )?;
-        let max_job_timeout = secs("max-job-timeout", self.max_job_timeout, 0.001, 86_400.0)?;
-        let job_timeout = match self.job_timeout {
-            None => Duration::from_secs(60).min(max_job_timeout),
-            Some(t) => secs("job-timeout", t, 0.001, 86_400.0)?,
-        };
-        if job_timeout > max_job_timeout {
-            return Err(ConfigError {
-                flag: "job-timeout",
-                message: format!(
-                    "must not exceed --max-job-timeout ({} s), got {} s",
-                    self.max_job_timeout,
-                    job_timeout.as_secs_f64()
-                ),
-            });
-        }
-        let web_dir = if self.web_dir.is_dir() {
-            Some(self.web_dir.clone())
-        } else {
-            None
-        };
+        let (max_job_timeout, job_timeout) = self.job_timeouts()?;
         Ok(Config {
             addr: self.addr,
             workers,
@@ -368,31 +349,11 @@ impl ServeArgs {
             max_in_flight: count("max-in-flight", self.max_in_flight, 1, 1_000_000)?,
             sse_max_per_job: count("sse-max-per-job", self.sse_max_per_job, 1, 100_000)?,
             sse_max_streams: count("sse-max-streams", self.sse_max_streams, 1, 1_000_000)?,
-            api_keys: match &self.api_keys_file {
-                None => vec![],
-                Some(p) => super::auth::load_keys(p).map_err(|e| ConfigError {
-                    flag: "api-keys-file",
-                    message: e.to_string(),
-                })?,
-            },
+            api_keys: self.api_keys()?,
             protected_mode: self.protected_mode == OnOff::On,
-            cors_allow_origins: self
-                .cors_allow_origins
-                .iter()
-                .map(|o| o.trim())
-                .filter(|o| !o.is_empty())
-                .map(|o| {
-                    axum::http::HeaderValue::from_str(o)
-                        .ok()
-                        .filter(|_| o.starts_with("http://") || o.starts_with("https://"))
-                        .ok_or_else(|| ConfigError {
-                            flag: "cors-allow-origins",
-                            message: format!("not an origin (scheme://host[:port]): {o}"),
-                        })
-                })
-                .collect::<Result<_, _>>()?,
+            cors_allow_origins: self.cors_origins()?,
             sse_keepalive: secs("sse-keepalive", self.sse_keepalive, 0.01, 3600.0)?,
-            web_dir,
+            web_dir: self.web_dir.is_dir().then(|| self.web_dir.clone()),
             log_format: self.log_format,
             http_threads: count("http-threads", self.http_threads, 1, 256)?,
             http_sched: self.http_sched,
@@ -403,19 +364,72 @@ impl ServeArgs {
                 100_000,
             )? as u64),
             webhooks: self.webhooks.validate()?,
-            redis_url: match self.store.trim() {
-                "memory" => None,
-                u if u.starts_with("redis://") || u.starts_with("rediss://") => Some(u.into()),
-                other => {
-                    return Err(ConfigError {
-                        flag: "store",
-                        message: format!("must be memory or redis://HOST:PORT[/DB], got {other:?}"),
-                    })
-                }
-            },
+            redis_url: self.redis_url()?,
             lease_timeout: secs("lease-timeout", self.lease_timeout, 1.0, 3600.0)?,
             max_attempts: count("max-attempts", self.max_attempts as usize, 1, 100)? as u32,
         })
+    }
+
+    /// The largest per-job time limit and the default one (60 s, or the largest if smaller),
+    /// which must not exceed it.
+    fn job_timeouts(&self) -> Result<(Duration, Duration), ConfigError> {
+        let max_job_timeout = secs("max-job-timeout", self.max_job_timeout, 0.001, 86_400.0)?;
+        let job_timeout = match self.job_timeout {
+            None => Duration::from_secs(60).min(max_job_timeout),
+            Some(t) => secs("job-timeout", t, 0.001, 86_400.0)?,
+        };
+        if job_timeout > max_job_timeout {
+            return Err(ConfigError {
+                flag: "job-timeout",
+                message: format!(
+                    "must not exceed --max-job-timeout ({} s), got {} s",
+                    self.max_job_timeout,
+                    job_timeout.as_secs_f64()
+                ),
+            });
+        }
+        Ok((max_job_timeout, job_timeout))
+    }
+
+    /// The keys of `--api-keys-file` (none without it).
+    fn api_keys(&self) -> Result<Vec<super::auth::ApiKey>, ConfigError> {
+        match &self.api_keys_file {
+            None => Ok(vec![]),
+            Some(p) => super::auth::load_keys(p).map_err(|e| ConfigError {
+                flag: "api-keys-file",
+                message: e.to_string(),
+            }),
+        }
+    }
+
+    /// `--cors-allow-origins` as header values; each must be `http(s)://host[:port]`.
+    fn cors_origins(&self) -> Result<Vec<axum::http::HeaderValue>, ConfigError> {
+        self.cors_allow_origins
+            .iter()
+            .map(|o| o.trim())
+            .filter(|o| !o.is_empty())
+            .map(|o| {
+                axum::http::HeaderValue::from_str(o)
+                    .ok()
+                    .filter(|_| o.starts_with("http://") || o.starts_with("https://"))
+                    .ok_or_else(|| ConfigError {
+                        flag: "cors-allow-origins",
+                        message: format!("not an origin (scheme://host[:port]): {o}"),
+                    })
+            })
+            .collect()
+    }
+
+    /// `--store`: `None` for memory, else the Redis URL.
+    fn redis_url(&self) -> Result<Option<String>, ConfigError> {
+        match self.store.trim() {
+            "memory" => Ok(None),
+            u if u.starts_with("redis://") || u.starts_with("rediss://") => Ok(Some(u.into())),
+            other => Err(ConfigError {
+                flag: "store",
+                message: format!("must be memory or redis://HOST:PORT[/DB], got {other:?}"),
+            }),
+        }
     }
 }
 
