@@ -56,6 +56,57 @@ fn owner_key(owner: &Option<Arc<str>>) -> String {
 fn hooks_key() -> String {
     format!("{PREFIX}hooks")
 }
+/// A job being submitted, with what the submit script is given of it.
+struct Submission {
+    job: Arc<Job>,
+    /// The data of its `queued` event.
+    queued: String,
+    /// Its [`JobMeta`] as JSON.
+    meta: String,
+    /// The key of its `Idempotency-Key` record, if it has one.
+    idem: Option<String>,
+    /// Whether it has a `callback_url` (it counts against the pending webhooks).
+    callback: bool,
+}
+
+impl Submission {
+    fn of(n: NewJob) -> Self {
+        let job = Job::new(
+            n.scenario,
+            n.time_limit,
+            n.fingerprint,
+            n.idempotency_key,
+            false,
+            n.owner,
+        );
+        if let Some(url) = &n.callback {
+            let _ = job
+                .webhook
+                .set(Arc::new(webhooks::WebhookStatus::new(url.clone(), &job.id)));
+        }
+        let queued = job.events_after(0).0[0].data().to_string();
+        let meta = serde_json::to_string(&JobMeta::of(&job)).expect("a job's meta serializes");
+        let idem = job
+            .idempotency_key
+            .as_deref()
+            .map(|k| format!("{PREFIX}idem:{k}"));
+        Self {
+            job,
+            queued,
+            meta,
+            idem,
+            callback: n.callback.is_some(),
+        }
+    }
+}
+
+/// Whether a worker of this replica is reserved for a submission, and its run's token
+/// (empty when none is).
+struct Taker {
+    here: bool,
+    token: String,
+}
+
 fn now_ms() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -223,89 +274,96 @@ impl RedisStore {
     }
 
     async fn submit_inner(&self, n: NewJob) -> Result<(Arc<Job>, bool), SubmitError> {
-        let unavailable = |e: redis::RedisError| SubmitError::Unavailable(e.to_string());
         if self.closed.load(Ordering::SeqCst) {
             return Err(SubmitError::ShuttingDown);
         }
         let mut c = self.conn().map_err(|e| SubmitError::Unavailable(e.0))?;
-        let job = Job::new(
-            n.scenario,
-            n.time_limit,
-            n.fingerprint,
-            n.idempotency_key,
-            false,
-            n.owner,
-        );
-        if let Some(url) = &n.callback {
-            let _ = job
-                .webhook
-                .set(Arc::new(webhooks::WebhookStatus::new(url.clone(), &job.id)));
-        }
-        let queued = job.events_after(0).0[0].data().to_string();
-        let meta = serde_json::to_string(&JobMeta::of(&job)).expect("a job's meta serializes");
-        let idem = job
-            .idempotency_key
-            .as_deref()
-            .map(|k| format!("{PREFIX}idem:{k}"));
+        let sub = Submission::of(n);
         // A free worker here takes the job in the same script (no trip through the feeder).
-        let take_here = self.reserve_worker();
-        let (consumer, token) = if take_here {
-            (self.settings.replica.as_str(), run::new_token(self))
+        let taker = self.reserve_taker();
+        let r = self.invoke_submit(&mut c, &sub, &taker).await;
+        // Only an accepted job can use the reserved worker (see `start_taken`).
+        if !matches!(r.as_deref().map(<[String]>::first), Ok(Some(v)) if v == "new") {
+            self.release_worker(taker.here);
+        }
+        let r = r.map_err(|e| SubmitError::Unavailable(e.to_string()))?;
+        self.submitted(sub.job, &r, taker).await
+    }
+
+    /// A worker of this replica for the job being submitted, with its run's fencing token,
+    /// if one is free.
+    fn reserve_taker(&self) -> Taker {
+        let here = self.reserve_worker();
+        let token = if here {
+            run::new_token(self)
         } else {
-            ("", String::new())
+            String::new()
         };
-        let r: redis::RedisResult<Vec<String>> = self
-            .scripts
+        Taker { here, token }
+    }
+
+    /// The submit script: records the job, or answers an existing one or a refusal.
+    async fn invoke_submit(
+        &self,
+        c: &mut ConnectionManager,
+        sub: &Submission,
+        taker: &Taker,
+    ) -> redis::RedisResult<Vec<String>> {
+        let job = &sub.job;
+        let consumer = if taker.here {
+            self.settings.replica.as_str()
+        } else {
+            ""
+        };
+        self.scripts
             .submit
             .key(job_key(&job.id))
             .key(events_key(&job.id))
             .key(QUEUE)
-            .key(idem.clone().unwrap_or_else(|| format!("{PREFIX}idem:-")))
+            .key(
+                sub.idem
+                    .clone()
+                    .unwrap_or_else(|| format!("{PREFIX}idem:-")),
+            )
             .key(owner_key(&job.owner))
             .key(format!("{PREFIX}active"))
             .key(format!("{PREFIX}seq"))
             .key(hooks_key())
             .arg(&job.id)
-            .arg(meta)
-            .arg(queued)
+            .arg(&sub.meta)
+            .arg(&sub.queued)
             .arg(self.settings.capacity)
-            .arg(if idem.is_some() { "1" } else { "0" })
-            .arg(if n.callback.is_some() { "1" } else { "0" })
+            .arg(if sub.idem.is_some() { "1" } else { "0" })
+            .arg(if sub.callback { "1" } else { "0" })
             .arg(self.webhooks.config.max_pending)
             .arg(consumer)
-            .arg(&token)
-            .invoke_async(&mut c)
-            .await;
-        // Only an accepted job can use the reserved worker (see `start_taken`).
-        if !matches!(r.as_deref().map(<[String]>::first), Ok(Some(v)) if v == "new") {
-            self.release_worker(take_here);
-        }
-        let r = r.map_err(unavailable)?;
+            .arg(&taker.token)
+            .invoke_async(c)
+            .await
+    }
+
+    /// The answer of a submission from the script's reply (`new`, `existing`, `hooks_full`
+    /// or a full queue).
+    async fn submitted(
+        &self,
+        job: Arc<Job>,
+        r: &[String],
+        taker: Taker,
+    ) -> Result<(Arc<Job>, bool), SubmitError> {
         let metrics = &self.settings.metrics;
         match r.first().map(String::as_str) {
             Some("new") => {
                 metrics.job_accepted();
                 // Kept here as it is (queued, in step): reads on this replica need no load.
                 let job = self.keep_copy(job);
-                self.start_taken(
-                    r.get(2..).unwrap_or_default(),
-                    job.clone(),
-                    token,
-                    take_here,
-                )
-                .await;
+                let taken = r.get(2..).unwrap_or_default();
+                self.start_taken(taken, job.clone(), taker.token, taker.here)
+                    .await;
                 Ok((job, true))
             }
             Some("existing") => {
                 let id = r.get(1).cloned().unwrap_or_default();
-                match self.get_inner(&id).await {
-                    Ok(Some(j)) if j.fingerprint == job.fingerprint => Ok((j, false)),
-                    Ok(Some(_)) => Err(SubmitError::IdempotencyMismatch),
-                    Ok(None) => Err(SubmitError::Unavailable(
-                        "the job of this Idempotency-Key was just evicted; retry".into(),
-                    )),
-                    Err(e) => Err(SubmitError::Unavailable(e.0)),
-                }
+                self.existing(&id, job.fingerprint).await
             }
             Some("hooks_full") => Err(SubmitError::WebhooksBusy),
             _ => {
@@ -316,6 +374,18 @@ impl RedisStore {
                     self.pool.retry_after(active.saturating_sub(workers)),
                 ))
             }
+        }
+    }
+
+    /// The job an `Idempotency-Key` already names, if the body is the same.
+    async fn existing(&self, id: &str, fingerprint: u64) -> Result<(Arc<Job>, bool), SubmitError> {
+        match self.get_inner(id).await {
+            Ok(Some(j)) if j.fingerprint == fingerprint => Ok((j, false)),
+            Ok(Some(_)) => Err(SubmitError::IdempotencyMismatch),
+            Ok(None) => Err(SubmitError::Unavailable(
+                "the job of this Idempotency-Key was just evicted; retry".into(),
+            )),
+            Err(e) => Err(SubmitError::Unavailable(e.0)),
         }
     }
 
