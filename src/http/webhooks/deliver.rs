@@ -9,6 +9,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use axum::body::Bytes;
 use reqwest::Url;
+use tokio::sync::watch;
 
 use super::{DeliveryState, Held, Slot, WebhookStatus, Webhooks};
 use crate::http::jobs::Job;
@@ -80,52 +81,71 @@ impl Task {
 pub(super) async fn run(t: Task) {
     let mut abandon = t.hooks.abandon.subscribe();
     let mut fin = t.job.subscribe_final();
-    let ended = tokio::select! {
-        _ = fin.wait_for(|f| *f) => Some(()),
-        _ = abandon.wait_for(|a| *a) => None,
-    };
+    let ended = unless_abandoned(&mut abandon, async {
+        let _ = fin.wait_for(|f| *f).await;
+    })
+    .await;
     if ended.is_none() {
         return t.abandoned().await;
     }
     let Some(body) = final_body(&t.job) else {
         return;
     };
-    let (hooks, status, url) = (&t.hooks, &t.status, &t.url);
-    let id = status.record().webhook_id;
-    let cfg = &hooks.config;
-    let first = status.record().attempts + 1;
-    if first > cfg.max_attempts {
-        // Taken over after the last attempt: it ends failed.
-        status.update(|r| r.state = DeliveryState::Failed);
-        if t.save(None).await {
-            hooks.metrics.webhook_delivery("failed");
-        }
-        return;
+    let id = t.status.record().webhook_id;
+    let max_attempts = t.hooks.config.max_attempts;
+    let first = t.status.record().attempts + 1;
+    if first > max_attempts {
+        return t.failed_after_takeover().await;
     }
-    for attempt in first..=cfg.max_attempts {
-        let permit = tokio::select! {
-            p = hooks.permits.clone().acquire_owned() => Some(p),
-            _ = abandon.wait_for(|a| *a) => None,
-        };
-        let Some(permit) = permit else {
-            return t.abandoned().await;
-        };
-        status.update(|r| {
-            r.state = DeliveryState::Delivering;
-            r.attempts = attempt;
-        });
-        if !t.save(Some(cfg.timeout)).await {
-            return;
+    for attempt in first..=max_attempts {
+        match t.attempt(&mut abandon, attempt, &id, &body).await {
+            Next::Retry(wait) => {
+                if unless_abandoned(&mut abandon, tokio::time::sleep(wait))
+                    .await
+                    .is_none()
+                {
+                    return t.abandoned().await;
+                }
+            }
+            Next::Stop => return,
+            Next::Abandoned => return t.abandoned().await,
         }
-        let outcome = tokio::select! {
-            o = post(hooks, url, &id, &body) => Some(o),
-            _ = abandon.wait_for(|a| *a) => None,
-        };
-        let Some(outcome) = outcome else {
-            return t.abandoned().await;
-        };
-        drop(permit);
-        let last = attempt == cfg.max_attempts;
+    }
+}
+
+/// `f`'s output, or `None` when the shutdown abandons the deliveries first.
+async fn unless_abandoned<F: std::future::Future>(
+    abandon: &mut watch::Receiver<bool>,
+    f: F,
+) -> Option<F::Output> {
+    tokio::select! {
+        v = f => Some(v),
+        _ = abandon.wait_for(|a| *a) => None,
+    }
+}
+
+/// What follows an attempt.
+enum Next {
+    /// Another attempt after this wait.
+    Retry(Duration),
+    /// The delivery ended, or another replica has it.
+    Stop,
+    /// The shutdown abandoned it.
+    Abandoned,
+}
+
+/// The record of an attempt's outcome: the delivery's new state, the status or error seen,
+/// and the metric's outcome once it has ended.
+struct Verdict {
+    state: DeliveryState,
+    code: Option<u16>,
+    error: Option<String>,
+    metric: &'static str,
+}
+
+impl Verdict {
+    /// A 2xx or 410 ends the delivery; another answer is retried unless it was the `last`.
+    fn of(outcome: Attempt, last: bool) -> Self {
         let (state, code, error, metric) = match outcome {
             Attempt::Delivered(s) => (DeliveryState::Delivered, Some(s), None, "delivered"),
             Attempt::Gone => (DeliveryState::Failed, Some(410), None, "gone"),
@@ -134,33 +154,73 @@ pub(super) async fn run(t: Task) {
             Attempt::Status(s) => (DeliveryState::Pending, Some(s), None, ""),
             Attempt::Error(e) => (DeliveryState::Pending, None, Some(e), ""),
         };
-        let ended = state != DeliveryState::Pending;
+        Self {
+            state,
+            code,
+            error,
+            metric,
+        }
+    }
+}
+
+impl Task {
+    /// Taken over after the last attempt: it ends failed.
+    async fn failed_after_takeover(&self) {
+        self.status.update(|r| r.state = DeliveryState::Failed);
+        if self.save(None).await {
+            self.hooks.metrics.webhook_delivery("failed");
+        }
+    }
+
+    /// Attempt `attempt`: take a permit, save the record as delivering, POST, save the
+    /// outcome.
+    async fn attempt(
+        &self,
+        abandon: &mut watch::Receiver<bool>,
+        attempt: u32,
+        id: &str,
+        body: &Bytes,
+    ) -> Next {
+        let (hooks, cfg) = (&self.hooks, &self.hooks.config);
+        let Some(permit) = unless_abandoned(abandon, hooks.permits.clone().acquire_owned()).await
+        else {
+            return Next::Abandoned;
+        };
+        self.status.update(|r| {
+            r.state = DeliveryState::Delivering;
+            r.attempts = attempt;
+        });
+        if !self.save(Some(cfg.timeout)).await {
+            return Next::Stop;
+        }
+        let Some(outcome) = unless_abandoned(abandon, post(hooks, &self.url, id, body)).await
+        else {
+            return Next::Abandoned;
+        };
+        drop(permit);
+        let v = Verdict::of(outcome, attempt == cfg.max_attempts);
+        let ended = v.state != DeliveryState::Pending;
         let wait = backoff(cfg.base_delay, cfg.max_delay, attempt);
         // Counted before the record is final: a reader that sees it final sees the count.
         if ended {
-            hooks.metrics.webhook_delivery(metric);
+            hooks.metrics.webhook_delivery(v.metric);
         }
-        status.update(|r| {
-            r.state = state;
-            r.last_status = code;
-            r.last_error = error.clone();
+        self.status.update(|r| {
+            r.state = v.state;
+            r.last_status = v.code;
+            r.last_error = v.error.clone();
         });
-        let job_id = &t.job.id;
-        if !t.save((!ended).then_some(wait)).await {
-            return;
+        let job_id = &self.job.id;
+        if !self.save((!ended).then_some(wait)).await {
+            return Next::Stop;
         }
+        let (status, error) = (v.code, v.error.as_deref());
         if ended {
-            tracing::info!(%job_id, attempts = attempt, status = code, error = error.as_deref(), outcome = metric, "webhook delivery ended");
-            return;
+            tracing::info!(%job_id, attempts = attempt, status, error, outcome = v.metric, "webhook delivery ended");
+            return Next::Stop;
         }
-        tracing::debug!(%job_id, attempt, status = code, error = error.as_deref(), "webhook attempt failed; retrying");
-        let slept = tokio::select! {
-            _ = tokio::time::sleep(wait) => Some(()),
-            _ = abandon.wait_for(|a| *a) => None,
-        };
-        if slept.is_none() {
-            return t.abandoned().await;
-        }
+        tracing::debug!(%job_id, attempt, status, error, "webhook attempt failed; retrying");
+        Next::Retry(wait)
     }
 }
 
