@@ -352,14 +352,11 @@ impl Edge {
         let (graceful, graceful_rx) = watch::channel(false);
         let (force, force_rx) = watch::channel(false);
         let open = Arc::new(Semaphore::new(limits.max_connections));
-        let task = tokio::spawn(accept_loop(
-            listener,
-            router,
-            limits,
-            open.clone(),
-            graceful_rx,
-            force_rx,
-        ));
+        let closing = Closing {
+            graceful: graceful_rx,
+            force: force_rx,
+        };
+        let task = tokio::spawn(accept_loop(listener, router, limits, open.clone(), closing));
         Self {
             graceful,
             force,
@@ -399,18 +396,26 @@ fn is_resource_exhaustion(e: &io::Error) -> bool {
     matches!(e.raw_os_error(), Some(24 | 23 | 105 | 12))
 }
 
+/// The shutdown's two signals, as every connection sees them.
+#[derive(Clone)]
+struct Closing {
+    /// Close gracefully (finish the requests in flight).
+    graceful: watch::Receiver<bool>,
+    /// Drop the connection now.
+    force: watch::Receiver<bool>,
+}
+
 async fn accept_loop(
     listener: TcpListener,
     router: Router,
     limits: EdgeLimits,
     open: Arc<Semaphore>,
-    mut graceful: watch::Receiver<bool>,
-    force: watch::Receiver<bool>,
+    mut closing: Closing,
 ) {
     let mut last_warning: Option<Instant> = None;
     loop {
         let accepted = tokio::select! {
-            _ = graceful.wait_for(|g| *g) => return,
+            _ = closing.graceful.wait_for(|g| *g) => return,
             r = listener.accept() => r,
         };
         let (tcp, peer) = match accepted {
@@ -437,34 +442,32 @@ async fn accept_loop(
         // (with delayed ACKs that added ~40 ms to every streamed job).
         let _ = tcp.set_nodelay(true);
         let router = router.clone();
-        let graceful = graceful.clone();
-        let force = force.clone();
+        let closing = closing.clone();
         tokio::spawn(async move {
-            serve_one(tcp, peer, router, limits, graceful, force).await;
+            serve_one(tcp, peer, router, limits, closing).await;
             drop(permit);
         });
     }
 }
 
-async fn serve_one(
-    tcp: TcpStream,
-    peer: std::net::SocketAddr,
+/// A response whose body counts its request in flight.
+type TrackedResponse = axum::http::Response<TrackedBody>;
+
+/// The router as a hyper service whose requests carry the connection's [`ConnInfo`] and
+/// count as in flight until their response body is done.
+fn tracked_service(
     router: Router,
-    limits: EdgeLimits,
-    mut graceful: watch::Receiver<bool>,
-    mut force: watch::Receiver<bool>,
-) {
-    let info = Arc::new(ConnInfo::new(Some(peer)));
-    let io = TokioIo::new(Tracked {
-        io: tcp,
-        info: info.clone(),
-        scan: HeadScanner::default(),
-    });
-    let conn_info = info.clone();
-    let service = hyper::service::service_fn(move |mut req: Request<Incoming>| {
+    info: Arc<ConnInfo>,
+) -> impl hyper::service::Service<
+    Request<Incoming>,
+    Response = TrackedResponse,
+    Error = std::convert::Infallible,
+    Future = impl std::future::Future<Output = Result<TrackedResponse, std::convert::Infallible>> + Send,
+> {
+    hyper::service::service_fn(move |mut req: Request<Incoming>| {
         let router = router.clone();
-        let guard = InFlight::new(conn_info.clone());
-        req.extensions_mut().insert(conn_info.clone());
+        let guard = InFlight::new(info.clone());
+        req.extensions_mut().insert(info.clone());
         async move {
             let resp = tower::ServiceExt::oneshot(router, req.map(Body::new)).await;
             let resp = match resp {
@@ -476,6 +479,56 @@ async fn serve_one(
                 _in_flight: guard,
             }))
         }
+    })
+}
+
+/// What the periodic check of a connection decides.
+#[derive(Debug, PartialEq)]
+enum Check {
+    /// The client has stopped reading: drop the connection.
+    Drop,
+    /// Idle past its limit: close it gracefully.
+    Close,
+    /// Nothing to do.
+    Keep,
+}
+
+/// Drop a client that has not read for the write timeout; close a connection with no request
+/// in flight that has been quiet for the idle timeout, or waiting for its next request for
+/// idle + header timeout.
+fn check(info: &ConnInfo, limits: &EdgeLimits, closing: bool) -> Check {
+    if info
+        .write_blocked_for()
+        .is_some_and(|d| d >= limits.write_timeout)
+    {
+        return Check::Drop;
+    }
+    if closing || info.in_flight.load(Ordering::SeqCst) > 0 {
+        return Check::Keep;
+    }
+    let (idle, head) = (limits.idle_timeout, limits.header_read_timeout);
+    let now = info.now_ms();
+    let quiet = now.saturating_sub(info.last_io_ms.load(Ordering::Relaxed));
+    let waiting = now.saturating_sub(info.idle_since_ms.load(Ordering::Relaxed));
+    if quiet >= idle.as_millis() as u64 || waiting >= (idle + head).as_millis() as u64 {
+        Check::Close
+    } else {
+        Check::Keep
+    }
+}
+
+async fn serve_one(
+    tcp: TcpStream,
+    peer: std::net::SocketAddr,
+    router: Router,
+    limits: EdgeLimits,
+    mut signals: Closing,
+) {
+    let info = Arc::new(ConnInfo::new(Some(peer)));
+    let io = TokioIo::new(Tracked {
+        io: tcp,
+        info: info.clone(),
+        scan: HeadScanner::default(),
     });
     let mut builder = hyper_util::server::conn::auto::Builder::new(TokioExecutor::new());
     builder
@@ -483,47 +536,36 @@ async fn serve_one(
         .timer(TokioTimer::new())
         .header_read_timeout(limits.header_read_timeout);
     builder.http2().timer(TokioTimer::new());
-    let conn = builder.serve_connection(io, service);
+    let conn = builder.serve_connection(io, tracked_service(router, info.clone()));
     tokio::pin!(conn);
-    let idle = limits.idle_timeout;
-    let head = limits.header_read_timeout;
+    // How often the connection is checked: often enough for the shortest limit.
+    let period = limits
+        .idle_timeout
+        .min(limits.header_read_timeout)
+        .min(limits.write_timeout)
+        .min(Duration::from_secs(1));
     let mut closing = false;
     loop {
-        // When the connection could next be idle past its limit.
-        let wake = tokio::time::sleep(
-            idle.min(head)
-                .min(limits.write_timeout)
-                .min(Duration::from_secs(1)),
-        );
         tokio::select! {
             _ = conn.as_mut() => return,
-            _ = force.wait_for(|f| *f) => return,
-            _ = graceful.wait_for(|g| *g), if !closing => {
+            _ = signals.force.wait_for(|f| *f) => return,
+            _ = signals.graceful.wait_for(|g| *g), if !closing => {
                 closing = true;
                 conn.as_mut().graceful_shutdown();
             }
-            _ = wake => {
-                // A client that has stopped reading: drop the connection (an SSE subscriber
-                // resumes with Last-Event-ID).
-                if info.write_blocked_for().is_some_and(|d| d >= limits.write_timeout) {
+            _ = tokio::time::sleep(period) => match check(&info, &limits, closing) {
+                // A client that has stopped reading (an SSE subscriber resumes with
+                // Last-Event-ID).
+                Check::Drop => {
                     tracing::info!("client not reading for the write timeout: dropping the connection");
                     return;
                 }
-                if closing {
-                    continue;
+                Check::Close => {
+                    closing = true;
+                    conn.as_mut().graceful_shutdown();
                 }
-                if info.in_flight.load(Ordering::SeqCst) == 0 {
-                    let now = info.now_ms();
-                    let quiet = now.saturating_sub(info.last_io_ms.load(Ordering::Relaxed));
-                    let waiting = now.saturating_sub(info.idle_since_ms.load(Ordering::Relaxed));
-                    if quiet >= idle.as_millis() as u64
-                        || waiting >= (idle + head).as_millis() as u64
-                    {
-                        closing = true;
-                        conn.as_mut().graceful_shutdown();
-                    }
-                }
-            }
+                Check::Keep => {}
+            },
         }
     }
 }
