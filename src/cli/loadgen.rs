@@ -99,105 +99,167 @@ pub fn run(args: LoadgenArgs) -> Result<(), String> {
     rt.block_on(drive(args, body))
 }
 
+/// What the clients share: where and what they send, and their tallies.
+struct Load {
+    client: reqwest::Client,
+    base: String,
+    body: String,
+    mode: Mode,
+    /// Stop after this many requests (`--requests`).
+    limit: Option<u64>,
+    tally: Mutex<Tally>,
+    done: AtomicBool,
+    issued: AtomicU64,
+}
+
+impl Load {
+    /// One closed-loop client: a request, its outcome, the server's back-off, again.
+    async fn client_loop(&self) {
+        while !self.done.load(Ordering::Relaxed) {
+            if let Some(l) = self.limit {
+                if self.issued.fetch_add(1, Ordering::Relaxed) >= l {
+                    break;
+                }
+            }
+            let t0 = Instant::now();
+            let (outcome, retry) = match self.mode {
+                Mode::Sync => one_sync(&self.client, &self.base, &self.body).await,
+                Mode::Async => one_async(&self.client, &self.base, &self.body).await,
+            };
+            let ms = t0.elapsed().as_secs_f64() * 1e3;
+            self.tally.lock().expect("tally").record(outcome, ms);
+            if let Some(r) = retry {
+                tokio::time::sleep(r).await;
+            }
+        }
+    }
+
+    /// A progress line on stderr every second; ends the run when `duration` has passed.
+    async fn report(&self, started: Instant, duration: Option<Duration>) {
+        let mut tick = tokio::time::interval(Duration::from_secs(1));
+        tick.tick().await;
+        loop {
+            tick.tick().await;
+            if self.done.load(Ordering::Relaxed) {
+                break;
+            }
+            let t = self.tally.lock().expect("tally");
+            let el = started.elapsed().as_secs_f64();
+            eprint!(
+                "\r{el:6.1} s  {} ok  {} failed  {} 429  {} errors  {:.1} solves/s   ",
+                t.succeeded,
+                t.failed,
+                t.too_many,
+                t.errors,
+                t.succeeded as f64 / el
+            );
+            if duration.is_some_and(|d| started.elapsed() >= d) {
+                self.done.store(true, Ordering::Relaxed);
+                break;
+            }
+        }
+    }
+}
+
 async fn drive(args: LoadgenArgs, body: String) -> Result<(), String> {
     let client = reqwest::Client::builder()
         .pool_max_idle_per_host(args.concurrency)
         .build()
         .map_err(|e| e.to_string())?;
-    let base = args.url.trim_end_matches('/').to_string();
-    let tally = Arc::new(Mutex::new(Tally::default()));
-    let done = Arc::new(AtomicBool::new(false));
-    let issued = Arc::new(AtomicU64::new(0));
-    let limit = args.requests;
+    let load = Arc::new(Load {
+        client,
+        base: args.url.trim_end_matches('/').to_string(),
+        body,
+        mode: args.mode,
+        limit: args.requests,
+        tally: Mutex::new(Tally::default()),
+        done: AtomicBool::new(false),
+        issued: AtomicU64::new(0),
+    });
     let duration = match (args.duration, args.requests) {
         (Some(d), _) => Some(Duration::from_secs_f64(d.max(0.0))),
         (None, None) => Some(Duration::from_secs(10)),
         (None, Some(_)) => None,
     };
     let started = Instant::now();
-    let mut tasks = Vec::new();
-    for _ in 0..args.concurrency {
-        let (client, base, body) = (client.clone(), base.clone(), body.clone());
-        let (tally, done, issued) = (tally.clone(), done.clone(), issued.clone());
-        let mode = args.mode;
-        tasks.push(tokio::spawn(async move {
-            while !done.load(Ordering::Relaxed) {
-                if let Some(l) = limit {
-                    if issued.fetch_add(1, Ordering::Relaxed) >= l {
-                        break;
-                    }
-                }
-                let t0 = Instant::now();
-                let (outcome, retry) = match mode {
-                    Mode::Sync => one_sync(&client, &base, &body).await,
-                    Mode::Async => one_async(&client, &base, &body).await,
-                };
-                let ms = t0.elapsed().as_secs_f64() * 1e3;
-                tally.lock().expect("tally").record(outcome, ms);
-                if let Some(r) = retry {
-                    tokio::time::sleep(r).await;
-                }
-            }
-        }));
-    }
+    let tasks: Vec<_> = (0..args.concurrency)
+        .map(|_| {
+            let load = load.clone();
+            tokio::spawn(async move { load.client_loop().await })
+        })
+        .collect();
     // Progress line on stderr, and the duration limit.
     let reporter = {
-        let (tally, done) = (tally.clone(), done.clone());
-        tokio::spawn(async move {
-            let mut tick = tokio::time::interval(Duration::from_secs(1));
-            tick.tick().await;
-            loop {
-                tick.tick().await;
-                if done.load(Ordering::Relaxed) {
-                    break;
-                }
-                let t = tally.lock().expect("tally");
-                let el = started.elapsed().as_secs_f64();
-                eprint!(
-                    "\r{el:6.1} s  {} ok  {} failed  {} 429  {} errors  {:.1} solves/s   ",
-                    t.succeeded,
-                    t.failed,
-                    t.too_many,
-                    t.errors,
-                    t.succeeded as f64 / el
-                );
-                if duration.is_some_and(|d| started.elapsed() >= d) {
-                    done.store(true, Ordering::Relaxed);
-                    break;
-                }
-            }
-        })
+        let load = load.clone();
+        tokio::spawn(async move { load.report(started, duration).await })
     };
     if let Some(d) = duration {
         tokio::time::sleep(d).await;
-        done.store(true, Ordering::Relaxed);
+        load.done.store(true, Ordering::Relaxed);
     }
     for t in tasks {
         let _ = t.await;
     }
-    done.store(true, Ordering::Relaxed);
+    load.done.store(true, Ordering::Relaxed);
     let _ = reporter.await;
     eprintln!();
     let elapsed = started.elapsed().as_secs_f64();
-    let mut t = std::mem::take(&mut *tally.lock().expect("tally"));
-    t.latencies_ms.sort_by(f64::total_cmp);
-    let pct = |q: f64| -> f64 {
-        if t.latencies_ms.is_empty() {
-            return 0.0;
-        }
-        let i = ((q * t.latencies_ms.len() as f64).ceil() as usize).clamp(1, t.latencies_ms.len());
-        t.latencies_ms[i - 1]
-    };
-    let sps = t.succeeded as f64 / elapsed;
-    let (p10, p50, p95, p99) = (pct(0.10), pct(0.50), pct(0.95), pct(0.99));
-    let min = t.latencies_ms.first().copied().unwrap_or(0.0);
-    let max = t.latencies_ms.last().copied().unwrap_or(0.0);
+    let tally = std::mem::take(&mut *load.tally.lock().expect("tally"));
+    let summary = Summary::of(tally, elapsed);
     if args.json {
+        summary.print_json(&args);
+    } else {
+        summary.print_text(&args);
+    }
+    Ok(())
+}
+
+/// The figures of a run: the tally, solves per second and the latency quantiles.
+struct Summary {
+    t: Tally,
+    elapsed: f64,
+    sps: f64,
+    min: f64,
+    p10: f64,
+    p50: f64,
+    p95: f64,
+    p99: f64,
+    max: f64,
+}
+
+impl Summary {
+    fn of(mut t: Tally, elapsed: f64) -> Self {
+        t.latencies_ms.sort_by(f64::total_cmp);
+        let pct = |q: f64| -> f64 {
+            if t.latencies_ms.is_empty() {
+                return 0.0;
+            }
+            let i =
+                ((q * t.latencies_ms.len() as f64).ceil() as usize).clamp(1, t.latencies_ms.len());
+            t.latencies_ms[i - 1]
+        };
+        let (p10, p50, p95, p99) = (pct(0.10), pct(0.50), pct(0.95), pct(0.99));
+        Self {
+            sps: t.succeeded as f64 / elapsed,
+            min: t.latencies_ms.first().copied().unwrap_or(0.0),
+            max: t.latencies_ms.last().copied().unwrap_or(0.0),
+            p10,
+            p50,
+            p95,
+            p99,
+            elapsed,
+            t,
+        }
+    }
+
+    /// One JSON line on stdout (`--json`).
+    fn print_json(&self, args: &LoadgenArgs) {
+        let (t, elapsed) = (&self.t, self.elapsed);
         println!(
             "{}",
             serde_json::json!({
-                "solves_per_second": sps,
-                "latency_ms": {"min": min, "p10": p10, "p50": p50, "p95": p95, "p99": p99, "max": max},
+                "solves_per_second": self.sps,
+                "latency_ms": {"min": self.min, "p10": self.p10, "p50": self.p50, "p95": self.p95, "p99": self.p99, "max": self.max},
                 "outcomes": {"succeeded": t.succeeded, "failed": t.failed, "cancelled": t.cancelled,
                              "429": t.too_many, "other_errors": t.errors},
                 "duration_s": elapsed,
@@ -205,7 +267,12 @@ async fn drive(args: LoadgenArgs, body: String) -> Result<(), String> {
                 "mode": if args.mode == Mode::Sync { "sync" } else { "async" },
             })
         );
-    } else {
+    }
+
+    /// The human-readable summary on stdout.
+    fn print_text(&self, args: &LoadgenArgs) {
+        let (t, elapsed) = (&self.t, self.elapsed);
+        let (sps, p50, p95, p99, max) = (self.sps, self.p50, self.p95, self.p99, self.max);
         println!(
             "{} requests in {elapsed:.2} s at concurrency {} ({:?} mode)",
             t.succeeded + t.failed + t.cancelled + t.too_many + t.errors,
@@ -219,7 +286,6 @@ async fn drive(args: LoadgenArgs, body: String) -> Result<(), String> {
             t.succeeded, t.failed, t.cancelled, t.too_many, t.errors
         );
     }
-    Ok(())
 }
 
 fn retry_after(resp: &reqwest::Response) -> Duration {
