@@ -113,37 +113,44 @@ pub fn run(args: SoakArgs) -> Result<(), String> {
     rt.block_on(drive(args))
 }
 
+/// What the soak's clients share: the server, the operations' counter and the counts.
+struct Soak {
+    client: reqwest::Client,
+    base: String,
+    counts: Mutex<Counts>,
+    /// The next operation's number.
+    next: AtomicU64,
+    /// Operations in all (`--jobs`).
+    total: u64,
+    deadline: Instant,
+}
+
 async fn drive(args: SoakArgs) -> Result<(), String> {
     let client = reqwest::Client::builder()
         .timeout(Duration::from_secs(120))
         .build()
         .map_err(|e| e.to_string())?;
-    let base = args.url.trim_end_matches('/').to_string();
-    let counts = Arc::new(Mutex::new(Counts::default()));
-    let next = Arc::new(AtomicU64::new(0));
     let started = Instant::now();
-    let deadline = started + Duration::from_secs_f64(args.max_seconds);
+    let soak = Arc::new(Soak {
+        client,
+        base: args.url.trim_end_matches('/').to_string(),
+        counts: Mutex::new(Counts::default()),
+        next: AtomicU64::new(0),
+        total: args.jobs,
+        deadline: started + Duration::from_secs_f64(args.max_seconds),
+    });
     let mut rss = vec![(0u64, rss_kib(args.pid))];
-    let mut tasks = Vec::new();
-    for _ in 0..args.concurrency.max(1) {
-        let (client, base, counts, next) =
-            (client.clone(), base.clone(), counts.clone(), next.clone());
-        let total = args.jobs;
-        tasks.push(tokio::spawn(async move {
-            loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= total || Instant::now() > deadline {
-                    break;
-                }
-                op(&client, &base, i, &counts).await;
-            }
-        }));
-    }
+    let tasks: Vec<_> = (0..args.concurrency.max(1))
+        .map(|_| {
+            let soak = soak.clone();
+            tokio::spawn(async move { soak.client_loop().await })
+        })
+        .collect();
     // Memory samples every 10 % of the operations.
     let mut mark = 1;
     while tasks.iter().any(|t| !t.is_finished()) {
         tokio::time::sleep(Duration::from_millis(200)).await;
-        let done = next.load(Ordering::Relaxed).min(args.jobs);
+        let done = soak.next.load(Ordering::Relaxed).min(args.jobs);
         if done * 10 >= mark * args.jobs {
             rss.push((done, rss_kib(args.pid)));
             mark += 1;
@@ -153,18 +160,31 @@ async fn drive(args: SoakArgs) -> Result<(), String> {
         t.await.map_err(|e| e.to_string())?;
     }
     rss.push((args.jobs, rss_kib(args.pid)));
-    let health = client
-        .get(format!("{base}/healthz"))
+    let health = soak
+        .client
+        .get(format!("{}/healthz", soak.base))
         .send()
         .await
         .map(|r| r.status().as_u16())
         .unwrap_or(0);
-    let c = counts.lock().expect("counts");
+    let c = soak.counts.lock().expect("counts");
     let el = started.elapsed().as_secs_f64();
     println!(
         "soak: {} operations in {el:.1} s",
-        next.load(Ordering::Relaxed).min(args.jobs)
+        soak.next.load(Ordering::Relaxed).min(args.jobs)
     );
+    print_report(&c, health, &rss);
+    let problems = problems(&c, health);
+    if problems.is_empty() {
+        println!("  all invariants held");
+        Ok(())
+    } else {
+        Err(problems.join("; "))
+    }
+}
+
+/// The counts, `/healthz` after the run and the server's memory samples, on stdout.
+fn print_report(c: &Counts, health: u16, rss: &[(u64, Option<u64>)]) {
     println!(
         "  accepted {}  final statuses seen {}  (succeeded {} failed {} cancelled {})",
         c.accepted, c.finals, c.succeeded, c.failed, c.cancelled
@@ -178,7 +198,7 @@ async fn drive(args: SoakArgs) -> Result<(), String> {
         c.resumes, c.resume_violations
     );
     println!("  /healthz after the run: {health}");
-    for (done, kib) in &rss {
+    for (done, kib) in rss {
         match kib {
             Some(k) => println!(
                 "  server RSS after {done:>6} ops: {:.1} MiB",
@@ -187,6 +207,10 @@ async fn drive(args: SoakArgs) -> Result<(), String> {
             None => println!("  server RSS after {done:>6} ops: (give --pid)"),
         }
     }
+}
+
+/// The invariants the run broke (none: it passed).
+fn problems(c: &Counts, health: u16) -> Vec<String> {
     let mut problems = Vec::new();
     if c.finals != c.accepted {
         problems.push(format!(
@@ -207,82 +231,192 @@ async fn drive(args: SoakArgs) -> Result<(), String> {
     if health != 200 {
         problems.push(format!("/healthz answered {health}"));
     }
-    if problems.is_empty() {
-        println!("  all invariants held");
-        Ok(())
-    } else {
-        Err(problems.join("; "))
-    }
+    problems
 }
 
-/// Submit a valid scenario; `Some(id)` when accepted.
-async fn submit(
-    client: &reqwest::Client,
-    base: &str,
-    body: &Value,
-    counts: &Mutex<Counts>,
-) -> Option<String> {
-    for _ in 0..200 {
-        let resp = match client
-            .post(format!("{base}/v1/plans"))
-            .json(body)
-            .send()
-            .await
-        {
-            Ok(r) => r,
-            Err(_) => {
-                counts.lock().expect("counts").transport_errors += 1;
-                return None;
+impl Soak {
+    fn counts(&self) -> std::sync::MutexGuard<'_, Counts> {
+        self.counts.lock().expect("counts")
+    }
+
+    /// One client: the next operation until all ran or the deadline passed.
+    async fn client_loop(&self) {
+        loop {
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            if i >= self.total || Instant::now() > self.deadline {
+                break;
             }
-        };
-        match resp.status().as_u16() {
-            202 => {
-                let v: Value = resp.json().await.ok()?;
-                counts.lock().expect("counts").accepted += 1;
-                return v.get("id").and_then(|s| s.as_str()).map(str::to_owned);
-            }
-            429 | 503 => {
-                counts.lock().expect("counts").too_many += 1;
-                tokio::time::sleep(Duration::from_millis(50)).await;
-            }
-            s if s >= 500 => {
-                counts.lock().expect("counts").server_errors += 1;
-                return None;
-            }
-            _ => {
-                counts.lock().expect("counts").rejected_4xx += 1;
-                return None;
-            }
+            self.op(i).await;
         }
     }
-    None
-}
 
-/// Poll the job until it has a final status; records it.
-async fn await_final(client: &reqwest::Client, base: &str, id: &str, counts: &Mutex<Counts>) {
-    let t0 = Instant::now();
-    while t0.elapsed() < Duration::from_secs(300) {
-        if let Ok(r) = client.get(format!("{base}/v1/plans/{id}")).send().await {
-            if r.status().as_u16() >= 500 {
-                counts.lock().expect("counts").server_errors += 1;
-            }
-            if let Ok(v) = r.json::<Value>().await {
-                let st = v.get("status").and_then(|s| s.as_str()).unwrap_or("");
-                if matches!(st, "succeeded" | "failed" | "cancelled") {
-                    let mut c = counts.lock().expect("counts");
-                    c.finals += 1;
-                    match st {
-                        "succeeded" => c.succeeded += 1,
-                        "failed" => c.failed += 1,
-                        _ => c.cancelled += 1,
-                    }
-                    return;
+    /// Submit a valid scenario; `Some(id)` when accepted.
+    async fn submit(&self, body: &Value) -> Option<String> {
+        let base = &self.base;
+        for _ in 0..200 {
+            let resp = match self
+                .client
+                .post(format!("{base}/v1/plans"))
+                .json(body)
+                .send()
+                .await
+            {
+                Ok(r) => r,
+                Err(_) => {
+                    self.counts().transport_errors += 1;
+                    return None;
+                }
+            };
+            match resp.status().as_u16() {
+                202 => {
+                    let v: Value = resp.json().await.ok()?;
+                    self.counts().accepted += 1;
+                    return v.get("id").and_then(|s| s.as_str()).map(str::to_owned);
+                }
+                429 | 503 => {
+                    self.counts().too_many += 1;
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                }
+                s if s >= 500 => {
+                    self.counts().server_errors += 1;
+                    return None;
+                }
+                _ => {
+                    self.counts().rejected_4xx += 1;
+                    return None;
                 }
             }
         }
-        tokio::time::sleep(Duration::from_millis(20)).await;
+        None
     }
-    counts.lock().expect("counts").lost.push(id.to_string());
+
+    /// Poll the job until it has a final status; records it.
+    async fn await_final(&self, id: &str) {
+        let base = &self.base;
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(300) {
+            if let Ok(r) = self
+                .client
+                .get(format!("{base}/v1/plans/{id}"))
+                .send()
+                .await
+            {
+                if r.status().as_u16() >= 500 {
+                    self.counts().server_errors += 1;
+                }
+                if let Ok(v) = r.json::<Value>().await {
+                    let st = v.get("status").and_then(|s| s.as_str()).unwrap_or("");
+                    if matches!(st, "succeeded" | "failed" | "cancelled") {
+                        let mut c = self.counts();
+                        c.finals += 1;
+                        match st {
+                            "succeeded" => c.succeeded += 1,
+                            "failed" => c.failed += 1,
+                            _ => c.cancelled += 1,
+                        }
+                        return;
+                    }
+                }
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        self.counts().lost.push(id.to_string());
+    }
+
+    /// Operation `i`, of the kind its random number picks (see the module's mix).
+    async fn op(&self, i: u64) {
+        let r = mix(i);
+        match r % 100 {
+            0..=54 => {
+                if let Some(id) = self.submit(&valid_scenario(r >> 8)).await {
+                    self.await_final(&id).await;
+                }
+            }
+            55..=69 => self.invalid_submission(r >> 8).await,
+            70..=84 => {
+                if let Some(id) = self.submit(&valid_scenario(0)).await {
+                    let base = &self.base;
+                    let _ = self
+                        .client
+                        .delete(format!("{base}/v1/plans/{id}"))
+                        .send()
+                        .await;
+                    self.await_final(&id).await;
+                }
+            }
+            _ => self.resuming_subscriber(r).await,
+        }
+    }
+
+    /// An invalid body: a 4xx JSON error (or 429/503), never another answer.
+    async fn invalid_submission(&self, r: u64) {
+        let (body, ct) = invalid_body(r);
+        let sent = self
+            .client
+            .post(format!("{}/v1/plans", self.base))
+            .header("content-type", ct)
+            .body(body)
+            .send()
+            .await;
+        let Ok(resp) = sent else {
+            self.counts().transport_errors += 1;
+            return;
+        };
+        let s = resp.status().as_u16();
+        let json_error = resp
+            .json::<Value>()
+            .await
+            .ok()
+            .and_then(|v| v.pointer("/error/code").cloned())
+            .is_some();
+        let mut c = self.counts();
+        if (400..500).contains(&s) && json_error {
+            c.rejected_4xx += 1;
+        } else if s == 429 || s == 503 {
+            c.too_many += 1;
+        } else {
+            c.server_errors += 1;
+        }
+    }
+
+    /// An SSE client that disconnects after 1–2 events and resumes with `Last-Event-ID` up to
+    /// the final event; the ids must run on without a gap or a duplicate.
+    async fn resuming_subscriber(&self, r: u64) {
+        let Some(id) = self.submit(&valid_scenario(0)).await else {
+            return;
+        };
+        let url = format!("{}/v1/plans/{id}/events", self.base);
+        let mut seen: Vec<(u64, String)> = Vec::new();
+        let first = 1 + (r >> 20) as usize % 2;
+        if let Ok(resp) = self.client.get(&url).send().await {
+            seen.extend(read_events(resp, first).await);
+        }
+        let mut tries = 0;
+        while !seen
+            .last()
+            .is_some_and(|(_, e)| matches!(e.as_str(), "succeeded" | "failed" | "cancelled"))
+            && tries < 5
+        {
+            tries += 1;
+            let last = seen.last().map_or(0, |(id, _)| *id);
+            if let Ok(resp) = self
+                .client
+                .get(&url)
+                .header("last-event-id", last.to_string())
+                .send()
+                .await
+            {
+                self.counts().resumes += 1;
+                seen.extend(read_events(resp, usize::MAX).await);
+            }
+        }
+        let contiguous = seen.windows(2).all(|w| w[1].0 == w[0].0 + 1)
+            && seen.first().is_some_and(|(id, _)| *id == 1);
+        if !contiguous {
+            self.counts().resume_violations += 1;
+        }
+        self.await_final(&id).await;
+    }
 }
 
 /// Read SSE events from a response: (id, event name) pairs, stopping after `max` events.
@@ -311,86 +445,4 @@ async fn read_events(resp: reqwest::Response, max: usize) -> Vec<(u64, String)> 
         }
     }
     out
-}
-
-async fn op(client: &reqwest::Client, base: &str, i: u64, counts: &Mutex<Counts>) {
-    let r = mix(i);
-    match r % 100 {
-        0..=54 => {
-            if let Some(id) = submit(client, base, &valid_scenario(r >> 8), counts).await {
-                await_final(client, base, &id, counts).await;
-            }
-        }
-        55..=69 => {
-            let (body, ct) = invalid_body(r >> 8);
-            match client
-                .post(format!("{base}/v1/plans"))
-                .header("content-type", ct)
-                .body(body)
-                .send()
-                .await
-            {
-                Ok(resp) => {
-                    let s = resp.status().as_u16();
-                    let json_error = resp
-                        .json::<Value>()
-                        .await
-                        .ok()
-                        .and_then(|v| v.pointer("/error/code").cloned())
-                        .is_some();
-                    let mut c = counts.lock().expect("counts");
-                    if (400..500).contains(&s) && json_error {
-                        c.rejected_4xx += 1;
-                    } else if s == 429 || s == 503 {
-                        c.too_many += 1;
-                    } else {
-                        c.server_errors += 1;
-                    }
-                }
-                Err(_) => counts.lock().expect("counts").transport_errors += 1,
-            }
-        }
-        70..=84 => {
-            if let Some(id) = submit(client, base, &valid_scenario(0), counts).await {
-                let _ = client.delete(format!("{base}/v1/plans/{id}")).send().await;
-                await_final(client, base, &id, counts).await;
-            }
-        }
-        _ => {
-            let Some(id) = submit(client, base, &valid_scenario(0), counts).await else {
-                return;
-            };
-            let url = format!("{base}/v1/plans/{id}/events");
-            let mut seen: Vec<(u64, String)> = Vec::new();
-            // Disconnect after 1–2 events, then resume until the final event.
-            let first = 1 + (r >> 20) as usize % 2;
-            if let Ok(resp) = client.get(&url).send().await {
-                seen.extend(read_events(resp, first).await);
-            }
-            let mut tries = 0;
-            while !seen
-                .last()
-                .is_some_and(|(_, e)| matches!(e.as_str(), "succeeded" | "failed" | "cancelled"))
-                && tries < 5
-            {
-                tries += 1;
-                let last = seen.last().map_or(0, |(id, _)| *id);
-                if let Ok(resp) = client
-                    .get(&url)
-                    .header("last-event-id", last.to_string())
-                    .send()
-                    .await
-                {
-                    counts.lock().expect("counts").resumes += 1;
-                    seen.extend(read_events(resp, usize::MAX).await);
-                }
-            }
-            let contiguous = seen.windows(2).all(|w| w[1].0 == w[0].0 + 1)
-                && seen.first().is_some_and(|(id, _)| *id == 1);
-            if !contiguous {
-                counts.lock().expect("counts").resume_violations += 1;
-            }
-            await_final(client, base, &id, counts).await;
-        }
-    }
 }
