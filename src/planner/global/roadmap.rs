@@ -1,0 +1,195 @@
+//! The candidates of `global` in 3D with ellipsoids: the best routes of the 3D roadmap as
+//! seeds, solved at full size.
+use crate::bvp::Guess;
+use crate::continuation::{self, Context, Parameters};
+use crate::geometry::roadmap3d::{self, Obstacle3, Route3};
+use crate::model::Model;
+
+use super::refine::refine_winners;
+use super::{info, outcome, tf_of, Candidate, SEED_K_FACTORS, SEED_MARGINS, SEED_POINTS};
+use crate::planner::{CandidateSource, Settings};
+
+/// A 3D roadmap route whose length exceeds the best converged candidate's flight time by more
+/// than this fraction is not solved (its class would have to be that much shorter than the
+/// route around the slightly inflated obstacles to win).
+const ROUTE_SLACK: f64 = 0.03;
+
+/// The model's obstacles (as the penalty sees them at full size) for the 3D roadmap, inflated
+/// to `g = inflate`.
+fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
+    model
+        .obstacles
+        .iter()
+        .map(|q| Obstacle3::from(q).inflated(inflate))
+        .collect()
+}
+
+/// Candidates of the 3D-with-ellipsoids case seeded by roadmap routes.
+///
+/// Every seed is solved at full size with a small budget (no mesh halving after a Newton
+/// failure, at most 20 Newton iterations): a bad seed fails slowly with the full budget and a
+/// good one converges in a few iterations. Phase 1: the routes around the obstacles inflated
+/// by the tight margin, from `k = initial_k`, shortest first, skipping those longer than
+/// [`ROUTE_SLACK`] above the best converged flight time. Phase 2 (only if phase 1 found nothing): the
+/// routes of every seed margin, grouped by [`Route3::passes`], each class from its first seed
+/// that converges to a feasible answer, at larger `k` too (nothing tried twice). Then
+/// k-refinement best first, with the planar case's pruning rule.
+pub(super) fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
+    let model = cx.model;
+    if model.d != 3 || cx.cancelled() {
+        return Vec::new();
+    }
+    let seeder = Seeder::new(cx.bvp);
+    let routes_of = |margin: f64| {
+        roadmap3d::best_routes(
+            model.x0,
+            model.xf,
+            &obstacles_3d(model, margin),
+            settings.candidates,
+        )
+    };
+    let tight = routes_of(SEED_MARGINS[0]);
+    let mut solved = shortest_first(cx, &seeder, &tight);
+    if solved.is_empty() {
+        // Each class from its first seed that converges: the tight routes at larger k (they
+        // failed at `initial_k` above), then the wide routes from `initial_k`.
+        let wide = SEED_MARGINS[1..].iter().flat_map(|&m| routes_of(m));
+        let classes = by_class(
+            tight
+                .into_iter()
+                .map(|r| (r, 1))
+                .chain(wide.map(|r| (r, 0))),
+        );
+        solved = first_per_class(cx, &seeder, &classes);
+    }
+    solved.sort_by(|a, b| tf_of(&a.0).total_cmp(&tf_of(&b.0)));
+    // Several seeds may converge to one local minimum: keep it once.
+    solved.dedup_by(|b, a| (tf_of(&b.0) - tf_of(&a.0)).abs() <= 1e-7 * tf_of(&a.0));
+    let solved = solved
+        .into_iter()
+        .map(|(o, j)| (o, info(CandidateSource::Roadmap, j, Vec::new())))
+        .collect();
+    refine_winners(settings, cx, solved)
+}
+
+/// Solves a route's guess at full size with the small budget of a seed.
+struct Seeder {
+    /// A seed either converges from its guess or is dropped: no mesh halvings after a Newton
+    /// failure, at most 20 iterations (the converging seeds need about 8–16).
+    bvp: crate::bvp::Settings,
+}
+
+impl Seeder {
+    fn new(bvp: &crate::bvp::Settings) -> Self {
+        Self {
+            bvp: crate::bvp::Settings {
+                max_newton_iterations: bvp.max_newton_iterations.min(20),
+                max_newton_halvings: 0,
+                ..bvp.clone()
+            },
+        }
+    }
+
+    /// The outcome from `route` with every obstacle at `k = factor · initial_k`, when it
+    /// converges certified clear of every obstacle.
+    fn attempt(
+        &self,
+        cx: &mut Context,
+        route: &Route3,
+        factor: f64,
+    ) -> Option<continuation::Outcome> {
+        if cx.cancelled() {
+            return None;
+        }
+        let model = cx.model;
+        let p = model.obstacles.len();
+        let params = Parameters {
+            sigma: vec![Some(1.0); p],
+            k: vec![cx.settings.initial_k * factor; p],
+        };
+        let guess = route_guess(model, route, &params);
+        let (sol, last, totals) =
+            continuation::solve_from_guess(&mut cx.with_bvp(&self.bvp), guess, &params)?;
+        if continuation::certified_clearance(model, &sol) < 0.0 {
+            return None;
+        }
+        Some(outcome(model, sol, params, last, totals))
+    }
+}
+
+/// Phase 1: the tight routes from `k = initial_k`, shortest first, skipping those longer
+/// than [`ROUTE_SLACK`] above the best converged flight time; each with its route's index.
+fn shortest_first(
+    cx: &mut Context,
+    seeder: &Seeder,
+    tight: &[Route3],
+) -> Vec<(continuation::Outcome, usize)> {
+    let mut solved = Vec::new();
+    let mut best = f64::INFINITY;
+    for (j, r) in tight.iter().enumerate() {
+        // A route this much longer than a converged candidate is not worth its solve.
+        if best < r.length * (1.0 - ROUTE_SLACK) {
+            continue;
+        }
+        if let Some(o) = seeder.attempt(cx, r, 1.0) {
+            best = best.min(tf_of(&o));
+            solved.push((o, j));
+        }
+    }
+    solved
+}
+
+/// Phase 2: each class from its first seed that converges, trying the factors of
+/// [`SEED_K_FACTORS`] from the route's tag on (the factors below were tried); each with its
+/// class's index.
+fn first_per_class(
+    cx: &mut Context,
+    seeder: &Seeder,
+    classes: &[Vec<(Route3, usize)>],
+) -> Vec<(continuation::Outcome, usize)> {
+    let mut solved = Vec::new();
+    'class: for (j, routes) in classes.iter().enumerate() {
+        for (route, tried) in routes {
+            for &factor in &SEED_K_FACTORS[*tried..] {
+                if let Some(o) = seeder.attempt(cx, route, factor) {
+                    solved.push((o, j));
+                    continue 'class;
+                }
+            }
+        }
+    }
+    solved
+}
+
+/// Routes grouped by [`Route3::passes`] (in order of first appearance), each with a tag.
+fn by_class<T>(routes: impl Iterator<Item = (Route3, T)>) -> Vec<Vec<(Route3, T)>> {
+    let mut classes: Vec<Vec<(Route3, T)>> = Vec::new();
+    for (r, tag) in routes {
+        match classes.iter_mut().find(|c| c[0].0.passes == r.passes) {
+            Some(list) => list.push((r, tag)),
+            None => classes.push(vec![(r, tag)]),
+        }
+    }
+    classes
+}
+
+/// A BVP guess from a 3D polyline: `x` uniform in arc length, `λ = −(1 + P(x)) · direction`,
+/// `tf` = route length.
+fn route_guess(model: &Model, route: &Route3, params: &Parameters) -> Guess {
+    let l = model.layout();
+    let problem = params.problem(model);
+    let pts = route.resample_with_directions(SEED_POINTS);
+    let mesh: Vec<f64> = (0..SEED_POINTS)
+        .map(|j| j as f64 / (SEED_POINTS - 1) as f64)
+        .collect();
+    Guess::from_fn(l.n(), mesh, |s, y| {
+        let j = ((s * (SEED_POINTS - 1) as f64).round() as usize).min(SEED_POINTS - 1);
+        let (p, dir) = pts[j];
+        l.pos_mut(y).copy_from_slice(&p[..l.dim]);
+        let scale = 1.0 + problem.penalty(l.pos(y)).max(0.0);
+        for (lam, dir) in l.costate_mut(y).iter_mut().zip(dir) {
+            *lam = -scale * dir;
+        }
+        l.set_tf(y, route.length);
+    })
+}
