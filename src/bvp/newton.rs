@@ -187,20 +187,27 @@ pub fn newton<P: Problem + ?Sized>(
         // The guess itself gives a non-finite residual.
         return NewtonEnd::Failure;
     }
-    if !refactor(p, mesh, y, ws, stats) {
+    let mut s = Iteration {
+        p,
+        mesh,
+        enforce,
+        ws,
+        stats,
+    };
+    if !s.refactor(y) {
         return NewtonEnd::Singular;
     }
     let mut fresh = true;
     let mut lambda: f64 = 1.0;
     let mut iters = 0;
-    'outer: loop {
+    loop {
         if let Some(c) = cancel {
             if c.load(Ordering::Relaxed) {
                 return NewtonEnd::Cancelled;
             }
         }
-        weights(y, &mut ws.wt);
-        let (ndx, ndx_max) = norms_w(&ws.dx, &ws.wt);
+        weights(y, &mut s.ws.wt);
+        let (ndx, ndx_max) = norms_w(&s.ws.dx, &s.ws.wt);
         if !ndx.is_finite() {
             return NewtonEnd::Failure;
         }
@@ -211,63 +218,101 @@ pub fn newton<P: Problem + ?Sized>(
             return NewtonEnd::Failure;
         }
         iters += 1;
-        stats.newton_iterations += 1;
-        // Damping loop.
-        let nbar;
-        loop {
-            for ((t, a), d) in ws.trial.iter_mut().zip(y.iter()).zip(&ws.dx) {
-                *t = a + lambda * d;
-            }
-            let ok = residual(
-                p,
-                mesh,
-                &ws.trial,
-                &mut ws.bufs,
-                &mut ws.res_t,
-                enforce,
-                stats,
-            );
-            if ok {
-                correction(&ws.abd, &ws.res_t, &mut ws.dxbar);
-                let (nb, _) = norms_w(&ws.dxbar, &ws.wt);
-                if nb <= (1.0 - 0.25 * lambda) * ndx {
-                    nbar = nb;
-                    break;
+        s.stats.newton_iterations += 1;
+        let nbar = match s.damp(y, &mut lambda, ndx, fresh) {
+            Damped::Accepted { nbar } => nbar,
+            Damped::ChordRejected => {
+                // Chord step rejected: take a fresh Jacobian at y and restart.
+                residual(p, mesh, y, &mut s.ws.bufs, &mut s.ws.res, false, s.stats);
+                if !s.refactor(y) {
+                    return NewtonEnd::Singular;
                 }
-                if !fresh {
-                    // Chord step rejected: take a fresh Jacobian at y and restart.
-                    residual(p, mesh, y, &mut ws.bufs, &mut ws.res, false, stats);
-                    if !refactor(p, mesh, y, ws, stats) {
-                        return NewtonEnd::Singular;
-                    }
-                    fresh = true;
-                    lambda = 1.0;
-                    continue 'outer;
-                }
-                lambda = predicted_lambda(ws, lambda, ndx);
-            } else {
-                lambda *= 0.5;
+                fresh = true;
+                lambda = 1.0;
+                continue;
             }
-            if lambda < LAMBDA_MIN {
-                return NewtonEnd::Failure;
-            }
-        }
+            Damped::Failure => return NewtonEnd::Failure,
+        };
         // Accept the trial.
-        y.copy_from_slice(&ws.trial);
-        std::mem::swap(&mut ws.res, &mut ws.res_t);
+        y.copy_from_slice(&s.ws.trial);
+        std::mem::swap(&mut s.ws.res, &mut s.ws.res_t);
         let theta = nbar / ndx;
         if lambda == 1.0 && theta <= THETA_REUSE {
             // Chord: ΔȲ is the next correction on the current factorisation.
-            std::mem::swap(&mut ws.dx, &mut ws.dxbar);
+            std::mem::swap(&mut s.ws.dx, &mut s.ws.dxbar);
             fresh = false;
         } else {
             // ws.bufs holds f, midpoints at the accepted trial = y.
-            if !refactor(p, mesh, y, ws, stats) {
+            if !s.refactor(y) {
                 return NewtonEnd::Singular;
             }
             fresh = true;
             lambda = (2.0 * lambda).min(1.0);
         }
+    }
+}
+
+/// What every step of one Newton solve works on: the problem on its mesh, whether trials are
+/// checked against the domain, the buffers and the counters.
+struct Iteration<'a, P: ?Sized> {
+    p: &'a P,
+    mesh: &'a [f64],
+    enforce: bool,
+    ws: &'a mut Workspace,
+    stats: &'a mut Statistics,
+}
+
+/// How the damping loop of one iteration ended.
+enum Damped {
+    /// The trial `ws.trial` passed the monotonicity test; `nbar = ‖ΔȲ‖` there.
+    Accepted { nbar: f64 },
+    /// A chord step (on an old factorisation) failed the test.
+    ChordRejected,
+    /// `λ` fell below [`LAMBDA_MIN`].
+    Failure,
+}
+
+impl<P: Problem + ?Sized> Iteration<'_, P> {
+    /// The damping loop from `y` with correction `ws.dx` (norm `ndx`): trials `y + λ ΔY`,
+    /// `λ` shrunk by the predictor (halved outside the domain) until the natural level
+    /// function decreases. `fresh`: the factorisation was taken at `y`.
+    fn damp(&mut self, y: &[f64], lambda: &mut f64, ndx: f64, fresh: bool) -> Damped {
+        let ws = &mut *self.ws;
+        loop {
+            for ((t, a), d) in ws.trial.iter_mut().zip(y.iter()).zip(&ws.dx) {
+                *t = a + *lambda * d;
+            }
+            let ok = residual(
+                self.p,
+                self.mesh,
+                &ws.trial,
+                &mut ws.bufs,
+                &mut ws.res_t,
+                self.enforce,
+                self.stats,
+            );
+            if ok {
+                correction(&ws.abd, &ws.res_t, &mut ws.dxbar);
+                let (nb, _) = norms_w(&ws.dxbar, &ws.wt);
+                if nb <= (1.0 - 0.25 * *lambda) * ndx {
+                    return Damped::Accepted { nbar: nb };
+                }
+                if !fresh {
+                    return Damped::ChordRejected;
+                }
+                *lambda = predicted_lambda(ws, *lambda, ndx);
+            } else {
+                *lambda *= 0.5;
+            }
+            if *lambda < LAMBDA_MIN {
+                return Damped::Failure;
+            }
+        }
+    }
+
+    /// [`refactor`] at `y`.
+    fn refactor(&mut self, y: &[f64]) -> bool {
+        refactor(self.p, self.mesh, y, self.ws, self.stats)
     }
 }
 
