@@ -444,7 +444,7 @@ impl Problem for Manufactured {
 
 #[test]
 fn mirk8_defect_has_order_nine() {
-    use uavplan::bvp::collocation::{defect8, eval_f_mesh};
+    use uavplan::bvp::collocation::{defect8, eval_f_mesh, Defect8Out};
     // Exact for degree-7 solutions of y' = g(t) (the 5-point Lobatto quadrature).
     let p = Quad(|t: f64| 8.0 * t.powi(7));
     let grid = [0.2, 0.9];
@@ -454,9 +454,12 @@ fn mirk8_defect_has_order_nine() {
     let (mut phi, mut loc, mut mids) = (vec![0.0; 2], vec![0.0; 1], vec![0.0; 2]);
     let mut st = Statistics::default();
     eval_f_mesh(&p, &grid, &y, &mut b, &mut st);
-    defect8(
-        &p, &grid, &y, &mut b, &mut phi, &mut loc, &mut mids, &mut st,
-    );
+    let out = Defect8Out {
+        phi8: &mut phi,
+        local: &mut loc,
+        mids: &mut mids,
+    };
+    defect8(&p, &grid, &y, &mut b, out, &mut st);
     assert!(phi[1].abs() < 1e-15, "φ⁸ = {}", phi[1]);
     assert_eq!(st.ode_evals, 2 + 6);
     // The nonlinear, non-autonomous system: local defect on the exact solution O(h⁹), and
@@ -472,16 +475,12 @@ fn mirk8_defect_has_order_nine() {
         let (mut phi, mut loc, mut mids) = (vec![0.0; 4], vec![0.0; 1], vec![0.0; 4]);
         let mut st = Statistics::default();
         eval_f_mesh(&Manufactured, &grid, &y, &mut b, &mut st);
-        defect8(
-            &Manufactured,
-            &grid,
-            &y,
-            &mut b,
-            &mut phi,
-            &mut loc,
-            &mut mids,
-            &mut st,
-        );
+        let out = Defect8Out {
+            phi8: &mut phi,
+            local: &mut loc,
+            mids: &mut mids,
+        };
+        defect8(&Manufactured, &grid, &y, &mut b, out, &mut st);
         let em = Manufactured::exact(s0 + 0.5 * h);
         let dm = Manufactured::dexact(s0 + 0.5 * h);
         (

@@ -219,18 +219,44 @@ fn interval_block(n: usize, h: f64, ji: &[f64], jn: &[f64], jm: &[f64], blk: &mu
     }
 }
 
-/// The MIRK6 stages `Y_3, Y_4` of interval `i` and `f` there (into the buffers' scratch).
-#[allow(clippy::too_many_arguments)]
-fn stages34<P: Problem + ?Sized>(
-    p: &P,
+/// One mesh interval as the higher-order kernels see it: where it starts, its length, and
+/// `y`, `f` at both ends.
+#[derive(Clone, Copy)]
+struct Interval<'a> {
     s0: f64,
     h: f64,
-    y0: &[f64],
-    y1: &[f64],
-    f0: &[f64],
-    f1: &[f64],
-    b: &mut Buffers,
-) {
+    y0: &'a [f64],
+    y1: &'a [f64],
+    f0: &'a [f64],
+    f1: &'a [f64],
+}
+
+impl<'a> Interval<'a> {
+    /// Interval `i` of `mesh`, with `y` and `f` at the mesh points (`n` values each).
+    #[inline(always)]
+    fn of(mesh: &[f64], y: &'a [f64], f: &'a [f64], n: usize, i: usize) -> Self {
+        Self {
+            s0: mesh[i],
+            h: mesh[i + 1] - mesh[i],
+            y0: &y[i * n..(i + 1) * n],
+            y1: &y[(i + 1) * n..(i + 2) * n],
+            f0: &f[i * n..(i + 1) * n],
+            f1: &f[(i + 1) * n..(i + 2) * n],
+        }
+    }
+}
+
+/// The MIRK6 stages `Y_3, Y_4` of an interval and `f` there (into the buffers' scratch).
+#[inline(always)]
+fn stages34<P: Problem + ?Sized>(p: &P, iv: &Interval, b: &mut Buffers) {
+    let Interval {
+        s0,
+        h,
+        y0,
+        y1,
+        f0,
+        f1,
+    } = *iv;
     let n = y0.len();
     for k in 0..n {
         b.y3[k] = 27.0 / 32.0 * y0[k]
@@ -262,26 +288,29 @@ pub fn defect6<P: Problem + ?Sized>(
     psi[..na].fill(0.0);
     psi[na + m * n..].fill(0.0);
     for i in 0..m {
-        let h = mesh[i + 1] - mesh[i];
-        let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
-        let fi = i * n;
-        let fi1 = (i + 1) * n;
         // Move `f` out of the buffers (no allocation) so the stages can borrow both.
         let f = std::mem::take(&mut b.f);
-        stages34(p, mesh[i], h, y0, y1, &f[fi..fi + n], &f[fi1..fi1 + n], b);
+        let iv = Interval::of(mesh, y, &f, n, i);
+        let Interval {
+            s0,
+            h,
+            y0,
+            y1,
+            f0,
+            f1,
+        } = iv;
+        stages34(p, &iv, b);
         for k in 0..n {
             b.y5[k] = 0.5 * (y0[k] + y1[k])
-                + h * (-5.0 / 24.0 * f[fi + k]
-                    + 5.0 / 24.0 * f[fi1 + k]
-                    + 2.0 / 3.0 * (b.f3[k] - b.f4[k]));
+                + h * (-5.0 / 24.0 * f0[k] + 5.0 / 24.0 * f1[k] + 2.0 / 3.0 * (b.f3[k] - b.f4[k]));
         }
-        p.rhs(mesh[i] + 0.5 * h, &b.y5, &mut b.f5);
+        p.rhs(s0 + 0.5 * h, &b.y5, &mut b.f5);
         let fm = &b.fmid[i * n..(i + 1) * n];
         let out = &mut psi[na + i * n..na + (i + 1) * n];
         let mut worst = 0.0f64;
         for k in 0..n {
-            let s4 = (f[fi + k] + 4.0 * fm[k] + f[fi1 + k]) / 6.0;
-            let s6 = 7.0 / 90.0 * (f[fi + k] + f[fi1 + k])
+            let s4 = (f0[k] + 4.0 * fm[k] + f1[k]) / 6.0;
+            let s6 = 7.0 / 90.0 * (f0[k] + f1[k])
                 + 16.0 / 45.0 * (b.f3[k] + b.f4[k])
                 + 2.0 / 15.0 * b.f5[k];
             out[k] = h * (s4 - s6);
@@ -307,10 +336,11 @@ pub fn midpoints<P: Problem + ?Sized>(
     let m = mesh.len() - 1;
     let f = std::mem::take(&mut b.f);
     for i in 0..m {
-        let h = mesh[i + 1] - mesh[i];
-        let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
-        let (f0, f1) = (&f[i * n..(i + 1) * n], &f[(i + 1) * n..(i + 2) * n]);
-        stages34(p, mesh[i], h, y0, y1, f0, f1, b);
+        let iv = Interval::of(mesh, y, &f, n, i);
+        let Interval {
+            h, y0, y1, f0, f1, ..
+        } = iv;
+        stages34(p, &iv, b);
         for k in 0..n {
             mid[i * n + k] =
                 0.5 * (y0[k] + y1[k]) + h * ((f0[k] - f1[k]) / 24.0 + (b.f3[k] - b.f4[k]) / 6.0);
@@ -331,67 +361,41 @@ const D8_XB: f64 = 8.0 / 147.0 - 16.0 * S21 / 1029.0;
 const D8_XC: f64 = 6.0 * S21 / 343.0;
 const D8_XE: f64 = 7.0 * S21 / 128.0;
 
-/// Order-8 defect `φ⁸(y)` into `phi8` (residual ordering; the BC rows get `g_a(y)`, `g_b(y)`),
-/// the per-interval scaled sizes `max_k |φ⁸_{i,k}| / (1 + max(|y_{i,k}|, |y_{i+1,k}|))` into
-/// `local`, and the dense-output data into `mids` (`2 m n`: the stage values `Y_{1/2}` at the
-/// midpoints, then `f` there). Needs `b.f` at `y` (e.g. from [`eval_f_mesh`]). Six `f`
+/// Where [`defect8`] writes, each in the residual ordering of its rows or per interval.
+pub struct Defect8Out<'a> {
+    /// `φ⁸(y)` (`n (m + 1)`; the BC rows get `g_a(y)`, `g_b(y)`).
+    pub phi8: &'a mut [f64],
+    /// Per interval, `max_k |φ⁸_{i,k}| / (1 + max(|y_{i,k}|, |y_{i+1,k}|))` (`m`).
+    pub local: &'a mut [f64],
+    /// Dense-output data (`2 m n`): the stage values `Y_{1/2}` at the midpoints, then `f` there.
+    pub mids: &'a mut [f64],
+}
+
+/// Order-8 defect `φ⁸(y)`, its per-interval scaled sizes and the dense-output data, into
+/// `out` (see [`Defect8Out`]). Needs `b.f` at `y` (e.g. from [`eval_f_mesh`]). Six `f`
 /// evaluations per interval.
 ///
 /// Applied to the order-6 solution `η⁶`, `φ⁸_i(η⁶)` is the local truncation error of the
 /// order-6 scheme (`∝ h⁷`) and `−J⁻¹ φ⁸(η⁶) ≈ η⁸ − η⁶` estimates the error of `η⁶`.
-#[allow(clippy::too_many_arguments)]
 pub fn defect8<P: Problem + ?Sized>(
     p: &P,
     mesh: &[f64],
     y: &[f64],
     b: &mut Buffers,
-    phi8: &mut [f64],
-    local: &mut [f64],
-    mids: &mut [f64],
+    out: Defect8Out,
     stats: &mut Statistics,
 ) {
+    let Defect8Out { phi8, local, mids } = out;
     let n = p.dimension();
     let na = p.left_bc_count();
     let m = mesh.len() - 1;
     let f = std::mem::take(&mut b.f);
-    let alpha = S21 / 14.0;
     for i in 0..m {
-        let h = mesh[i + 1] - mesh[i];
-        let s0 = mesh[i];
-        let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
-        let (f0, f1) = (&f[i * n..(i + 1) * n], &f[(i + 1) * n..(i + 2) * n]);
-        // Y_{1/4} → y3/f3, Y_{3/4} → y4/f4 (cubic Hermite).
-        stages34(p, s0, h, y0, y1, f0, f1, b);
-        // Cubic Hermite midpoint → y5/f5.
-        for k in 0..n {
-            b.y5[k] = 0.5 * (y0[k] + y1[k]) + h / 8.0 * (f0[k] - f1[k]);
-        }
-        p.rhs(s0 + 0.5 * h, &b.y5, &mut b.f5);
-        // Y₊ at ½ + α → y6/f6, Y₋ at ½ − α → y7/f7.
-        for k in 0..n {
-            b.y6[k] = (1.0 - D8_V) * y0[k]
-                + D8_V * y1[k]
-                + h * (D8_X0 * f0[k]
-                    + D8_X1 * f1[k]
-                    + D8_XA * b.f4[k]
-                    + D8_XB * b.f3[k]
-                    + D8_XC * b.f5[k]);
-            b.y7[k] = D8_V * y0[k] + (1.0 - D8_V) * y1[k]
-                - h * (D8_X1 * f0[k]
-                    + D8_X0 * f1[k]
-                    + D8_XB * b.f4[k]
-                    + D8_XA * b.f3[k]
-                    + D8_XC * b.f5[k]);
-        }
-        p.rhs(s0 + (0.5 + alpha) * h, &b.y6, &mut b.f6);
-        p.rhs(s0 + (0.5 - alpha) * h, &b.y7, &mut b.f7);
-        // Order-6 midpoint → y5/f5 (the cubic one is no longer needed).
-        for k in 0..n {
-            b.y5[k] = 0.5 * (y0[k] + y1[k])
-                + h * ((f0[k] - f1[k]) / 384.0 + (b.f4[k] - b.f3[k]) / 12.0
-                    - D8_XE * (b.f6[k] - b.f7[k]));
-        }
-        p.rhs(s0 + 0.5 * h, &b.y5, &mut b.f5);
+        let iv = Interval::of(mesh, y, &f, n, i);
+        let Interval {
+            h, y0, y1, f0, f1, ..
+        } = iv;
+        stages8(p, &iv, b);
         let out = &mut phi8[na + i * n..na + (i + 1) * n];
         let mut worst = 0.0f64;
         for k in 0..n {
@@ -410,4 +414,53 @@ pub fn defect8<P: Problem + ?Sized>(
     p.right_bc(&y[m * n..], &mut phi8[na + m * n..]);
     stats.bc_evals += 1;
     stats.ode_evals += 6 * m;
+}
+
+/// The stages of [`defect8`] on an interval and `f` there, into the buffers' scratch:
+/// `Y_{1/4}`, `Y_{3/4}` (y3, y4), `Y₊`, `Y₋` at `½ ± √21/14` (y6, y7) and the order-6
+/// midpoint (y5).
+#[inline(always)]
+fn stages8<P: Problem + ?Sized>(p: &P, iv: &Interval, b: &mut Buffers) {
+    let Interval {
+        s0,
+        h,
+        y0,
+        y1,
+        f0,
+        f1,
+    } = *iv;
+    let n = y0.len();
+    let alpha = S21 / 14.0;
+    // Y_{1/4} → y3/f3, Y_{3/4} → y4/f4 (cubic Hermite).
+    stages34(p, iv, b);
+    // Cubic Hermite midpoint → y5/f5.
+    for k in 0..n {
+        b.y5[k] = 0.5 * (y0[k] + y1[k]) + h / 8.0 * (f0[k] - f1[k]);
+    }
+    p.rhs(s0 + 0.5 * h, &b.y5, &mut b.f5);
+    // Y₊ at ½ + α → y6/f6, Y₋ at ½ − α → y7/f7.
+    for k in 0..n {
+        b.y6[k] = (1.0 - D8_V) * y0[k]
+            + D8_V * y1[k]
+            + h * (D8_X0 * f0[k]
+                + D8_X1 * f1[k]
+                + D8_XA * b.f4[k]
+                + D8_XB * b.f3[k]
+                + D8_XC * b.f5[k]);
+        b.y7[k] = D8_V * y0[k] + (1.0 - D8_V) * y1[k]
+            - h * (D8_X1 * f0[k]
+                + D8_X0 * f1[k]
+                + D8_XB * b.f4[k]
+                + D8_XA * b.f3[k]
+                + D8_XC * b.f5[k]);
+    }
+    p.rhs(s0 + (0.5 + alpha) * h, &b.y6, &mut b.f6);
+    p.rhs(s0 + (0.5 - alpha) * h, &b.y7, &mut b.f7);
+    // Order-6 midpoint → y5/f5 (the cubic one is no longer needed).
+    for k in 0..n {
+        b.y5[k] = 0.5 * (y0[k] + y1[k])
+            + h * ((f0[k] - f1[k]) / 384.0 + (b.f4[k] - b.f3[k]) / 12.0
+                - D8_XE * (b.f6[k] - b.f7[k]));
+    }
+    p.rhs(s0 + 0.5 * h, &b.y5, &mut b.f5);
 }

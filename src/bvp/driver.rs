@@ -22,7 +22,7 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use super::collocation::{defect6, defect8, eval_f_mesh, residual};
+use super::collocation::{defect6, defect8, eval_f_mesh, residual, Defect8Out};
 use super::mesh::{
     interpolate, piece_counts_order, regrid, regrid_clamped, select, Dense, MAX_SPLIT,
 };
@@ -376,16 +376,12 @@ fn estimate8<P: Problem + ?Sized>(
     // Order-8 correction: η⁸ − η⁶ = −J⁻¹ φ⁸(η⁶) (one simplified-Newton step on the
     // factorised MIRK4 matrix, from η⁶: φ(η⁶) + ψ⁸(η⁶) = φ⁸(η⁶)).
     eval_f_mesh(p, grid, y, &mut ws.bufs, stats);
-    defect8(
-        p,
-        grid,
-        y,
-        &mut ws.bufs,
-        &mut ws.psi,
-        &mut ws.local6,
-        &mut ws.mids,
-        stats,
-    );
+    let out = Defect8Out {
+        phi8: &mut ws.psi,
+        local: &mut ws.local6,
+        mids: &mut ws.mids,
+    };
+    defect8(p, grid, y, &mut ws.bufs, out, stats);
     stats.correction_iterations += 1;
     ws.dx.copy_from_slice(&ws.psi);
     ws.abd.solve(&mut ws.dx);
