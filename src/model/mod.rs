@@ -148,7 +148,42 @@ fn move_off_line(
     if rho >= offset {
         return None;
     }
-    // Direction orthogonal to the line (Euclidean), away from the line.
+    let dir = away_from_line(ob, x0, xf, &closest);
+    // Grow the shift until the enlarged obstacle's centre is `offset` from the line in its own
+    // metric (monotone in the shift: bisection on the Euclidean shift length).
+    let unit = ob.metric_length(&dir);
+    let trial = |t: f64| {
+        let shift = [dir[0] * t, dir[1] * t, dir[2] * t];
+        let factor = 1.0 + unit * t;
+        let q = ob.moved_and_scaled(&shift, factor);
+        (
+            q.segment_metric_distance(&x0[..d], &xf[..d]).0,
+            q,
+            shift,
+            factor,
+        )
+    };
+    let (mut lo, mut hi) = (0.0, 1.0 / unit);
+    while trial(hi).0 < offset {
+        hi *= 2.0;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if trial(mid).0 < offset {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let (_, q, shift, factor) = trial(hi);
+    Some((q, shift, factor))
+}
+
+/// The unit direction (Euclidean) in which [`move_off_line`] moves `ob`: from `closest`, the
+/// point of the line nearest its centre, towards the centre, orthogonal to the line (and
+/// horizontal for a cylinder); the left normal when the centre is on the line.
+fn away_from_line(ob: &Quadric, x0: &[f64; 3], xf: &[f64; 3], closest: &[f64]) -> [f64; 3] {
+    let d = ob.dim;
     let mut dir = [0.0; 3];
     let mut line = [0.0; 3];
     for a in 0..d {
@@ -183,34 +218,7 @@ fn move_off_line(
     for v in dir.iter_mut() {
         *v /= len;
     }
-    // Grow the shift until the enlarged obstacle's centre is `offset` from the line in its own
-    // metric (monotone in the shift: bisection on the Euclidean shift length).
-    let unit = ob.metric_length(&dir);
-    let trial = |t: f64| {
-        let shift = [dir[0] * t, dir[1] * t, dir[2] * t];
-        let factor = 1.0 + unit * t;
-        let q = ob.moved_and_scaled(&shift, factor);
-        (
-            q.segment_metric_distance(&x0[..d], &xf[..d]).0,
-            q,
-            shift,
-            factor,
-        )
-    };
-    let (mut lo, mut hi) = (0.0, 1.0 / unit);
-    while trial(hi).0 < offset {
-        hi *= 2.0;
-    }
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if trial(mid).0 < offset {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let (_, q, shift, factor) = trial(hi);
-    Some((q, shift, factor))
+    dir
 }
 
 #[cfg(test)]
