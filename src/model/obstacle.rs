@@ -229,8 +229,12 @@ mod tests {
             rotation: std::f64::consts::FRAC_PI_4,
         };
         let q = Quadric::from_spec(&spec, 2, &[0.0, 0.0], 1.0);
+        let (s, c) = std::f64::consts::FRAC_PI_4.sin_cos();
         for p in [[7.4, 7.8], [9.0, 9.5], [5.0, 9.0], [0.0, 0.0]] {
-            assert!((q.g(&p) - spec.g(&p)).abs() < 1e-12);
+            let (dx, dy) = (p[0] - 7.4, p[1] - 7.8);
+            let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+            let g = (u / 2.25).powi(2) + (v / 1.5).powi(2) - 1.0;
+            assert!((q.g(&p) - g).abs() < 1e-12);
         }
         // On the first axis at distance a: boundary.
         let s = std::f64::consts::FRAC_1_SQRT_2;

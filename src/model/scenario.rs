@@ -1,6 +1,8 @@
 //! Obstacles as the user gives them, and the error type of an invalid scenario.
 use serde::{Deserialize, Serialize};
 
+use super::obstacle::Quadric;
+
 /// Largest magnitude accepted for any coordinate or length (the problem is scaled internally,
 /// so this only guards against overflow in squared quantities).
 pub const MAX_MAGNITUDE: f64 = 1e9;
@@ -78,17 +80,10 @@ impl ObstacleSpec {
         }
     }
     /// `g(p)` of the obstacle at point `p` (of the scenario's dimension); `< 0` inside.
+    /// Evaluated by the model's [`Quadric`], the one evaluation of an obstacle (the
+    /// validation, the solver and the clearance certificate agree on what is inside).
     pub fn g(&self, p: &[f64]) -> f64 {
-        let c = self.center();
-        let ax = self.semi_axes();
-        let (cs, sn) = (self.rotation().cos(), self.rotation().sin());
-        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-        let (u, v) = (cs * dx + sn * dy, -sn * dx + cs * dy);
-        let mut g = (u / ax[0]).powi(2) + (v / ax[1]).powi(2) - 1.0;
-        if let Self::Ellipsoid { .. } = self {
-            g += ((p[2] - c[2]) / ax[2]).powi(2);
-        }
-        g
+        Quadric::from_spec(self, self.dimension(), &[0.0; 3], 1.0).g(p)
     }
 }
 
