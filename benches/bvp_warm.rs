@@ -4,12 +4,12 @@
 //! `tests/bvp_solve.rs`); this measures how long they take.
 //!
 //! `cargo bench --bench bvp_warm`
-#[path = "../tests/bvp_common/mod.rs"]
-mod bvp_common;
+#[path = "../tests/bvp_helpers/mod.rs"]
+mod bvp_helpers;
 
 use std::time::Instant;
 
-use bvp_common::{settings, Steer, CASES, STEPS};
+use bvp_helpers::{settings, Steer, CASES, STEPS};
 use uavplan::bvp::{solve, Guess, Problem, Status};
 
 fn main() {

@@ -1,6 +1,6 @@
 //! Full solves against exact solutions, every failure status, settings/guess validation,
 //! coarsening, the domain rule, a warm-started sequence, and a statistics snapshot.
-mod bvp_common;
+mod bvp_helpers;
 
 use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
@@ -643,12 +643,12 @@ fn two_boundary_layers() {
     }
 }
 
-/// The UAV use case: a cold solve, then [`bvp_common::STEPS`] solves of a slowly moving problem,
+/// The UAV use case: a cold solve, then [`bvp_helpers::STEPS`] solves of a slowly moving problem,
 /// each from the previous solution; every one converges (`benches/bvp_warm.rs` times them).
 #[test]
 fn warm_started_sequences_converge() {
-    for (three_d, tol) in bvp_common::CASES {
-        let mut p = bvp_common::Steer::new(three_d);
+    for (three_d, tol) in bvp_helpers::CASES {
+        let mut p = bvp_helpers::Steer::new(three_d);
         let settings = settings(tol);
         let cold = solve(&p, p.cold_guess(), &settings, None).unwrap();
         assert_eq!(
@@ -657,7 +657,7 @@ fn warm_started_sequences_converge() {
             "cold, 3d {three_d}, tol {tol:e}"
         );
         let mut prev = cold.solution;
-        for k in 0..bvp_common::STEPS {
+        for k in 0..bvp_helpers::STEPS {
             p.step(k);
             let out = solve(&p, Guess::from_solution(&prev), &settings, None).unwrap();
             assert_eq!(

@@ -1,8 +1,8 @@
 //! Geometry: analytic cases, the paper's examples, feasibility, resampling, homotopy classes.
 
-mod geometry_common;
+mod geometry_helpers;
 
-use geometry_common::*;
+use geometry_helpers::*;
 use std::f64::consts::PI;
 use uavplan::geometry::{best_paths_by_homotopy, path_length_3d_cylinders, shortest_path, Ellipse};
 

@@ -1,9 +1,9 @@
 //! Geometry: the exact tangent-graph length against a brute-force visibility graph over
 //! finely sampled boundaries, on seeded random scenes of rotated, overlapping ellipses.
 
-mod geometry_common;
+mod geometry_helpers;
 
-use geometry_common::*;
+use geometry_helpers::*;
 use std::f64::consts::{PI, TAU};
 use uavplan::geometry::{best_paths_by_homotopy, shortest_path, Ellipse};
 

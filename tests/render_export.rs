@@ -1,7 +1,7 @@
 //! CSV, GeoJSON (validated against RFC 7946 rules), WGS84 conversions and the QGC .plan.
-mod render_support;
+mod render_helpers;
 
-use render_support::*;
+use render_helpers::*;
 use serde_json::Value;
 use uavplan::render::export::{
     csv, geojson, geojson_strict, heading_deg, qgc_plan, qgc_plan_with, thin_indices, QgcOptions,

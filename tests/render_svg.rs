@@ -1,7 +1,7 @@
 //! SVG plot: well-formed XML, one shape per obstacle, y axis up, escaped text, 3D panels.
-mod render_support;
+mod render_helpers;
 
-use render_support::*;
+use render_helpers::*;
 use uavplan::render::{fmt_sig, svg::plot};
 
 fn points(e: &Element) -> Vec<(f64, f64)> {

@@ -301,8 +301,13 @@ impl Soak {
                 .send()
                 .await
             {
-                if r.status().as_u16() >= 500 {
-                    self.counts().server_errors += 1;
+                match r.status().as_u16() {
+                    // Overload (503 with Retry-After, e.g. `overloaded`): poll again later.
+                    503 if r.headers().contains_key("retry-after") => {
+                        self.counts().too_many += 1;
+                    }
+                    s if s >= 500 => self.counts().server_errors += 1,
+                    _ => {}
                 }
                 if let Ok(v) = r.json::<Value>().await {
                     let st = v.get("status").and_then(|s| s.as_str()).unwrap_or("");

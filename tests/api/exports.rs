@@ -1,8 +1,8 @@
 //! The download routes of a job (`plot.svg`, `trajectory.csv`, `trajectory.geojson`,
 //! `mission.plan`) and `GET /v1/scenarios`, over a real socket: the real planner on
 //! `scenarios/ex1.json` and a 3D scenario, the fake one for the 404/409 states.
-#[path = "../render_support/mod.rs"]
-mod render_support;
+#[path = "../render_helpers/mod.rs"]
+mod render_helpers;
 
 use std::collections::BTreeSet;
 
@@ -102,7 +102,7 @@ async fn exports_of_ex1() {
             g.disposition,
             format!("inline; filename=\"paper-example-1-{short}.svg\"")
         );
-        let doc = render_support::parse_xml(&g.body).expect("well-formed SVG");
+        let doc = render_helpers::parse_xml(&g.body).expect("well-formed SVG");
         assert_eq!(doc.name, "svg");
         let shown = doc
             .find_id("plot-flight-time")
@@ -184,7 +184,7 @@ async fn exports_of_a_3d_plan_with_an_origin() {
 
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
         assert_eq!(g.status, 200);
-        let doc = render_support::parse_xml(&g.body).expect("well-formed SVG");
+        let doc = render_helpers::parse_xml(&g.body).expect("well-formed SVG");
         assert!(doc.find_id("panel-profile").is_some(), "3D profile panel");
 
         let g = get(&app, &format!("/v1/plans/{id}/trajectory.csv")).await;
@@ -273,7 +273,7 @@ async fn running_is_409_then_a_cancelled_job_plots_but_has_no_trajectory() {
         app.wait_status(&id, &["cancelled"]).await;
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
         assert_eq!(g.status, 200, "{}", g.body);
-        let doc = render_support::parse_xml(&g.body).expect("well-formed SVG");
+        let doc = render_helpers::parse_xml(&g.body).expect("well-formed SVG");
         assert!(doc.deep_text().contains("failed: cancelled"), "{}", g.body);
         for e in &EXPORTS[1..] {
             let g = get(&app, &format!("/v1/plans/{id}/{e}")).await;
@@ -293,7 +293,7 @@ async fn a_job_that_failed_without_a_result_still_plots() {
         assert!(job.get("result").is_none());
         let g = get(&app, &format!("/v1/plans/{id}/plot.svg")).await;
         assert_eq!(g.status, 200, "{}", g.body);
-        let doc = render_support::parse_xml(&g.body).expect("well-formed SVG");
+        let doc = render_helpers::parse_xml(&g.body).expect("well-formed SVG");
         assert_eq!(doc.find_id("plot-flight-time").unwrap().deep_text(), "n/a");
         assert!(doc.deep_text().contains("solver panicked"));
         assert!(
