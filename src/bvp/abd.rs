@@ -29,6 +29,9 @@
 //! the local vector of stage `i` is the contiguous slice `b[i n .. i n + n_a + n]`
 //! (carry entries followed by the `φ_i` entries), and after back substitution
 //! `b[j n .. (j+1) n]` holds `y_j`.
+//!
+//! The kernels are hand-specialised, not nalgebra static blocks: those measured 2–3 % slower per
+//! factor + solve in 2D (the solve alone 17–22 %), see `benches/abd_blocks.rs`.
 
 /// `small_shapes!(shape, |n, na| body)`: `match shape` over `(n, n_a)`, binding both to
 /// literals for `n ≤ 8` (the `#[inline(always)]` kernel in `body` is then compiled once per
