@@ -16,8 +16,10 @@
 //! * [`bvp`] — a general two-point BVP solver (Lobatto IIIA / MIRK collocation with
 //!   deferred corrections, adaptive mesh, damped Newton on the almost-block-diagonal
 //!   system). Knows nothing about UAVs.
-//! * [`model`] — scenarios, obstacles, the optimal-control problem of the paper (eqs. 10–12
+//! * [`model`] — obstacles as quadrics, the optimal-control problem of the paper (eqs. 10–12
 //!   and the 3D analogue of section 4) as a [`bvp::Problem`].
+//! * [`scenario`] — the request JSON and its validation (one input module); its obstacles
+//!   become the model's quadrics.
 //! * [`continuation`] — the paper's continuation (section 3.3), both strategies.
 //! * [`planner`] — scenario in, [`planner::PlanResult`] out.
 //! * `http` — the axum service (the only module that sees axum or tokio); built with the

@@ -5,9 +5,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::geodesy::{enu_to_geodetic, geodetic_to_enu, Geodetic};
-use crate::model::scenario::{ObstacleSpec, ScenarioError};
 use crate::planner::{PlanResult, TrajectoryPoint};
 use crate::scenario::{GeoOrigin, Scenario};
+use crate::scenario::{ObstacleSpec, ScenarioError};
 
 /// Largest distance (m) of any position from the origin: beyond it the tangent frame drifts
 /// from the ellipsoid by more than 0.8 km in height (d²/2R), too far to plan in honestly.

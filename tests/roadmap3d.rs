@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use uavplan::geometry::roadmap3d::{self, pass, Obstacle3, Route3};
 use uavplan::geometry::{self, Ellipse};
-use uavplan::model::scenario::ObstacleSpec;
 use uavplan::planner::{self, PlanStatus, Strategy};
+use uavplan::scenario::ObstacleSpec;
 use uavplan::scenario::Scenario;
 
 fn load(name: &str) -> Scenario {

@@ -699,18 +699,14 @@ pub fn solve_from_guess(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::scenario::ObstacleSpec;
+    use crate::model::obstacle::Quadric;
 
     fn model(obstacles: &[(f64, f64, f64, f64)]) -> Model {
-        let specs: Vec<ObstacleSpec> = obstacles
+        let quadrics: Vec<Quadric> = obstacles
             .iter()
-            .map(|&(x, y, a, b)| ObstacleSpec::Ellipse {
-                center: vec![x, y],
-                semi_axes: vec![a, b],
-                rotation: 0.0,
-            })
+            .map(|&(x, y, a, b)| Quadric::new(2, [x, y, 0.0], [a, b, f64::INFINITY], 0.0, false))
             .collect();
-        Model::new(&[0.0, 0.0], &[10.0, 10.0], 1.0, &specs, 0.05)
+        Model::new(&[0.0, 0.0], &[10.0, 10.0], 1.0, &quadrics, 0.05)
     }
 
     /// `run` with simultaneous growth, the default BVP settings and no observer.

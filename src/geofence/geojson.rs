@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Shape;
-use crate::model::scenario::ScenarioError;
+use crate::scenario::ScenarioError;
 
 /// A GeoJSON FeatureCollection of keep-out areas.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

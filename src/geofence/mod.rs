@@ -18,8 +18,8 @@ mod geojson;
 use serde::{Deserialize, Serialize};
 
 use crate::geodesy::{geodetic_to_enu, Geodetic};
-use crate::model::scenario::{ObstacleSpec, ScenarioError};
 use crate::scenario::GeoOrigin;
+use crate::scenario::{ObstacleSpec, ScenarioError};
 pub use geojson::{Feature, FeatureCollection, Geometry};
 
 /// Largest distance (m) of a geofence vertex from the origin: beyond it the local tangent

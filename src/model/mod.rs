@@ -1,6 +1,5 @@
-//! The UAV model: scenarios, obstacles, and the optimal-control problem of the paper as a BVP.
+//! The UAV model: obstacles and the optimal-control problem of the paper as a BVP.
 //!
-//! * [`scenario`] — the user's JSON and its validation;
 //! * [`frame`] — nondimensionalisation;
 //! * [`obstacle`] — obstacles as quadrics `q(p) = (p − c)ᵀ M (p − c)`;
 //! * [`ocp`] — the Hamiltonian BVP (eqs. 10–12) with analytic Jacobians;
@@ -13,13 +12,11 @@ pub mod layout;
 pub mod obstacle;
 pub mod ocp;
 pub mod resolution;
-pub mod scenario;
 
 use crate::bvp::{Guess, Solution};
 use frame::Frame;
 use layout::StateLayout;
 use obstacle::Quadric;
-use scenario::ObstacleSpec;
 
 /// An obstacle that was moved off the initial straight line (section 3.3's remedy).
 #[derive(Clone, Debug, PartialEq)]
@@ -52,14 +49,14 @@ pub struct Model {
 }
 
 impl Model {
-    /// Build from validated scenario data. `center_offset` is the metric distance (in units of
+    /// Build from validated scenario data (the obstacles in scenario units). `center_offset` is the metric distance (in units of
     /// the obstacle's own axes) below which an obstacle centre counts as lying on the initial
     /// straight line.
     pub fn new(
         start: &[f64],
         goal: &[f64],
         speed: f64,
-        obstacles: &[ObstacleSpec],
+        obstacles: &[Quadric],
         center_offset: f64,
     ) -> Self {
         let frame = Frame::new(start, goal, speed);
@@ -68,7 +65,7 @@ impl Model {
         let xf = frame.to_internal(goal);
         let original: Vec<Quadric> = obstacles
             .iter()
-            .map(|o| Quadric::from_spec(o, d, &frame.origin[..d], frame.length))
+            .map(|o| o.in_frame(&frame.origin[..d], frame.length))
             .collect();
         let mut obstacles = original.clone();
         let mut adjustments = Vec::new();
@@ -227,7 +224,7 @@ mod tests {
     use crate::scenario::Scenario;
 
     fn model(sc: &Scenario, offset: f64) -> Model {
-        Model::new(&sc.start, &sc.goal, sc.speed, &sc.obstacles, offset)
+        Model::new(&sc.start, &sc.goal, sc.speed, &sc.quadrics(), offset)
     }
 
     #[test]

@@ -14,8 +14,6 @@
 
 use nalgebra::{Matrix3, SVector, Vector3};
 
-use super::scenario::ObstacleSpec;
-
 /// A quadric obstacle `q(p) = (p − c)ᵀ M (p − c)` in `dim` (2 or 3) dimensions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quadric {
@@ -34,26 +32,17 @@ pub struct Quadric {
 }
 
 impl Quadric {
-    /// Build from an (already validated) obstacle spec, mapping positions by
-    /// `p ↦ (p − origin) / scale`.
-    pub fn from_spec(spec: &ObstacleSpec, dim: usize, origin: &[f64], scale: f64) -> Self {
-        let c = spec.center();
-        let ax = spec.semi_axes();
-        let mut center = [0.0; 3];
-        for (i, ci) in c.iter().enumerate() {
-            center[i] = (ci - origin[i]) / scale;
+    /// This obstacle (given in scenario units) in the frame `p ↦ (p − origin) / scale`: the
+    /// coordinates it has are mapped (a cylinder's unused `center[2]` stays as it is), every
+    /// semi-axis is divided by `scale`.
+    pub fn in_frame(&self, origin: &[f64], scale: f64) -> Self {
+        let n = if self.cylinder { 2 } else { self.dim };
+        let mut center: [f64; 3] = self.center.into();
+        for (i, ci) in center.iter_mut().enumerate().take(n) {
+            *ci = (*ci - origin[i]) / scale;
         }
-        let cylinder = matches!(spec, ObstacleSpec::Cylinder { .. });
-        let semi_axes = [
-            ax[0] / scale,
-            ax[1] / scale,
-            if ax.len() > 2 {
-                ax[2] / scale
-            } else {
-                f64::INFINITY
-            },
-        ];
-        Self::new(dim, center, semi_axes, spec.rotation(), cylinder)
+        let ax = self.semi_axes.map(|a| a / scale);
+        Self::new(self.dim, center, ax, self.rotation, self.cylinder)
     }
 
     /// Build from centre, semi-axes and rotation (all in the frame where it is used).
@@ -222,13 +211,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rotated_ellipse_matches_spec_g() {
-        let spec = ObstacleSpec::Ellipse {
-            center: vec![7.4, 7.8],
-            semi_axes: vec![2.25, 1.5],
-            rotation: std::f64::consts::FRAC_PI_4,
-        };
-        let q = Quadric::from_spec(&spec, 2, &[0.0, 0.0], 1.0);
+    fn rotated_ellipse_matches_its_formula() {
+        let q = Quadric::new(
+            2,
+            [7.4, 7.8, 0.0],
+            [2.25, 1.5, 1.0],
+            std::f64::consts::FRAC_PI_4,
+            false,
+        );
         let (s, c) = std::f64::consts::FRAC_PI_4.sin_cos();
         for p in [[7.4, 7.8], [9.0, 9.5], [5.0, 9.0], [0.0, 0.0]] {
             let (dx, dy) = (p[0] - 7.4, p[1] - 7.8);

@@ -75,7 +75,7 @@ fn plan_inner(
         &scenario.start,
         &scenario.goal,
         scenario.speed,
-        &scenario.obstacles,
+        &scenario.quadrics(),
         layers.center_offset,
     );
     let mut observer = |r: &StepReport| progress(&progress_of(&model, strategy, r));

@@ -245,7 +245,7 @@ mod tests {
             std::fs::read_to_string(format!("{}/scenarios/ex1.json", env!("CARGO_MANIFEST_DIR")))
                 .unwrap();
         let sc = Scenario::from_json(&text).unwrap();
-        Model::new(&sc.start, &sc.goal, sc.speed, &sc.obstacles, 0.05)
+        Model::new(&sc.start, &sc.goal, sc.speed, &sc.quadrics(), 0.05)
     }
 
     /// Pruning is never a way to ignore an obstacle: started with every obstacle left out of

@@ -1,11 +1,7 @@
-//! Obstacles as the user gives them, and the error type of an invalid scenario.
+//! Obstacles as the user gives them.
 use serde::{Deserialize, Serialize};
 
-use super::obstacle::Quadric;
-
-/// Largest magnitude accepted for any coordinate or length (the problem is scaled internally,
-/// so this only guards against overflow in squared quantities).
-pub const MAX_MAGNITUDE: f64 = 1e9;
+use crate::model::obstacle::Quadric;
 
 /// An obstacle as given by the user. `g = ((x−xc)/a)² + ((y−yc)/b)² (+ ((z−zc)/c)²) − 1`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,40 +79,22 @@ impl ObstacleSpec {
     /// Evaluated by the model's [`Quadric`], the one evaluation of an obstacle (the
     /// validation, the solver and the clearance certificate agree on what is inside).
     pub fn g(&self, p: &[f64]) -> f64 {
-        Quadric::from_spec(self, self.dimension(), &[0.0; 3], 1.0).g(p)
+        self.quadric().g(p)
     }
-}
 
-/// An invalid scenario: which field, and why.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error, Serialize)]
-#[error("{field}: {message}")]
-pub struct ScenarioError {
-    /// JSON path of the offending field, e.g. `obstacles[2].semi_axes[1]`.
-    pub field: String,
-    /// What is wrong with it.
-    pub message: String,
-}
-
-impl ScenarioError {
-    /// An error on `field` (a JSON path) saying `message`.
-    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
+    /// The obstacle as the model's [`Quadric`], in the scenario's units.
+    pub fn quadric(&self) -> Quadric {
+        let mut center = [0.0; 3];
+        center[..self.center().len()].copy_from_slice(self.center());
+        let ax = self.semi_axes();
+        let semi_axes = [ax[0], ax[1], ax.get(2).copied().unwrap_or(f64::INFINITY)];
+        let cylinder = matches!(self, Self::Cylinder { .. });
+        Quadric::new(
+            self.dimension(),
+            center,
+            semi_axes,
+            self.rotation(),
+            cylinder,
+        )
     }
-}
-
-/// Checks that every coordinate of point `field` is finite and of magnitude ≤ [`MAX_MAGNITUDE`]
-/// (the error names `field[k]`).
-pub fn check_point(field: &str, p: &[f64]) -> Result<(), ScenarioError> {
-    for (k, v) in p.iter().enumerate() {
-        if !v.is_finite() || v.abs() > MAX_MAGNITUDE {
-            return Err(ScenarioError::new(
-                format!("{field}[{k}]"),
-                format!("must be a finite number of magnitude ≤ {MAX_MAGNITUDE:e}, got {v}"),
-            ));
-        }
-    }
-    Ok(())
 }

@@ -12,9 +12,12 @@ use serde::{Deserialize, Serialize};
 use crate::geofence::{self, FeatureCollection, FittedGeofence};
 use crate::wgs84::{self, InputFrame};
 
-use crate::model::scenario::check_point;
-pub use crate::model::scenario::MAX_MAGNITUDE;
-pub use crate::model::scenario::{ObstacleSpec, ScenarioError};
+mod error;
+mod obstacle;
+
+use error::check_point;
+pub use error::{ScenarioError, MAX_MAGNITUDE};
+pub use obstacle::ObstacleSpec;
 
 /// Largest number of obstacles a scenario may hold.
 pub const MAX_OBSTACLES: usize = 1024;
@@ -265,6 +268,11 @@ impl SolverSettings {
 }
 
 impl Scenario {
+    /// The obstacles as the model's quadrics, in the scenario's units.
+    pub fn quadrics(&self) -> Vec<crate::model::obstacle::Quadric> {
+        self.obstacles.iter().map(ObstacleSpec::quadric).collect()
+    }
+
     /// Parse JSON text into a scenario, reporting the JSON path of a type error
     /// (unknown field, wrong type, malformed number) in [`ScenarioError::field`].
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
