@@ -233,21 +233,14 @@ pub fn newton<P: Problem + ?Sized>(
             }
             Damped::Failure => return NewtonEnd::Failure,
         };
-        // Accept the trial.
-        y.copy_from_slice(&s.ws.trial);
-        std::mem::swap(&mut s.ws.res, &mut s.ws.res_t);
-        let theta = nbar / ndx;
-        if lambda == 1.0 && theta <= THETA_REUSE {
-            // Chord: ΔȲ is the next correction on the current factorisation.
-            std::mem::swap(&mut s.ws.dx, &mut s.ws.dxbar);
-            fresh = false;
-        } else {
-            // ws.bufs holds f, midpoints at the accepted trial = y.
-            if !s.refactor(y) {
-                return NewtonEnd::Singular;
+        match s.accept(y, nbar / ndx, lambda) {
+            Some(chord) => {
+                fresh = !chord;
+                if !chord {
+                    lambda = (2.0 * lambda).min(1.0);
+                }
             }
-            fresh = true;
-            lambda = (2.0 * lambda).min(1.0);
+            None => return NewtonEnd::Singular,
         }
     }
 }
@@ -273,6 +266,21 @@ enum Damped {
 }
 
 impl<P: Problem + ?Sized> Iteration<'_, P> {
+    /// Take the accepted trial as `y`. With a full step that contracted enough
+    /// (`θ ≤ THETA_REUSE`) the next correction is the chord step `ΔȲ` on the current
+    /// factorisation (`Some(true)`); otherwise refactor at `y` (`Some(false)`; `None`: singular).
+    fn accept(&mut self, y: &mut [f64], theta: f64, lambda: f64) -> Option<bool> {
+        y.copy_from_slice(&self.ws.trial);
+        std::mem::swap(&mut self.ws.res, &mut self.ws.res_t);
+        if lambda == 1.0 && theta <= THETA_REUSE {
+            std::mem::swap(&mut self.ws.dx, &mut self.ws.dxbar);
+            Some(true)
+        } else {
+            // ws.bufs holds f, midpoints at the accepted trial = y.
+            self.refactor(y).then_some(false)
+        }
+    }
+
     /// The damping loop from `y` with correction `ws.dx` (norm `ndx`): trials `y + λ ΔY`,
     /// `λ` shrunk by the predictor (halved outside the domain) until the natural level
     /// function decreases. `fresh`: the factorisation was taken at `y`.

@@ -52,83 +52,118 @@ impl Graph<'_> {
         max_pops: usize,
         max_states: usize,
     ) -> Vec<Vec<usize>> {
-        let n = self.obstacles.len();
-        // Edge signatures on first use: the search expands a fraction of the graph.
-        let mut contrib: Vec<Option<Vec<(usize, i8)>>> = vec![None; self.edges.len()];
-        let hn: Vec<f64> = self.pos.iter().map(|&p| length(p - self.goal)).collect();
-        let mut states: Vec<State> = vec![State {
-            node: 0,
-            sig: vec![0i8; n].into_boxed_slice(),
-            cost: 0.0,
-            parent: usize::MAX,
-            edge: usize::MAX,
-            closed: false,
-        }];
-        let mut index: HashMap<(usize, Box<[i8]>), usize> = HashMap::new();
-        index.insert((0, states[0].sig.clone()), 0);
-        let mut heap = BinaryHeap::new();
-        heap.push(HeapItem(hn[0], 0));
+        let mut search = Search::new(self, frame, max_states);
         let mut found: Vec<Vec<usize>> = Vec::new();
         let mut pops = 0;
-        while let Some(HeapItem(f, s)) = heap.pop() {
-            if states[s].closed || f > states[s].cost + hn[states[s].node] {
+        while let Some(HeapItem(f, s)) = search.heap.pop() {
+            let st = &search.states[s];
+            if st.closed || f > st.cost + search.hn[st.node] {
                 continue;
             }
-            states[s].closed = true;
+            search.states[s].closed = true;
             pops += 1;
             if pops > max_pops {
                 break;
             }
-            let v = states[s].node;
-            if v == 1 {
-                found.push(edge_path(&states, s));
+            if search.states[s].node == 1 {
+                found.push(edge_path(&search.states, s));
                 if found.len() >= k {
                     break;
                 }
                 continue;
             }
-            for &ek in &self.out[v] {
-                let ed = &self.edges[ek];
-                let mut sig = states[s].sig.clone();
-                let mut ok = true;
-                let c = contrib[ek].get_or_insert_with(|| self.edge_signature(ek, frame));
-                for &(j, dv) in c.iter() {
-                    sig[j] += dv;
-                    if sig[j].abs() > 2 {
-                        ok = false;
-                    }
-                }
-                if !ok {
-                    continue;
-                }
-                let nc = states[s].cost + ed.len;
-                let key = (ed.to, sig);
-                match index.get(&key) {
-                    Some(&t) if states[t].closed || states[t].cost <= nc => {}
-                    Some(&t) => {
-                        states[t].cost = nc;
-                        states[t].parent = s;
-                        states[t].edge = ek;
-                        heap.push(HeapItem(nc + hn[ed.to], t));
-                    }
-                    None if states.len() >= max_states => {}
-                    None => {
-                        let t = states.len();
-                        states.push(State {
-                            node: ed.to,
-                            sig: key.1.clone(),
-                            cost: nc,
-                            parent: s,
-                            edge: ek,
-                            closed: false,
-                        });
-                        index.insert(key, t);
-                        heap.push(HeapItem(nc + hn[ed.to], t));
-                    }
-                }
+            for &ek in &self.out[search.states[s].node] {
+                search.relax(s, ek);
             }
         }
         found
+    }
+}
+
+/// The A* of [`Graph::k_homotopy`]: its states, their index by (node, signature) and the
+/// open heap.
+struct Search<'g, 'a> {
+    graph: &'g Graph<'a>,
+    frame: &'g SideFrame,
+    /// Edge signatures on first use: the search expands a fraction of the graph.
+    contrib: Vec<Option<Vec<(usize, i8)>>>,
+    /// The heuristic: Euclidean distance of each node to the goal.
+    hn: Vec<f64>,
+    states: Vec<State>,
+    index: HashMap<(usize, Box<[i8]>), usize>,
+    heap: BinaryHeap<HeapItem>,
+    max_states: usize,
+}
+
+impl<'g, 'a> Search<'g, 'a> {
+    /// The search with the start state (node 0, signature 0) open.
+    fn new(graph: &'g Graph<'a>, frame: &'g SideFrame, max_states: usize) -> Self {
+        let hn: Vec<f64> = graph.pos.iter().map(|&p| length(p - graph.goal)).collect();
+        let start = State {
+            node: 0,
+            sig: vec![0i8; graph.obstacles.len()].into_boxed_slice(),
+            cost: 0.0,
+            parent: usize::MAX,
+            edge: usize::MAX,
+            closed: false,
+        };
+        let mut index = HashMap::new();
+        index.insert((0, start.sig.clone()), 0);
+        let mut heap = BinaryHeap::new();
+        heap.push(HeapItem(hn[0], 0));
+        Search {
+            graph,
+            frame,
+            contrib: vec![None; graph.edges.len()],
+            hn,
+            states: vec![start],
+            index,
+            heap,
+            max_states,
+        }
+    }
+
+    /// Follow edge `ek` from state `s`: open or improve the state it reaches, unless its
+    /// signature winds round an obstacle (`|sig_j| > 2`).
+    fn relax(&mut self, s: usize, ek: usize) {
+        let (graph, frame) = (self.graph, self.frame);
+        let ed = &graph.edges[ek];
+        let mut sig = self.states[s].sig.clone();
+        let mut ok = true;
+        let c = self.contrib[ek].get_or_insert_with(|| graph.edge_signature(ek, frame));
+        for &(j, dv) in c.iter() {
+            sig[j] += dv;
+            if sig[j].abs() > 2 {
+                ok = false;
+            }
+        }
+        if !ok {
+            return;
+        }
+        let nc = self.states[s].cost + ed.len;
+        let key = (ed.to, sig);
+        match self.index.get(&key) {
+            Some(&t) if self.states[t].closed || self.states[t].cost <= nc => {}
+            Some(&t) => {
+                let st = &mut self.states[t];
+                (st.cost, st.parent, st.edge) = (nc, s, ek);
+                self.heap.push(HeapItem(nc + self.hn[ed.to], t));
+            }
+            None if self.states.len() >= self.max_states => {}
+            None => {
+                let t = self.states.len();
+                self.states.push(State {
+                    node: ed.to,
+                    sig: key.1.clone(),
+                    cost: nc,
+                    parent: s,
+                    edge: ek,
+                    closed: false,
+                });
+                self.index.insert(key, t);
+                self.heap.push(HeapItem(nc + self.hn[ed.to], t));
+            }
+        }
     }
 }
 
