@@ -110,3 +110,18 @@ impl Layers {
         Ok(layers)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The request's defaults (its JSON) are written apart from the layers' own; they must
+    /// not drift.
+    #[test]
+    fn the_request_defaults_are_the_layers_defaults() {
+        let l = Layers::of(&SolverSettings::default()).unwrap();
+        assert_eq!(l.planner, Settings::default());
+        assert_eq!(l.continuation, continuation::Settings::default());
+        assert_eq!(l.bvp, bvp::Settings::default());
+    }
+}
