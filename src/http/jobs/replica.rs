@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use tokio::sync::watch;
 
+use super::timestamp::parse_rfc3339;
 use super::{CancelCause, Job, JobState, JobStatus};
 use crate::http::webhooks::{DeliveryRecord, WebhookStatus};
 use crate::planner::{Failure, PlanResult};
@@ -196,28 +197,6 @@ fn final_status(kind: &str) -> Option<JobStatus> {
     }
 }
 
-/// Parse the timestamps [`super::rfc3339`] writes (`YYYY-MM-DDTHH:MM:SS.mmmZ`).
-pub fn parse_rfc3339(s: &str) -> Option<SystemTime> {
-    let b = s.as_bytes();
-    if b.len() != 24 || b[23] != b'Z' {
-        return None;
-    }
-    let n = |r: std::ops::Range<usize>| s.get(r)?.parse::<i64>().ok();
-    let (y, m, d) = (n(0..4)?, n(5..7)?, n(8..10)?);
-    let (hh, mm, ss, ms) = (n(11..13)?, n(14..16)?, n(17..19)?, n(20..23)?);
-    // Howard Hinnant's days_from_civil.
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (m + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    let days = era * 146_097 + doe - 719_468;
-    let secs = days * 86_400 + hh * 3600 + mm * 60 + ss;
-    let ms = u64::try_from(secs * 1000 + ms).ok()?;
-    Some(UNIX_EPOCH + Duration::from_millis(ms))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,12 +237,5 @@ mod tests {
         // Applying again changes nothing.
         assert!(copy.apply_event(1, "queued", "{}"));
         assert_eq!(copy.events_after(0).0.len(), events.len());
-    }
-
-    #[test]
-    fn rfc3339_round_trip() {
-        let t = UNIX_EPOCH + Duration::from_millis(1_709_251_199_123);
-        assert_eq!(parse_rfc3339(&super::super::rfc3339(t)), Some(t));
-        assert_eq!(parse_rfc3339("not a time"), None);
     }
 }
