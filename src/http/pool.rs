@@ -30,7 +30,7 @@ pub fn default_planner() -> PlanFn {
 
 /// Ends jobs: the local index, or a shared store that writes the final status first.
 pub trait Finisher: Send + Sync {
-    /// End `job` with `o` (see [`Job::finish`]); `None` if it had already ended.
+    /// End `job` with `o` (see `Job::finish`); `None` if it had already ended.
     fn finish(
         &self,
         job: &Job,

@@ -12,7 +12,7 @@
 //!   the rest are dropped (a half-sent header cannot hold the process).
 //! * Request smuggling: the raw HTTP/1 heads are scanned for `Content-Length` together with
 //!   `Transfer-Encoding` (hyper drops one of them before the router sees the request); such a
-//!   request is answered 400 by [`super::reject_ambiguous_framing`].
+//!   request is answered 400 by `reject_ambiguous_framing` (in `http`).
 use std::io;
 use std::pin::Pin;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};

@@ -2,7 +2,7 @@
 //! any other (and is visible at `/v1/plans/{id}`, header `X-Job-Id`); the response is the
 //! serialized [`crate::planner::PlanResult`], the same object as the CLI's `--json` output,
 //! sent as the worker serialized it (once, for the job's final event). The job's progress is
-//! counted, not kept as events (see [`super::jobs::Job::push_progress`]).
+//! counted, not kept as events (see `Job::push_progress`).
 //!
 //! Status: 200 with the result when the plan ran (`status` `succeeded` or `failed`, including
 //! `timeout`, and a running job cancelled at shutdown; `X-Plan-Status` is the job's status, and

@@ -226,7 +226,7 @@ impl JobIndex {
     }
 }
 
-/// Error of [`JobIndex::insert_with`].
+/// Error of `JobIndex::insert_with`.
 pub enum IdempotencyOr<E> {
     /// The idempotency key belongs to a job with another body.
     Mismatch,

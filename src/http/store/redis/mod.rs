@@ -9,7 +9,7 @@
 //!   so a job submitted there starts without a trip through the feeder.
 //! * A job's events go to a per-job stream whose entry ids are the SSE ids, so any replica
 //!   serves `GET`, SSE (with exact `Last-Event-ID` resumption) and the exports from a copy it
-//!   rebuilds from the stream and keeps in step ([`follow`]).
+//!   rebuilds from the stream and keeps in step (`follow.rs`).
 //! * Every change is one Lua script ([`scripts`]): the first final status wins, a cancel
 //!   answered 202 is honoured, a superseded run cannot write.
 //! * Redis down: submissions and reads answer 503, `/readyz` is not ready; the connection
