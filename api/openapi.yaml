@@ -189,7 +189,7 @@ paths:
                   next_cursor: {type: [string, 'null']}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '422':
           description: '`status`, `limit` or `cursor` is invalid (`invalid_parameter`, field the parameter).'
           content:
@@ -207,7 +207,7 @@ paths:
           description: Not modified (finished job, `If-None-Match` matched its `ETag`).
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: The job.
           content:
@@ -251,7 +251,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: The job is cancelled.
           content:
@@ -341,7 +341,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: The figure.
           headers:
@@ -375,7 +375,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: The trajectory samples.
           headers:
@@ -410,7 +410,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: The FeatureCollection.
           headers:
@@ -451,7 +451,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: The .plan file (JSON).
           headers:
@@ -499,7 +499,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '503': {$ref: '#/components/responses/Overloaded'}
+        '503': {$ref: '#/components/responses/Busy'}
         '200':
           description: '`[{"name": file stem, "scenario": …}]`.'
           content:
@@ -848,8 +848,8 @@ components:
           examples:
             per_job:
               value: {error: {code: too_many_streams, message: too many event streams are open for this job; retry later, retry_after_s: 5}}
-    Overloaded:
-      description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`); retry after `Retry-After`.
+    Busy:
+      description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`), or the shared job store (Redis) cannot be reached (`store_unavailable`); retry after `Retry-After`.
       headers:
         Retry-After: {$ref: '#/components/headers/RetryAfter'}
       content:
@@ -858,6 +858,8 @@ components:
           examples:
             overloaded:
               value: {error: {code: overloaded, message: the server is handling its limit of 1024 requests at once (--max-in-flight); retry later, retry_after_s: 1}}
+            store_unavailable:
+              value: {error: {code: store_unavailable, message: 'the job store is unavailable (not connected to Redis); retry later', retry_after_s: 2}}
     Unavailable:
       description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`), it is shutting down (`shutting_down`), the shared job store (Redis) cannot be reached (`store_unavailable`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
