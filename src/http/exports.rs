@@ -20,7 +20,7 @@ use super::auth::Caller;
 use super::error::ApiError;
 use super::jobs::{Job, JobStatus};
 use super::AppState;
-use crate::planner::{PlanResult, PlanStats, PlanStatus};
+use crate::planner::PlanResult;
 use crate::render;
 
 /// Waypoints of a `.plan` when `?waypoints` is not given.
@@ -54,23 +54,8 @@ fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), Ap
     // What the plot draws when the job ended without any result (a queued job cancelled, a
     // solver panic): the scenario and the failure.
     let drawable = result.clone().unwrap_or_else(|| PlanResult {
-        name: job.scenario.name.clone(),
-        status: PlanStatus::Failed,
-        flight_time: None,
-        path_length: None,
-        strategy: job.scenario.solver.strategy,
-        dimension: job.scenario.dimension(),
-        trajectory: vec![],
-        obstacles: vec![],
-        stats: PlanStats::default(),
         failure: s.failure.clone(),
-        lower_bound: None,
-        optimality_gap: None,
-        geofences: None,
-        alternatives: None,
-        best_so_far: None,
-        metadata: None,
-        candidate: None,
+        ..PlanResult::unsolved(&job.scenario)
     });
     Ok((s.status, result, drawable))
 }

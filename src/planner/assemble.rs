@@ -136,13 +136,8 @@ fn unsolved(
     outcome: &continuation::Outcome,
 ) -> PlanResult {
     PlanResult {
-        name: scenario.name.clone(),
-        status: PlanStatus::Failed,
-        flight_time: None,
-        path_length: None,
         strategy,
         dimension: d,
-        trajectory: Vec::new(),
         obstacles: outcome
             .n_steps
             .iter()
@@ -154,14 +149,7 @@ fn unsolved(
             })
             .collect(),
         stats: stats_of(outcome),
-        failure: None,
-        lower_bound: None,
-        optimality_gap: None,
-        geofences: None,
-        alternatives: None,
-        best_so_far: None,
-        metadata: None,
-        candidate: None,
+        ..PlanResult::unsolved(scenario)
     }
 }
 

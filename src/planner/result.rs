@@ -8,6 +8,7 @@ use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
 use super::Strategy;
+use crate::scenario::Scenario;
 
 /// Outcome of a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -222,6 +223,30 @@ pub struct BestSoFar {
 }
 
 impl PlanResult {
+    /// A failed result of `scenario` with nothing solved: no route, no obstacle reports, zero
+    /// statistics, no failure detail (callers fill in what they have).
+    pub fn unsolved(scenario: &Scenario) -> Self {
+        PlanResult {
+            name: scenario.name.clone(),
+            status: PlanStatus::Failed,
+            flight_time: None,
+            path_length: None,
+            strategy: scenario.solver.strategy,
+            dimension: scenario.dimension(),
+            trajectory: Vec::new(),
+            obstacles: Vec::new(),
+            stats: PlanStats::default(),
+            failure: None,
+            lower_bound: None,
+            optimality_gap: None,
+            geofences: None,
+            alternatives: None,
+            best_so_far: None,
+            metadata: None,
+            candidate: None,
+        }
+    }
+
     /// Turn a succeeded result into a failed one with this failure, its route kept as
     /// [`PlanResult::best_so_far`] (the top-level route fields are cleared: no success to read).
     pub fn stop_short(&mut self, failure: Failure) {

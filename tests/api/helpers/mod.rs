@@ -10,9 +10,7 @@ use std::time::{Duration, Instant};
 use futures_util::StreamExt;
 use serde_json::Value;
 use uavplan::http::{PlanFn, ServeArgs, Server};
-use uavplan::planner::{
-    Failure, FailureCode, PlanResult, PlanStats, PlanStatus, Progress, Strategy,
-};
+use uavplan::planner::{Failure, FailureCode, PlanResult, PlanStatus, Progress, Strategy};
 use uavplan::scenario::{Scenario, ScenarioError};
 
 /// Every test is bounded by this.
@@ -227,23 +225,11 @@ fn progress(step: u32, t0: Instant) -> Progress {
 
 fn result(s: &Scenario, status: PlanStatus, failure: Option<Failure>) -> PlanResult {
     PlanResult {
-        name: s.name.clone(),
         status,
         flight_time: Some(14.142135623730951),
         path_length: Some(14.142135623730951),
-        strategy: s.solver.strategy,
-        dimension: s.dimension(),
-        trajectory: vec![],
-        obstacles: vec![],
-        stats: PlanStats::default(),
         failure,
-        lower_bound: None,
-        optimality_gap: None,
-        geofences: None,
-        alternatives: None,
-        best_so_far: None,
-        metadata: None,
-        candidate: None,
+        ..PlanResult::unsolved(s)
     }
 }
 
