@@ -82,7 +82,9 @@ impl ObstacleSpec {
         self.quadric().g(p)
     }
 
-    /// The obstacle as the model's [`Quadric`], in the scenario's units.
+    /// The obstacle as the model's [`Quadric`], in the scenario's units. For an obstacle whose
+    /// lengths are valid ([`crate::scenario::Scenario::validate`]): it panics on fewer than two
+    /// semi-axes or more than three centre coordinates.
     pub fn quadric(&self) -> Quadric {
         let mut center = [0.0; 3];
         center[..self.center().len()].copy_from_slice(self.center());
