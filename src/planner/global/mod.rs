@@ -19,7 +19,7 @@
 //! results of both paper strategies, each k-refined. The best feasible answer wins.
 //!
 //! Files: `reach.rs` the exact planar geometry (bound, seeds), `planar.rs` and `roadmap.rs`
-//! the seeded candidates of each case, `paper.rs` the paper's strategies as candidates,
+//! the seeded candidates of each case, `seed.rs` what their seeds share, `paper.rs` the paper's strategies as candidates,
 //! `refine.rs` their k-refinement; this file runs them and ranks the answers.
 use crate::bvp::{Solution, Statistics};
 use crate::continuation::{self, Context, Parameters, StepReport, Totals};
@@ -33,6 +33,7 @@ mod planar;
 mod reach;
 mod refine;
 mod roadmap;
+mod seed;
 
 use paper::paper_candidates;
 use planar::planar_candidates;

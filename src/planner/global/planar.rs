@@ -2,11 +2,12 @@
 //! the shortest path of each of the best homotopy classes as a seed, solved at full size.
 use crate::bvp::Guess;
 use crate::continuation::{self, Context, Parameters};
-use crate::geometry::{self, GeoPath};
+use crate::geometry::{self, length, GeoPath, V2};
 use crate::model::Model;
 
 use super::reach::{best_paths, dist, ellipses};
 use super::refine::{refine_if_it_can_win, refine_winners};
+use super::seed::{grouped, guess_along, Group};
 use super::{approached, info, outcome, Candidate, SEED_K_FACTORS, SEED_MARGINS, SEED_POINTS};
 use crate::planner::{CandidateSource, Settings};
 
@@ -16,7 +17,7 @@ use crate::planner::{CandidateSource, Settings};
 const G_PRUNE: f64 = 3.0;
 
 /// A homotopy class: its signature (`sides`) and its seed paths.
-type Class = (Vec<i8>, Vec<GeoPath>);
+type Class = Group<GeoPath>;
 
 /// Candidates of the planar case, one per homotopy class that converges, and the exact lower
 /// bound (the shortest path, lifted to 3D for cylinders); `union` gets the obstacles near a
@@ -122,17 +123,10 @@ impl<'a> Seeds<'a> {
 
 /// Seeds grouped by homotopy class, in order of first appearance.
 fn by_sides(seeds: impl IntoIterator<Item = GeoPath>) -> Vec<Class> {
-    let mut classes: Vec<Class> = Vec::new();
-    for seed in seeds {
-        match classes.iter_mut().find(|(s, _)| *s == seed.sides) {
-            Some((_, list)) => list.push(seed),
-            None => classes.push((seed.sides.clone(), vec![seed])),
-        }
-    }
-    classes
+    grouped(seeds, |s| &s.sides)
 }
 
-/// `union |= mask`.
+/// `union |= mask` (per obstacle).
 fn add(union: &mut [bool], mask: &[bool]) {
     for (u, m) in union.iter_mut().zip(mask) {
         *u |= *m;
@@ -200,9 +194,7 @@ fn solve_wide(
     if seeds.is_empty() {
         return None;
     }
-    for (m, n) in mask.iter_mut().zip(near_seeds(cx.model, &seeds)) {
-        *m |= n;
-    }
+    add(mask, &near_seeds(cx.model, &seeds));
     solve_class(cx, &seeds, mask)
 }
 
@@ -299,21 +291,21 @@ pub(super) fn near_seeds(model: &Model, seeds: &[GeoPath]) -> Vec<bool> {
 
 /// Euclidean distance from `c` to the segment `a → b`.
 fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (vx, vy) = (b[0] - a[0], b[1] - a[1]);
-    let vv = vx * vx + vy * vy;
+    let (c, a) = (V2::from(c), V2::from(a));
+    let v = V2::from(b) - a;
+    let vv = v.norm_squared();
     let u = if vv > 0.0 {
-        (((c[0] - a[0]) * vx + (c[1] - a[1]) * vy) / vv).clamp(0.0, 1.0)
+        ((c - a).dot(&v) / vv).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    (a[0] + u * vx - c[0]).hypot(a[1] + u * vy - c[1])
+    length(a + v * u - c)
 }
 
 /// A BVP guess from a planar path: `x` uniform in arc length (3D: `z` climbing linearly),
-/// `λ = −(1 + P(x)) · direction` (so that `H = 1 + P − |λ| = 0`), `tf` = path length.
+/// `tf` = path length ([`guess_along`]).
 fn seed_guess(model: &Model, seed: &GeoPath, params: &Parameters) -> Guess {
     let d = model.d;
-    let problem = params.problem(model);
     let pts = seed.resample_with_headings(SEED_POINTS);
     let dz = if d == 3 {
         model.xf[2] - model.x0[2]
@@ -321,12 +313,7 @@ fn seed_guess(model: &Model, seed: &GeoPath, params: &Parameters) -> Guess {
         0.0
     };
     let total = seed.length.hypot(dz);
-    let mesh: Vec<f64> = (0..SEED_POINTS)
-        .map(|j| j as f64 / (SEED_POINTS - 1) as f64)
-        .collect();
-    let l = model.layout();
-    Guess::from_fn(l.n(), mesh, |s, y| {
-        let j = ((s * (SEED_POINTS - 1) as f64).round() as usize).min(SEED_POINTS - 1);
+    guess_along(model, params, total, |j, s, y| {
         let (p, h) = pts[j];
         y[0] = p[0];
         y[1] = p[1];
@@ -339,10 +326,6 @@ fn seed_guess(model: &Model, seed: &GeoPath, params: &Parameters) -> Guess {
             y[2] = model.x0[2] + s * dz;
             dir[2] = dz / total;
         }
-        let scale = 1.0 + problem.penalty(l.pos(y)).max(0.0);
-        for (lam, dir) in l.costate_mut(y).iter_mut().zip(dir) {
-            *lam = -scale * dir;
-        }
-        l.set_tf(y, total);
+        dir
     })
 }

@@ -6,6 +6,7 @@ use crate::geometry::roadmap3d::{self, Obstacle3, Route3};
 use crate::model::Model;
 
 use super::refine::refine_winners;
+use super::seed::{grouped, guess_along, Group};
 use super::{info, outcome, tf_of, Candidate, SEED_K_FACTORS, SEED_MARGINS, SEED_POINTS};
 use crate::planner::{CandidateSource, Settings};
 
@@ -54,12 +55,11 @@ pub(super) fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<C
         // Each class from its first seed that converges: the tight routes at larger k (they
         // failed at `initial_k` above), then the wide routes from `initial_k`.
         let wide = SEED_MARGINS[1..].iter().flat_map(|&m| routes_of(m));
-        let classes = by_class(
-            tight
-                .into_iter()
-                .map(|r| (r, 1))
-                .chain(wide.map(|r| (r, 0))),
-        );
+        let routes = tight
+            .into_iter()
+            .map(|r| (r, 1))
+            .chain(wide.map(|r| (r, 0)));
+        let classes = grouped(routes, |(r, _)| &r.passes);
         solved = first_per_class(cx, &seeder, &classes);
     }
     solved.sort_by(|a, b| tf_of(&a.0).total_cmp(&tf_of(&b.0)));
@@ -145,10 +145,10 @@ fn shortest_first(
 fn first_per_class(
     cx: &mut Context,
     seeder: &Seeder,
-    classes: &[Vec<(Route3, usize)>],
+    classes: &[Group<(Route3, usize)>],
 ) -> Vec<(continuation::Outcome, usize)> {
     let mut solved = Vec::new();
-    'class: for (j, routes) in classes.iter().enumerate() {
+    'class: for (j, (_, routes)) in classes.iter().enumerate() {
         for (route, tried) in routes {
             for &factor in &SEED_K_FACTORS[*tried..] {
                 if let Some(o) = seeder.attempt(cx, route, factor) {
@@ -161,35 +161,14 @@ fn first_per_class(
     solved
 }
 
-/// Routes grouped by [`Route3::passes`] (in order of first appearance), each with a tag.
-fn by_class<T>(routes: impl Iterator<Item = (Route3, T)>) -> Vec<Vec<(Route3, T)>> {
-    let mut classes: Vec<Vec<(Route3, T)>> = Vec::new();
-    for (r, tag) in routes {
-        match classes.iter_mut().find(|c| c[0].0.passes == r.passes) {
-            Some(list) => list.push((r, tag)),
-            None => classes.push(vec![(r, tag)]),
-        }
-    }
-    classes
-}
-
-/// A BVP guess from a 3D polyline: `x` uniform in arc length, `λ = −(1 + P(x)) · direction`,
-/// `tf` = route length.
+/// A BVP guess from a 3D polyline: `x` uniform in arc length, `tf` = route length
+/// ([`guess_along`]).
 fn route_guess(model: &Model, route: &Route3, params: &Parameters) -> Guess {
     let l = model.layout();
-    let problem = params.problem(model);
     let pts = route.resample_with_directions(SEED_POINTS);
-    let mesh: Vec<f64> = (0..SEED_POINTS)
-        .map(|j| j as f64 / (SEED_POINTS - 1) as f64)
-        .collect();
-    Guess::from_fn(l.n(), mesh, |s, y| {
-        let j = ((s * (SEED_POINTS - 1) as f64).round() as usize).min(SEED_POINTS - 1);
+    guess_along(model, params, route.length, |j, _, y| {
         let (p, dir) = pts[j];
         l.pos_mut(y).copy_from_slice(&p[..l.dim]);
-        let scale = 1.0 + problem.penalty(l.pos(y)).max(0.0);
-        for (lam, dir) in l.costate_mut(y).iter_mut().zip(dir) {
-            *lam = -scale * dir;
-        }
-        l.set_tf(y, route.length);
+        dir
     })
 }
