@@ -26,11 +26,16 @@ info:
     - connections: HTTP/1.1 and HTTP/2 (h2c, prior knowledge) on the same port; a request head
       must arrive within 10 s (`UAVPLAN_HEADER_READ_TIMEOUT`) and a body within 15 s
       (`UAVPLAN_BODY_READ_TIMEOUT`, else 408); a keep-alive connection with no request and no
-      traffic is closed after 5 s (`UAVPLAN_IDLE_TIMEOUT`); at most 512 connections are open
-      (`UAVPLAN_MAX_CONNECTIONS`), more get a 503 (`too_many_connections`) and are closed; a
-      client that stops reading for 20 s is disconnected (`UAVPLAN_WRITE_TIMEOUT`); a
-      request with both `Content-Length` and `Transfer-Encoding` is a 400 (RFC 9112 §6.3) and
-      its connection is closed;
+      traffic is closed after 5 s (`UAVPLAN_IDLE_TIMEOUT`; HTTP/2: GOAWAY and a PING), and
+      dropped 1 s later if it has not closed by then (a client that ignores GOAWAY and does
+      not answer the PING); at most 512 connections are open (`UAVPLAN_MAX_CONNECTIONS`), more
+      get a 503 (`too_many_connections`) and are closed; a client that stops reading for 20 s
+      is disconnected (`UAVPLAN_WRITE_TIMEOUT`); a request with both `Content-Length` and
+      `Transfer-Encoding` is a 400 (RFC 9112 §6.3), one whose `Transfer-Encoding` is not
+      exactly `chunked` a 501, and either's connection is closed;
+    - probes: `--admin-addr` (`UAVPLAN_ADMIN_ADDR`, default none) opens a second listener that
+      serves `GET /healthz`, `/readyz` and `/metrics` only, with its own cap of 32 connections,
+      so that they stay reachable while the API's port is at its connection cap;
     - requests in flight: at most 1024 requests of the `/v1` routes, the event stream excepted,
       are handled at once (`UAVPLAN_MAX_IN_FLIGHT`; a `/v1/solve` counts until its result);
       more get a 503 (`overloaded`) with `Retry-After: 1` at once, and `/healthz`, `/readyz`
@@ -142,6 +147,7 @@ paths:
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/InvalidScenario'}
         '429': {$ref: '#/components/responses/QueueFull'}
+        '501': {$ref: '#/components/responses/UnsupportedTransferEncoding'}
         '503': {$ref: '#/components/responses/Unavailable'}
     get:
       tags: [plans]
@@ -577,6 +583,7 @@ paths:
         '422': {$ref: '#/components/responses/InvalidScenario'}
         '429': {$ref: '#/components/responses/QueueFull'}
         '500': {$ref: '#/components/responses/Internal'}
+        '501': {$ref: '#/components/responses/UnsupportedTransferEncoding'}
         '503': {$ref: '#/components/responses/Unavailable'}
   /healthz:
     get:
@@ -784,6 +791,14 @@ components:
               value: {error: {code: malformed_json, message: EOF while parsing a list at line 1 column 12}}
             header:
               value: {error: {code: bad_request, message: must be an event id (a non-negative integer), field: Last-Event-ID}}
+    UnsupportedTransferEncoding:
+      description: An HTTP/1 `Transfer-Encoding` other than exactly `chunked` (such as `gzip, chunked`); send the body with `Content-Length` or `Transfer-Encoding chunked` alone. The connection is closed after it.
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+          examples:
+            gzip:
+              value: {error: {code: unsupported_transfer_encoding, message: 'Transfer-Encoding "gzip, chunked" is not supported: send the body with Content-Length or Transfer-Encoding: chunked alone', field: Transfer-Encoding}}
     RequestTimeout:
       description: The request took longer than the request time limit, or its body did not arrive within the body read timeout.
       content:
@@ -935,7 +950,7 @@ components:
           properties:
             code:
               type: string
-              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, overloaded, shutting_down, store_unavailable, internal, webhooks_busy]
+              enum: [malformed_json, bad_request, unauthorized, protected_mode, job_not_found, route_not_found, method_not_allowed, request_timeout, too_many_connections, too_many_streams, job_finished, job_not_finished, no_trajectory, payload_too_large, unsupported_media_type, invalid_scenario, invalid_parameter, export_unavailable, idempotency_key_reused, queue_full, queue_timeout, overloaded, shutting_down, store_unavailable, unsupported_transfer_encoding, internal, webhooks_busy]
             message: {type: string}
             field: {type: string, description: 'JSON path of the offending field, a header name, or a query parameter (`waypoints`); `origin` for an export the scenario cannot give.'}
             retry_after_s: {type: integer, description: 'With 429 and 503, as the Retry-After header.'}

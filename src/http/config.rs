@@ -32,6 +32,11 @@ pub struct ServeArgs {
     /// Address to listen on.
     #[arg(long, env = "UAVPLAN_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
+    /// A second address serving only `/healthz`, `/readyz` and `/metrics` (for probes and
+    /// scraping), with its own connection cap, so they stay reachable while `--addr` is at
+    /// `--max-connections`. Default: none (they are served on `--addr` only).
+    #[arg(long, env = "UAVPLAN_ADMIN_ADDR")]
+    pub admin_addr: Option<SocketAddr>,
     /// Solver threads (one solve per thread at a time). Default: available cores.
     #[arg(long, env = "UAVPLAN_WORKERS")]
     pub workers: Option<usize>,
@@ -75,11 +80,13 @@ pub struct ServeArgs {
     #[arg(long, env = "UAVPLAN_BODY_READ_TIMEOUT", default_value_t = 15.0)]
     pub body_read_timeout: f64,
     /// Seconds a keep-alive connection may stay open with no request in flight and no byte
-    /// either way (HTTP/1.1 and HTTP/2). Valid 0.01–3600.
+    /// either way (HTTP/1.1 and HTTP/2); then it is closed (HTTP/2: GOAWAY and a PING), and
+    /// dropped 1 s later if it has not closed by itself. Valid 0.01–3600.
     #[arg(long, env = "UAVPLAN_IDLE_TIMEOUT", default_value_t = 5.0)]
     pub idle_timeout: f64,
-    /// Most open client connections; beyond it a new one gets a 503 and is closed at once.
-    /// Keep it below the descriptor limit (`ulimit -n`) minus the job's own needs. Valid 1–1000000.
+    /// Most open client connections; beyond it a new one gets a 503 and is closed. Keep it
+    /// below the descriptor limit (`ulimit -n`) minus the job's own needs (and 64 refused
+    /// connections lingering, 32 of `--admin-addr`). Valid 1–1000000.
     #[arg(long, env = "UAVPLAN_MAX_CONNECTIONS", default_value_t = 512)]
     pub max_connections: usize,
     /// Seconds a connection may make no progress writing to a client that does not read
@@ -154,6 +161,7 @@ impl Default for ServeArgs {
     fn default() -> Self {
         Self {
             addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            admin_addr: None,
             workers: None,
             queue: 64,
             job_timeout: None,
@@ -195,6 +203,9 @@ impl Default for ServeArgs {
 pub struct Config {
     /// Address the server listens on (`--addr`, default `127.0.0.1:8080`).
     pub addr: SocketAddr,
+    /// Address of the listener of the probes and `/metrics` alone (`--admin-addr`, default
+    /// none), capped at [`ADMIN_MAX_CONNECTIONS`] connections.
+    pub admin_addr: Option<SocketAddr>,
     /// Solver threads, one solve each at a time (`--workers`, default: available cores).
     pub workers: usize,
     /// Jobs that may wait for a worker beyond those running; more get 429 (`--queue`, default 64).
@@ -274,6 +285,30 @@ pub struct Config {
     pub max_attempts: u32,
 }
 
+/// Most open connections of the `--admin-addr` listener (beyond it: the canned 503).
+pub const ADMIN_MAX_CONNECTIONS: usize = 32;
+
+impl Config {
+    /// The job store for the logs: `memory`, or the Redis URL without its user and password.
+    pub fn store_label(&self) -> String {
+        match &self.redis_url {
+            None => "memory".into(),
+            Some(url) => redact_userinfo(url),
+        }
+    }
+}
+
+/// `scheme://user:password@host…` without `user:password@`.
+fn redact_userinfo(url: &str) -> String {
+    let (scheme, rest) = url.split_once("://").unwrap_or(("", url));
+    let authority_end = rest.find('/').unwrap_or(rest.len());
+    let host = match rest[..authority_end].rfind('@') {
+        Some(at) => &rest[at + 1..],
+        None => rest,
+    };
+    format!("{scheme}://{host}")
+}
+
 /// An invalid setting: which flag and why.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("--{flag}: {message}")]
@@ -325,6 +360,7 @@ impl ServeArgs {
         let (max_job_timeout, job_timeout) = self.job_timeouts()?;
         Ok(Config {
             addr: self.addr,
+            admin_addr: self.admin_addr,
             workers,
             queue: count("queue", self.queue, 1, 1_000_000)?,
             job_timeout,
@@ -539,5 +575,26 @@ mod tests {
             .unwrap();
         assert_eq!(c.job_timeout, Duration::from_secs(5));
         assert!(Cli::try_parse_from(["uavplan", "--addr", "nope"]).is_err());
+    }
+
+    #[test]
+    fn the_store_label_has_no_password() {
+        let label = |store: &str| {
+            ServeArgs {
+                store: store.into(),
+                ..ServeArgs::default()
+            }
+            .validate()
+            .unwrap()
+            .store_label()
+        };
+        assert_eq!(label("memory"), "memory");
+        assert_eq!(label("redis://10.0.0.5:6379/2"), "redis://10.0.0.5:6379/2");
+        assert_eq!(
+            label("redis://app:s3cr%40t@10.0.0.5:6379/2"),
+            "redis://10.0.0.5:6379/2"
+        );
+        assert_eq!(label("rediss://:hunter2@cache"), "rediss://cache");
+        assert!(!label("redis://u:p@a@h/0").contains('p'));
     }
 }

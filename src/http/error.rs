@@ -109,6 +109,9 @@ pub enum ApiError {
         "the server is handling its limit of {0} requests at once (--max-in-flight); retry later"
     )]
     Overloaded(usize),
+    /// 501: an HTTP/1 `Transfer-Encoding` other than `chunked` (the value sent).
+    #[error("Transfer-Encoding {0:?} is not supported: send the body with Content-Length or Transfer-Encoding: chunked alone")]
+    UnsupportedTransferEncoding(String),
     /// 500.
     #[error("internal error: {0}")]
     Internal(String),
@@ -150,6 +153,7 @@ impl ApiError {
             | Self::QueueTimeout(_)
             | Self::StoreUnavailable(_)
             | Self::Overloaded(_) => StatusCode::SERVICE_UNAVAILABLE,
+            Self::UnsupportedTransferEncoding(_) => StatusCode::NOT_IMPLEMENTED,
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
             Self::Other { status, .. } => *status,
         }
@@ -180,6 +184,7 @@ impl ApiError {
             Self::StoreUnavailable(_) => "store_unavailable",
             Self::QueueTimeout(_) => "queue_timeout",
             Self::Overloaded(_) => "overloaded",
+            Self::UnsupportedTransferEncoding(_) => "unsupported_transfer_encoding",
             Self::Internal(_) => "internal",
             Self::Other { code, .. } => code,
         }
@@ -193,6 +198,7 @@ impl ApiError {
             }
             Self::ExportUnavailable(e) => Some(e.field.clone()),
             Self::IdempotencyMismatch => Some("Idempotency-Key".into()),
+            Self::UnsupportedTransferEncoding(_) => Some("Transfer-Encoding".into()),
             _ => None,
         }
     }

@@ -75,6 +75,10 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/openapi.yaml"),
 ];
 
+/// The routes of the `--admin-addr` listener: the probes and the metrics.
+pub const ADMIN_ROUTES: &[(&str, &str)] =
+    &[("GET", "/healthz"), ("GET", "/readyz"), ("GET", "/metrics")];
+
 /// The layers a route may get: the request time limit and the limit of requests in flight.
 #[derive(Clone)]
 struct RouteLayers {
@@ -159,13 +163,28 @@ fn route_for(method: &str, path: &str, l: &RouteLayers) -> MethodRouter<AppState
 
 /// The router of the API, with its middleware.
 pub fn app(state: AppState) -> Router {
+    let web_dir = state.config.web_dir.clone();
+    with_middleware(state, ROUTES, web_dir)
+}
+
+/// The router of the `--admin-addr` listener: [`ADMIN_ROUTES`] with the API's middleware.
+pub fn admin_app(state: AppState) -> Router {
+    with_middleware(state, ADMIN_ROUTES, None)
+}
+
+/// `routes` (of [`ROUTES`]), the static files of `web_dir` if any, and the middleware.
+fn with_middleware(
+    state: AppState,
+    routes: &[(&str, &str)],
+    web_dir: Option<std::path::PathBuf>,
+) -> Router {
     let cfg = state.config.clone();
     let layers = RouteLayers::of(&state);
     let mut router: Router<AppState> = Router::new();
-    for (m, p) in ROUTES {
+    for (m, p) in routes {
         router = router.route(p, route_for(m, p, &layers));
     }
-    let router = match &cfg.web_dir {
+    let router = match web_dir {
         Some(dir) => router.fallback_service(tower_http::services::ServeDir::new(dir).fallback(
             axum::handler::HandlerWithoutStateExt::into_service(not_found),
         )),
@@ -262,7 +281,9 @@ fn none_match(if_none_match: &str, tag: &str) -> bool {
 
 /// Refuse a request whose framing is ambiguous (RFC 9112 §6.3): `Content-Length` together with
 /// `Transfer-Encoding` (hyper keeps only one of them; the raw head is scanned by
-/// [`serve::ConnInfo`]). 400, and the connection closes.
+/// [`serve::ConnInfo`]): 400. An HTTP/1 `Transfer-Encoding` other than exactly `chunked`
+/// (`gzip, chunked`: hyper would read it as plain chunked): 501 (RFC 9112 §6.1). Either way
+/// the connection closes.
 async fn reject_ambiguous_framing(req: Request, next: Next) -> Response {
     let h = req.headers();
     let both = h.contains_key(header::CONTENT_LENGTH) && h.contains_key(header::TRANSFER_ENCODING);
@@ -285,7 +306,43 @@ async fn reject_ambiguous_framing(req: Request, next: Next) -> Response {
         );
         return resp;
     }
+    if let Some(coding) = unsupported_transfer_coding(&req) {
+        let mut resp = ApiError::UnsupportedTransferEncoding(coding).into_response();
+        resp.headers_mut().insert(
+            header::CONNECTION,
+            axum::http::HeaderValue::from_static("close"),
+        );
+        return resp;
+    }
     next.run(req).await
+}
+
+/// The `Transfer-Encoding` of an HTTP/1 request unless it is absent or exactly `chunked` (the
+/// only coding served). HTTP/2 has no transfer codings (the h2 layer refuses the header).
+fn unsupported_transfer_coding(req: &Request) -> Option<String> {
+    if req.version() >= axum::http::Version::HTTP_2 {
+        return None;
+    }
+    let values: Vec<&[u8]> = req
+        .headers()
+        .get_all(header::TRANSFER_ENCODING)
+        .iter()
+        .map(|v| v.as_bytes())
+        .collect();
+    let only_chunked = match values.as_slice() {
+        [] => return None,
+        [one] => String::from_utf8_lossy(one)
+            .trim()
+            .eq_ignore_ascii_case("chunked"),
+        _ => false,
+    };
+    (!only_chunked).then(|| {
+        values
+            .iter()
+            .map(|v| String::from_utf8_lossy(v).into_owned())
+            .collect::<Vec<_>>()
+            .join(", ")
+    })
 }
 
 /// Count the request by route and status, and turn any non-JSON error response (from axum or
@@ -346,16 +403,27 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
 pub struct Server {
     /// The address it listens on (with the real port when bound to port 0).
     pub addr: SocketAddr,
+    /// The address of the probes' and metrics' own listener (`--admin-addr`), if any.
+    pub admin_addr: Option<SocketAddr>,
     /// The state shared by the server's handlers.
     pub state: AppState,
     task: tokio::task::JoinHandle<()>,
 }
 
 impl Server {
-    /// Bind `config.addr`, start the worker pool and serve (in a spawned task).
+    /// Bind `config.addr` (and `config.admin_addr`), start the worker pool and serve (in a
+    /// spawned task).
     pub async fn bind(config: Config, planner: PlanFn) -> std::io::Result<Self> {
         let listener = tokio::net::TcpListener::bind(config.addr).await?;
         let addr = listener.local_addr()?;
+        let admin_listener = match config.admin_addr {
+            Some(a) => Some(tokio::net::TcpListener::bind(a).await?),
+            None => None,
+        };
+        let admin_addr = admin_listener
+            .as_ref()
+            .map(|l| l.local_addr())
+            .transpose()?;
         let state = AppState::connect(config, planner)
             .await
             .map_err(|e| std::io::Error::other(e.to_string()))?;
@@ -368,6 +436,13 @@ impl Server {
             write_timeout: st.config.write_timeout,
         };
         let edge = serve::Edge::start(listener, router, limits);
+        let admin_edge = admin_listener.map(|l| {
+            let limits = serve::EdgeLimits {
+                max_connections: config::ADMIN_MAX_CONNECTIONS,
+                ..limits
+            };
+            serve::Edge::start(l, admin_app(state.clone()), limits)
+        });
         let task = tokio::spawn(async move {
             let sweeper = {
                 let store = st.store.clone();
@@ -393,11 +468,21 @@ impl Server {
                 .await;
             sweeper.abort();
             let deadline = (tokio::time::Instant::now() + Duration::from_millis(300)).min(hard);
-            edge.close(deadline).await;
+            match admin_edge {
+                Some(admin) => {
+                    tokio::join!(edge.close(deadline), admin.close(deadline));
+                }
+                None => edge.close(deadline).await,
+            }
             tracing::info!(elapsed_s = t0.elapsed().as_secs_f64(), "shut down");
         });
-        tracing::info!(%addr, "listening");
-        Ok(Self { addr, state, task })
+        log_listening(addr, admin_addr, &state.config);
+        Ok(Self {
+            addr,
+            admin_addr,
+            state,
+            task,
+        })
     }
 
     /// The handle that triggers a graceful shutdown.
@@ -414,6 +499,28 @@ impl Server {
     pub async fn wait(self) {
         let _ = self.task.await;
     }
+}
+
+/// The startup line: where the service listens and how it is set up (store without its
+/// password; auth `open` or `api_keys` with their number; protected mode).
+fn log_listening(addr: SocketAddr, admin_addr: Option<SocketAddr>, cfg: &Config) {
+    let auth = if cfg.api_keys.is_empty() {
+        "open"
+    } else {
+        "api_keys"
+    };
+    let admin = admin_addr.map_or_else(|| "none".to_string(), |a| a.to_string());
+    tracing::info!(
+        %addr,
+        admin_addr = %admin,
+        workers = cfg.workers,
+        store = %cfg.store_label(),
+        auth,
+        api_keys = cfg.api_keys.len(),
+        protected_mode = if cfg.protected_mode { "on" } else { "off" },
+        max_connections = cfg.max_connections,
+        "listening"
+    );
 }
 
 /// Graceful shutdown of the jobs: refuse new jobs (503), cancel the queued ones, let running

@@ -5,9 +5,15 @@
 //!   checker below also closes a connection with no request in flight whose next request has
 //!   not arrived within idle + header timeout (an HTTP/2 or protocol-detection trickle).
 //! * Keep-alive idle timeout: no request in flight and no byte either way for that long:
-//!   graceful close. (HTTP/1: hyper's header timer runs while idle too, so the shorter wins.)
-//! * Connection cap: beyond it a new connection gets a canned 503 and is closed at once;
-//!   accept errors (EMFILE, ENFILE, …) back off instead of spinning.
+//!   graceful close (HTTP/2: GOAWAY and a PING). (HTTP/1: hyper's header timer runs while idle
+//!   too, so the shorter wins.) A connection still open [`CLOSE_GRACE`] after its graceful
+//!   close began, with no request in flight (an HTTP/2 client that ignores GOAWAY and never
+//!   answers the PING), is dropped: whatever a client does, an idle connection is gone by the
+//!   idle timeout + [`CLOSE_GRACE`].
+//! * Connection cap: beyond it a new connection gets a canned 503 (its request, if any, read
+//!   and discarded for up to [`REFUSAL_LINGER`] after the answer, so that the close does not
+//!   reset the answer away) and is closed; accept errors (EMFILE, ENFILE, …) back off instead
+//!   of spinning.
 //! * Shutdown: [`Edge::close`] asks every connection to close gracefully; past its deadline
 //!   the rest are dropped (a half-sent header cannot hold the process).
 //! * Request smuggling: the raw HTTP/1 heads are scanned for `Content-Length` together with
@@ -343,8 +349,32 @@ pub struct Edge {
     task: tokio::task::JoinHandle<()>,
 }
 
-/// The answer to a connection over the cap (written without reading the request).
-const OVER_CAP: &[u8] = b"HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: 105\r\n\r\n{\"error\":{\"code\":\"too_many_connections\",\"message\":\"too many open connections; retry\",\"retry_after_s\":1}}";
+/// The body of the answer to a connection over the cap (the API's error shape).
+const OVER_CAP_BODY: &str = r#"{"error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1}}"#;
+
+/// The answer to a connection over the cap, written without parsing the request.
+fn over_cap_response() -> Vec<u8> {
+    format!(
+        "HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{OVER_CAP_BODY}",
+        OVER_CAP_BODY.len()
+    )
+    .into_bytes()
+}
+
+/// How long a connection closed for idleness may take to finish closing (an HTTP/2 client's
+/// answer to the GOAWAY's PING) before it is dropped.
+pub const CLOSE_GRACE: Duration = Duration::from_secs(1);
+
+/// How long a refused connection (over the cap) is read from and discarded after its 503,
+/// at most, so that its unread request does not turn the close into a reset.
+pub const REFUSAL_LINGER: Duration = Duration::from_secs(1);
+
+/// Most refused connections lingering at once (each holds a descriptor that long); beyond it
+/// the 503 is written and the connection closed at once.
+pub const MAX_LINGERING_REFUSALS: usize = 64;
+
+/// Bytes of a refused connection's request read and discarded at most.
+const REFUSAL_DRAIN_BYTES: usize = 64 << 10;
 
 impl Edge {
     /// Start accepting on `listener`, serving `router`.
@@ -413,6 +443,8 @@ async fn accept_loop(
     mut closing: Closing,
 ) {
     let mut last_warning: Option<Instant> = None;
+    let over_cap: Arc<[u8]> = over_cap_response().into();
+    let lingering = Arc::new(Semaphore::new(MAX_LINGERING_REFUSALS));
     loop {
         let accepted = tokio::select! {
             _ = closing.graceful.wait_for(|g| *g) => return,
@@ -433,9 +465,7 @@ async fn accept_loop(
             }
         };
         let Ok(permit) = open.clone().try_acquire_owned() else {
-            // Over the cap: a canned 503 (best effort, never blocking) and close.
-            let _ = tcp.try_write(OVER_CAP);
-            drop(tcp);
+            refuse(tcp, &lingering, &over_cap);
             continue;
         };
         // TCP_NODELAY: SSE events and small responses must not wait for Nagle's algorithm
@@ -447,6 +477,40 @@ async fn accept_loop(
             serve_one(tcp, peer, router, limits, closing).await;
             drop(permit);
         });
+    }
+}
+
+/// Answer a connection over the cap with the canned 503 and close it. With a lingering slot
+/// free, in a task that then reads and discards what the client sends (up to
+/// [`REFUSAL_LINGER`]), so that closing with its request unread does not reset the connection
+/// before the client has read the answer; else at once (best effort, never blocking).
+fn refuse(tcp: TcpStream, lingering: &Arc<Semaphore>, answer: &Arc<[u8]>) {
+    let Ok(slot) = lingering.clone().try_acquire_owned() else {
+        let _ = tcp.try_write(answer);
+        return;
+    };
+    let answer = answer.clone();
+    tokio::spawn(async move {
+        let _ = tokio::time::timeout(REFUSAL_LINGER, answer_and_drain(tcp, &answer)).await;
+        drop(slot);
+    });
+}
+
+/// Write `answer`, end the sending side, then read until the client closes (or
+/// [`REFUSAL_DRAIN_BYTES`] have come).
+async fn answer_and_drain(mut tcp: TcpStream, answer: &[u8]) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    if tcp.write_all(answer).await.is_err() {
+        return;
+    }
+    let _ = tcp.shutdown().await;
+    let mut buf = [0u8; 4096];
+    let mut drained = 0;
+    while drained < REFUSAL_DRAIN_BYTES {
+        match tcp.read(&mut buf).await {
+            Ok(0) | Err(_) => return,
+            Ok(n) => drained += n,
+        }
     }
 }
 
@@ -489,14 +553,15 @@ enum Check {
     Drop,
     /// Idle past its limit: close it gracefully.
     Close,
-    /// Nothing to do.
-    Keep,
+    /// Nothing to do before the next check, this long from now.
+    Keep(Duration),
 }
 
 /// Drop a client that has not read for the write timeout; close a connection with no request
 /// in flight that has been quiet for the idle timeout, or waiting for its next request for
-/// idle + header timeout.
-fn check(info: &ConnInfo, limits: &EdgeLimits, closing: bool) -> Check {
+/// idle + header timeout. Otherwise the time until one of those can next be due, at most
+/// `period` (a write may block, a request end, meanwhile).
+fn check(info: &ConnInfo, limits: &EdgeLimits, closing: bool, period: Duration) -> Check {
     if info
         .write_blocked_for()
         .is_some_and(|d| d >= limits.write_timeout)
@@ -504,17 +569,19 @@ fn check(info: &ConnInfo, limits: &EdgeLimits, closing: bool) -> Check {
         return Check::Drop;
     }
     if closing || info.in_flight.load(Ordering::SeqCst) > 0 {
-        return Check::Keep;
+        return Check::Keep(period);
     }
-    let (idle, head) = (limits.idle_timeout, limits.header_read_timeout);
+    let idle = limits.idle_timeout.as_millis() as u64;
+    let waiting_limit = (limits.idle_timeout + limits.header_read_timeout).as_millis() as u64;
     let now = info.now_ms();
     let quiet = now.saturating_sub(info.last_io_ms.load(Ordering::Relaxed));
     let waiting = now.saturating_sub(info.idle_since_ms.load(Ordering::Relaxed));
-    if quiet >= idle.as_millis() as u64 || waiting >= (idle + head).as_millis() as u64 {
-        Check::Close
-    } else {
-        Check::Keep
+    if quiet >= idle || waiting >= waiting_limit {
+        return Check::Close;
     }
+    // Both clocks only move later with traffic, so neither limit is due before this.
+    let due = (idle - quiet).min(waiting_limit - waiting);
+    Check::Keep(period.min(Duration::from_millis(due.max(1))))
 }
 
 async fn serve_one(
@@ -545,6 +612,9 @@ async fn serve_one(
         .min(limits.write_timeout)
         .min(Duration::from_secs(1));
     let mut closing = false;
+    let mut wait = period;
+    // When a connection closed for idleness is dropped if it has not closed by itself.
+    let mut hard_close: Option<tokio::time::Instant> = None;
     loop {
         tokio::select! {
             _ = conn.as_mut() => return,
@@ -553,7 +623,15 @@ async fn serve_one(
                 closing = true;
                 conn.as_mut().graceful_shutdown();
             }
-            _ = tokio::time::sleep(period) => match check(&info, &limits, closing) {
+            _ = tokio::time::sleep_until(hard_close.unwrap_or_else(tokio::time::Instant::now)), if hard_close.is_some() => {
+                if info.in_flight.load(Ordering::SeqCst) == 0 {
+                    tracing::debug!("idle connection not closed within the grace: dropping it");
+                    return;
+                }
+                // A request that came in meanwhile ends first (its own limits bound it).
+                hard_close = Some(tokio::time::Instant::now() + CLOSE_GRACE);
+            }
+            _ = tokio::time::sleep(wait) => match check(&info, &limits, closing, period) {
                 // A client that has stopped reading (an SSE subscriber resumes with
                 // Last-Event-ID).
                 Check::Drop => {
@@ -562,9 +640,11 @@ async fn serve_one(
                 }
                 Check::Close => {
                     closing = true;
+                    hard_close = Some(tokio::time::Instant::now() + CLOSE_GRACE);
                     conn.as_mut().graceful_shutdown();
+                    wait = period;
                 }
-                Check::Keep => {}
+                Check::Keep(next) => wait = next,
             },
         }
     }

@@ -20,45 +20,56 @@ impl Drop for Guard {
     }
 }
 
+/// Start `uavplan serve --log-format json ARGS` (RUST_LOG=info, these environment variables);
+/// the child and the fields of its `listening` log line.
+fn start_serve(args: &[&str], env: &[(&str, &str)]) -> (Guard, Value) {
+    let child = Command::new(env!("CARGO_BIN_EXE_uavplan"))
+        .args(["serve", "--log-format", "json"])
+        .args(args)
+        .envs(env.iter().copied())
+        .env("RUST_LOG", "info")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("run uavplan serve");
+    let mut guard = Guard(child);
+    let stdout = guard.0.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let fields = loop {
+        let line = rx
+            .recv_timeout(Duration::from_secs(20))
+            .expect("a 'listening' log line");
+        let Ok(v) = serde_json::from_str::<Value>(&line) else {
+            continue;
+        };
+        if v["fields"]["message"] == "listening" {
+            break v["fields"].clone();
+        }
+    };
+    (guard, fields)
+}
+
 #[tokio::test]
 async fn serve_process_solves_and_stops_on_sigterm() {
     crate::helpers::bounded(async {
-        let child = Command::new(env!("CARGO_BIN_EXE_uavplan"))
-            .args([
-                "serve",
-                "--addr",
-                "127.0.0.1:0",
-                "--log-format",
-                "json",
-                "--workers",
-                "1",
-            ])
-            .env("UAVPLAN_QUEUE", "3")
-            .env("RUST_LOG", "info")
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("run uavplan serve");
-        let mut guard = Guard(child);
-        let stdout = guard.0.stdout.take().unwrap();
-        let (tx, rx) = std::sync::mpsc::channel::<String>();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                let _ = tx.send(line);
-            }
-        });
-        let addr = loop {
-            let line = rx
-                .recv_timeout(Duration::from_secs(20))
-                .expect("a 'listening' log line");
-            let Ok(v) = serde_json::from_str::<Value>(&line) else {
-                continue;
-            };
-            if v["fields"]["message"] == "listening" {
-                break v["fields"]["addr"].as_str().unwrap().to_string();
-            }
-        };
+        let (mut guard, listening) = start_serve(
+            &["--addr", "127.0.0.1:0", "--workers", "1"],
+            &[("UAVPLAN_QUEUE", "3")],
+        );
+        // The startup line says how the service is set up.
+        assert_eq!(listening["workers"], 1, "{listening}");
+        assert_eq!(listening["store"], "memory", "{listening}");
+        assert_eq!(listening["auth"], "open", "{listening}");
+        assert_eq!(listening["api_keys"], 0, "{listening}");
+        assert_eq!(listening["protected_mode"], "on", "{listening}");
+        assert_eq!(listening["admin_addr"], "none", "{listening}");
+        let addr = listening["addr"].as_str().unwrap().to_string();
         let url = format!("http://{addr}");
         let client = reqwest::Client::new();
         let ready: Value = client
@@ -103,6 +114,47 @@ async fn serve_process_solves_and_stops_on_sigterm() {
             tokio::time::sleep(Duration::from_millis(20)).await;
         };
         assert!(status.success(), "exit status {status}");
+    })
+    .await
+}
+
+#[tokio::test]
+async fn the_startup_line_states_auth_protected_mode_and_the_admin_listener() {
+    crate::helpers::bounded(async {
+        let keys =
+            std::env::temp_dir().join(format!("uavplan-startup-keys-{}", std::process::id()));
+        std::fs::write(&keys, "alpha 0123456789abcdef\nbeta fedcba9876543210\n").unwrap();
+        let (_guard, listening) = start_serve(
+            &[
+                "--addr",
+                "127.0.0.1:0",
+                "--admin-addr",
+                "127.0.0.1:0",
+                "--workers",
+                "2",
+                "--protected-mode",
+                "off",
+            ],
+            &[("UAVPLAN_API_KEYS_FILE", keys.to_str().unwrap())],
+        );
+        let _ = std::fs::remove_file(&keys);
+        assert_eq!(listening["workers"], 2, "{listening}");
+        assert_eq!(listening["auth"], "api_keys", "{listening}");
+        assert_eq!(listening["api_keys"], 2, "{listening}");
+        assert_eq!(listening["protected_mode"], "off", "{listening}");
+        assert_eq!(listening["store"], "memory", "{listening}");
+        let line = listening.to_string();
+        assert!(
+            !line.contains("0123456789abcdef"),
+            "no token in the log: {line}"
+        );
+        // The admin listener it names serves the probes.
+        let admin = listening["admin_addr"].as_str().unwrap();
+        assert_ne!(admin, listening["addr"].as_str().unwrap());
+        let r = reqwest::get(format!("http://{admin}/healthz"))
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200);
     })
     .await
 }

@@ -346,3 +346,251 @@ async fn shutdown_is_bounded_whatever_clients_do() {
     })
     .await
 }
+
+/// The HTTP/2 connection preface and an empty SETTINGS frame: all a silent HTTP/2 client sends.
+const H2_PREFACE_AND_SETTINGS: &[u8] =
+    b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n\x00\x00\x00\x04\x00\x00\x00\x00\x00";
+
+/// The types of the HTTP/2 frames in `bytes` (a server's side of a connection).
+fn h2_frame_types(bytes: &[u8]) -> Vec<u8> {
+    let mut types = vec![];
+    let mut at = 0;
+    while at + 9 <= bytes.len() {
+        let len = u32::from_be_bytes([0, bytes[at], bytes[at + 1], bytes[at + 2]]) as usize;
+        types.push(bytes[at + 3]);
+        at += 9 + len;
+    }
+    types
+}
+
+/// A fresh connection's `GET /healthz`: its status line (empty if refused without one).
+async fn healthz_status_line(app: &TestApp) -> String {
+    let Ok(mut s) = TcpStream::connect(app.server.addr).await else {
+        return String::new();
+    };
+    let _ = s
+        .write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        .await;
+    let (bytes, _) = read_until_closed(&mut s, Duration::from_secs(5)).await;
+    let text = String::from_utf8_lossy(&bytes);
+    text.lines().next().unwrap_or("").to_string()
+}
+
+#[tokio::test]
+async fn silent_clients_holding_the_cap_are_dropped_and_a_new_client_is_served() {
+    bounded(async {
+        let (idle, cap) = (0.5, 4);
+        let app = spawn_fake(|a| {
+            a.max_connections = cap;
+            a.idle_timeout = idle;
+            // Long, so that only the idle timeout and its grace can free the connections.
+            a.header_read_timeout = 30.0;
+        })
+        .await;
+        // Three HTTP/2 clients that send the preface and SETTINGS, then nothing (they never
+        // answer the PING of the server's GOAWAY), and an HTTP/1 client stuck mid-head.
+        let mut silent = vec![];
+        for _ in 0..cap - 1 {
+            let mut s = connect(&app).await;
+            s.write_all(H2_PREFACE_AND_SETTINGS).await.unwrap();
+            // The server's SETTINGS: the connection is accepted and served.
+            let mut head = [0u8; 9];
+            s.read_exact(&mut head).await.unwrap();
+            assert_eq!(head[3], 4, "a SETTINGS frame first");
+            let mut payload =
+                vec![0u8; u32::from_be_bytes([0, head[0], head[1], head[2]]) as usize];
+            s.read_exact(&mut payload).await.unwrap();
+            silent.push(s);
+        }
+        let mut half = connect(&app).await;
+        half.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Half:")
+            .await
+            .unwrap();
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let t0 = Instant::now();
+        assert!(
+            healthz_status_line(&app).await.contains("503"),
+            "the cap is held"
+        );
+        let mut watchers = vec![];
+        for mut s in silent.into_iter().chain([half]) {
+            watchers.push(tokio::spawn(async move {
+                read_until_closed(&mut s, Duration::from_secs(20)).await
+            }));
+        }
+        // A new client, retried until served.
+        let bound = Duration::from_secs_f64(idle + 2.0);
+        let served = loop {
+            if healthz_status_line(&app).await.starts_with("HTTP/1.1 200") {
+                break t0.elapsed();
+            }
+            assert!(
+                t0.elapsed() < bound + Duration::from_secs(3),
+                "no new client served in {:?}",
+                t0.elapsed()
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        };
+        println!("a new client served {served:?} after the cap was held (idle timeout {idle} s)");
+        assert!(served < bound, "served after {served:?}, bound {bound:?}");
+        for (i, w) in watchers.into_iter().enumerate() {
+            let (bytes, closed) = w.await.unwrap();
+            let closed = closed.expect("a silent client's connection is never closed");
+            println!("silent client {i} dropped after {closed:?}");
+            assert!(closed < bound, "client {i} held its connection {closed:?}");
+            if i < cap - 1 {
+                // HTTP/2: GOAWAY and its PING were sent before the drop.
+                let types = h2_frame_types(&bytes);
+                assert!(types.contains(&7) && types.contains(&6), "frames {types:?}");
+            }
+        }
+    })
+    .await
+}
+
+/// Check the answer to a connection over the cap byte for byte: the canned 503, its
+/// `Content-Length` the body's length, the body the API's error shape, then the close.
+fn assert_over_cap_answer(bytes: &[u8], what: &str) {
+    let text = String::from_utf8_lossy(bytes);
+    let (head, body) = text
+        .split_once("\r\n\r\n")
+        .unwrap_or_else(|| panic!("{what}: no complete answer: {text:?}"));
+    let expected_body = r#"{"error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1}}"#;
+    let expected = format!(
+        "HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{expected_body}",
+        expected_body.len()
+    );
+    assert_eq!(text, expected, "{what}");
+    let length: usize = head
+        .lines()
+        .find_map(|l| l.strip_prefix("Content-Length: "))
+        .expect("Content-Length")
+        .parse()
+        .unwrap();
+    assert_eq!(length, body.len(), "{what}: Content-Length vs the body");
+    let v: Value = serde_json::from_str(body).expect("a JSON body");
+    assert_eq!(v["error"]["code"], "too_many_connections");
+    assert_eq!(v["error"]["retry_after_s"], 1);
+}
+
+#[tokio::test]
+async fn the_503_over_the_cap_is_well_formed_with_or_without_a_request_body() {
+    bounded(async {
+        let app = spawn_fake(|a| {
+            a.max_connections = 1;
+            a.idle_timeout = 30.0;
+            a.header_read_timeout = 30.0;
+        })
+        .await;
+        let _held = connect(&app).await;
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        // Nothing sent, a GET, and POSTs whose body the server never reads (a close with
+        // unread input would reset the connection and lose the answer).
+        let big = format!(
+            r#"{{"name":"fast","start":[0,0],"goal":[10,10],"speed":1,"pad":"{}"}}"#,
+            "x".repeat(48 << 10)
+        );
+        let post = |body: &str| {
+            format!(
+                "POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+                body.len()
+            )
+        };
+        let mut requests = vec![
+            ("nothing sent".to_string(), String::new()),
+            (
+                "GET".into(),
+                "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n".into(),
+            ),
+        ];
+        for i in 0..4 {
+            requests.push((format!("POST with a 48 KiB body #{i}"), post(&big)));
+        }
+        for (what, request) in requests {
+            let mut s = connect(&app).await;
+            s.write_all(request.as_bytes()).await.unwrap();
+            let (bytes, closed) = read_until_closed(&mut s, Duration::from_secs(5)).await;
+            assert!(closed.is_some(), "{what}: closed");
+            assert_over_cap_answer(&bytes, &what);
+        }
+        assert!(app.server.state.store.local().is_empty(), "no job was created");
+    })
+    .await
+}
+
+#[tokio::test]
+async fn probes_and_metrics_answer_on_the_admin_listener_while_the_cap_is_held() {
+    bounded(async {
+        let app = spawn_fake(|a| {
+            a.max_connections = 2;
+            a.idle_timeout = 30.0;
+            a.header_read_timeout = 30.0;
+            a.admin_addr = Some("127.0.0.1:0".parse().unwrap());
+        })
+        .await;
+        let admin = app.server.admin_addr.expect("an admin listener");
+        let _held = [connect(&app).await, connect(&app).await];
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        // The API's port is full: its own probes are refused...
+        assert!(healthz_status_line(&app).await.contains("503"));
+        // ...and the admin listener answers them, and only them.
+        let client = reqwest::Client::new();
+        for path in ["/healthz", "/readyz", "/metrics"] {
+            let r = client
+                .get(format!("http://{admin}{path}"))
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 200, "{path}");
+            let text = r.text().await.unwrap();
+            if path == "/metrics" {
+                assert!(text.contains("uavplan_http_requests_in_flight"), "{text}");
+            }
+        }
+        let r = client
+            .get(format!("http://{admin}/v1/plans"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(
+            r.status(),
+            404,
+            "the API is not served on the admin listener"
+        );
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "route_not_found");
+    })
+    .await
+}
+
+#[tokio::test]
+async fn a_transfer_encoding_other_than_chunked_is_refused_with_501() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let body = fake("fast");
+        for te in [
+            "Transfer-Encoding: gzip, chunked",
+            "Transfer-Encoding: gzip\r\nTransfer-Encoding: chunked",
+            "Transfer-Encoding: chunked, chunked",
+        ] {
+            let mut s = connect(&app).await;
+            let req = format!(
+                "POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n{te}\r\n\r\n{:x}\r\n{body}\r\n0\r\n\r\n",
+                body.len()
+            );
+            s.write_all(req.as_bytes()).await.unwrap();
+            let (bytes, closed) = read_until_closed(&mut s, Duration::from_secs(5)).await;
+            let text = String::from_utf8_lossy(&bytes);
+            assert!(text.starts_with("HTTP/1.1 501"), "{te}: {text}");
+            assert!(closed.is_some(), "{te}: the connection is closed after it");
+            let json = text.split_once("\r\n\r\n").map(|p| p.1).unwrap_or("");
+            let v: Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{e}: {text}"));
+            assert_eq!(v["error"]["code"], "unsupported_transfer_encoding", "{v}");
+            assert_eq!(v["error"]["field"], "Transfer-Encoding", "{v}");
+            let message = v["error"]["message"].as_str().unwrap();
+            assert!(message.contains("Transfer-Encoding"), "{v}");
+        }
+        assert!(app.server.state.store.local().is_empty(), "no job was created");
+    })
+    .await
+}
