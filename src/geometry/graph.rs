@@ -3,6 +3,7 @@
 
 use super::ellipse::{ArcTable, Ellipse, Prepared};
 use super::homotopy::SideFrame;
+use super::interrupt::Interrupt;
 use super::tangents::{common_tangents, support_table, tangent_grid};
 use super::{length, GeoPath, V2};
 use std::cmp::Ordering;
@@ -55,6 +56,8 @@ pub(crate) struct Graph<'a> {
     pub pos: Vec<V2>,
     pub edges: Vec<Edge>,
     pub out: Vec<Vec<usize>>,
+    /// Polled by the searches on the graph.
+    pub stop: Interrupt<'a>,
 }
 
 #[derive(Clone, Copy)]
@@ -119,16 +122,22 @@ struct Nodes {
 }
 
 impl<'a> Graph<'a> {
-    /// Builds the graph; `None` if start or goal is inside an ellipse (`g < −1e-12`), or
-    /// on invalid input (non-finite coordinates, semi-axes not `> 0`).
-    pub fn build(start: [f64; 2], goal: [f64; 2], obstacles: &'a [Ellipse]) -> Option<Self> {
+    /// Builds the graph; `None` if start or goal is inside an ellipse (`g < −1e-12`), on
+    /// invalid input (non-finite coordinates, semi-axes not `> 0`), or when `stop` is raised
+    /// (polled per obstacle).
+    pub fn build(
+        start: [f64; 2],
+        goal: [f64; 2],
+        obstacles: &'a [Ellipse],
+        stop: Interrupt<'a>,
+    ) -> Option<Self> {
         if !valid_input(start, goal, obstacles) {
             return None;
         }
         let (start, goal) = (V2::from(start), V2::from(goal));
         let preps: Vec<Prepared> = obstacles.iter().map(|e| e.prep()).collect();
-        let mut segs = point_segments(start, goal, obstacles, &preps);
-        pair_segments(&preps, &mut segs);
+        let mut segs = point_segments(start, goal, obstacles, &preps, stop)?;
+        pair_segments(&preps, &mut segs, stop)?;
         let Nodes {
             nodes,
             pos,
@@ -145,7 +154,7 @@ impl<'a> Graph<'a> {
                 kind: EdgeKind::Segment,
             })
             .collect();
-        boundary_arcs(obstacles, &nodes, &ring, &mut edges);
+        boundary_arcs(obstacles, &nodes, &ring, &mut edges, stop)?;
         let mut out = vec![Vec::new(); nodes.len()];
         for (k, ed) in edges.iter().enumerate() {
             out[ed.from].push(k);
@@ -158,10 +167,12 @@ impl<'a> Graph<'a> {
             pos,
             edges,
             out,
+            stop,
         })
     }
 
-    /// Dijkstra from the start to the goal; returns the edge sequence.
+    /// Dijkstra from the start to the goal; returns the edge sequence (`None` when
+    /// unreachable or stopped).
     pub fn shortest(&self) -> Option<Vec<usize>> {
         let nn = self.nodes.len();
         let mut dist = vec![f64::INFINITY; nn];
@@ -169,7 +180,12 @@ impl<'a> Graph<'a> {
         let mut heap = BinaryHeap::new();
         dist[0] = 0.0;
         heap.push(HeapItem(0.0, 0));
+        let mut pops = 0usize;
         while let Some(HeapItem(d, v)) = heap.pop() {
+            pops += 1;
+            if self.stop.raised_at(pops) {
+                return None;
+            }
             if d > dist[v] {
                 continue;
             }
@@ -285,13 +301,22 @@ fn valid_input(start: [f64; 2], goal: [f64; 2], obstacles: &[Ellipse]) -> bool {
 }
 
 /// The free segments start → goal, start → tangent points and tangent points → goal (a start
-/// or goal on a boundary links to both orientations there, with length 0).
-fn point_segments(start: V2, goal: V2, obstacles: &[Ellipse], preps: &[Prepared]) -> Vec<Seg> {
+/// or goal on a boundary links to both orientations there, with length 0); `None` if stopped.
+fn point_segments(
+    start: V2,
+    goal: V2,
+    obstacles: &[Ellipse],
+    preps: &[Prepared],
+    stop: Interrupt,
+) -> Option<Vec<Seg>> {
     let mut segs: Vec<Seg> = Vec::new();
     if segment_free(preps, start, goal) {
         segs.push(seg(End::Start, start, End::Goal, goal));
     }
     for (i, (e, pe)) in obstacles.iter().zip(preps).enumerate() {
+        if stop.raised() {
+            return None;
+        }
         for (is_start, q) in [(true, start), (false, goal)] {
             match e.tangent_params_from(q.into()) {
                 Some(ts) => {
@@ -324,15 +349,19 @@ fn point_segments(start: V2, goal: V2, obstacles: &[Ellipse], preps: &[Prepared]
             }
         }
     }
-    segs
+    Some(segs)
 }
 
-/// The free common tangents of each pair of ellipses, both directions of each.
-fn pair_segments(preps: &[Prepared], segs: &mut Vec<Seg>) {
+/// The free common tangents of each pair of ellipses, both directions of each; `None` if
+/// stopped.
+fn pair_segments(preps: &[Prepared], segs: &mut Vec<Seg>, stop: Interrupt) -> Option<()> {
     let n = preps.len();
     let grid = tangent_grid();
     let tables: Vec<Vec<f64>> = preps.iter().map(|e| support_table(e, &grid)).collect();
     for i in 0..n {
+        if stop.raised() {
+            return None;
+        }
         for j in (i + 1)..n {
             let (a, b) = (&preps[i], &preps[j]);
             for (ta, tb) in common_tangents(a, b, &tables[i], &tables[j], &grid) {
@@ -347,6 +376,7 @@ fn pair_segments(preps: &[Prepared], segs: &mut Vec<Seg>) {
             }
         }
     }
+    Some(())
 }
 
 /// Merges the segments' boundary ends per (ellipse, orientation) into nodes: ends closer than
@@ -407,14 +437,19 @@ fn merge_nodes(start: V2, goal: V2, obstacles: &[Prepared], segs: &[Seg]) -> Nod
     }
 }
 
-/// Arc edges between consecutive nodes of each ring, skipping parts inside other ellipses.
+/// Arc edges between consecutive nodes of each ring, skipping parts inside other ellipses;
+/// `None` if stopped.
 fn boundary_arcs(
     obstacles: &[Ellipse],
     nodes: &[Node],
     ring: &[Vec<usize>],
     edges: &mut Vec<Edge>,
-) {
+    stop: Interrupt,
+) -> Option<()> {
     for (i, e) in obstacles.iter().enumerate() {
+        if stop.raised() {
+            return None;
+        }
         if ring[2 * i].len() + ring[2 * i + 1].len() < 2 {
             continue;
         }
@@ -477,6 +512,7 @@ fn boundary_arcs(
             }
         }
     }
+    Some(())
 }
 
 /// A heap entry `(priority, index)`: the smallest priority pops first, ties by the smaller index.

@@ -44,7 +44,8 @@ impl Graph<'_> {
     /// Up to `k` goal paths with distinct homotopy signatures, by A* (heuristic: Euclidean
     /// distance to the goal) on the product graph (node, partial signature). States whose
     /// partial signature has a component of modulus > 2 are pruned (they wind fully around
-    /// an obstacle); at most `max_pops` states are expanded and `max_states` created.
+    /// an obstacle); at most `max_pops` states are expanded and `max_states` created. Stops
+    /// early (with the paths found so far) when the graph's `stop` is raised.
     pub fn k_homotopy(
         &self,
         k: usize,
@@ -62,7 +63,7 @@ impl Graph<'_> {
             }
             search.states[s].closed = true;
             pops += 1;
-            if pops > max_pops {
+            if pops > max_pops || self.stop.raised_at(pops) {
                 break;
             }
             if search.states[s].node == 1 {

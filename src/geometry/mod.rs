@@ -45,11 +45,13 @@
 mod ellipse;
 mod graph;
 mod homotopy;
+mod interrupt;
 mod polyline;
 pub mod roadmap3d;
 mod tangents;
 
 pub use ellipse::Ellipse;
+pub use interrupt::Interrupt;
 
 /// A 2D vector of the geometry's maths (points and directions; the public API speaks
 /// `[f64; 2]`, the serde wire type, and converts at the boundary).
@@ -166,7 +168,18 @@ impl GeoPath {
 /// (non-finite numbers, a semi-axis `≤ 0`). Start and goal may lie on a boundary. Minimum flight time at
 /// speed `V` is `length / V`.
 pub fn shortest_path(start: [f64; 2], goal: [f64; 2], obstacles: &[Ellipse]) -> Option<GeoPath> {
-    let g = Graph::build(start, goal, obstacles)?;
+    shortest_path_until(start, goal, obstacles, Interrupt::NEVER)
+}
+
+/// [`shortest_path`], `None` as soon as `stop` is raised (polled per obstacle while the graph
+/// is built, every few hundred steps of the search).
+pub fn shortest_path_until(
+    start: [f64; 2],
+    goal: [f64; 2],
+    obstacles: &[Ellipse],
+    stop: Interrupt,
+) -> Option<GeoPath> {
+    let g = Graph::build(start, goal, obstacles, stop)?;
     let seq = g.shortest()?;
     let frame = SideFrame::new(start, goal, obstacles);
     Some(g.assemble(&seq, &frame))
@@ -190,10 +203,22 @@ pub fn best_paths_by_homotopy(
     obstacles: &[Ellipse],
     k: usize,
 ) -> Vec<GeoPath> {
+    best_paths_by_homotopy_until(start, goal, obstacles, k, Interrupt::NEVER)
+}
+
+/// [`best_paths_by_homotopy`], stopping as soon as `stop` is raised: empty when raised
+/// before the shortest path is known, else the classes found until then.
+pub fn best_paths_by_homotopy_until(
+    start: [f64; 2],
+    goal: [f64; 2],
+    obstacles: &[Ellipse],
+    k: usize,
+    stop: Interrupt,
+) -> Vec<GeoPath> {
     if k == 0 {
         return Vec::new();
     }
-    let Some(g) = Graph::build(start, goal, obstacles) else {
+    let Some(g) = Graph::build(start, goal, obstacles, stop) else {
         return Vec::new();
     };
     let Some(seq) = g.shortest() else {

@@ -42,6 +42,7 @@ use std::f64::consts::PI;
 use nalgebra::Rotation2;
 
 use super::ellipse::Prepared;
+use super::interrupt::Interrupt;
 use super::polyline::{self, lerp};
 use super::{Ellipse, V2, V3};
 
@@ -320,6 +321,20 @@ pub fn best_routes_with(
     k: usize,
     settings: &RoadmapSettings,
 ) -> Vec<Route3> {
+    best_routes_until(start, goal, obstacles, k, settings, Interrupt::NEVER)
+}
+
+/// [`best_routes_with`], stopping as soon as `stop` is raised (polled per obstacle and every
+/// few hundred segment tests while the roadmap is built, per step of each search and
+/// smoothing pass): empty when raised before the first route, else the routes found so far.
+pub fn best_routes_until(
+    start: [f64; 3],
+    goal: [f64; 3],
+    obstacles: &[Obstacle3],
+    k: usize,
+    settings: &RoadmapSettings,
+    stop: Interrupt,
+) -> Vec<Route3> {
     let finite = start.iter().chain(&goal).all(|v| v.is_finite())
         && obstacles.iter().all(|o| {
             o.center.iter().all(|v| v.is_finite())
@@ -330,8 +345,10 @@ pub fn best_routes_with(
     if k == 0 || !finite {
         return Vec::new();
     }
-    let rm = Roadmap::build(start.into(), goal.into(), obstacles, settings);
-    rm.routes(k)
+    match Roadmap::build(start.into(), goal.into(), obstacles, settings, stop) {
+        Some(mut rm) => rm.routes(k),
+        None => Vec::new(),
+    }
 }
 
 struct Roadmap<'a> {
@@ -346,6 +363,8 @@ struct Roadmap<'a> {
     w: Vec<f64>,
     /// Start → goal unit direction and the two normals (left, up).
     frame: [V3; 3],
+    /// Polled by the searches and the smoothing.
+    stop: Interrupt<'a>,
 }
 
 /// Altitude range for the cylinder rings: start/goal, widened to the vertical extent of the
@@ -400,28 +419,46 @@ fn surface_points(
 }
 
 /// The dense weight matrix of the free segments between nodes (`∞`: no edge); no edges at all
-/// when the start (node 0) or the goal (node 1) is inside an obstacle.
-fn visibility_weights(nodes: &[V3], obstacles: &[Fast], settings: &RoadmapSettings) -> Vec<f64> {
+/// when the start (node 0) or the goal (node 1) is inside an obstacle; `None` if stopped.
+fn visibility_weights(
+    nodes: &[V3],
+    obstacles: &[Fast],
+    settings: &RoadmapSettings,
+    stop: Interrupt,
+) -> Option<Vec<f64>> {
     let clear = 1.0 + settings.clearance;
     let (start, goal) = (nodes[0], nodes[1]);
     let n = nodes.len();
-    let mut w = vec![f64::INFINITY; n * n];
     // Start and goal must be outside every obstacle.
     let endpoints_ok = obstacles
         .iter()
         .all(|f| f.q(start) >= clear && f.q(goal) >= clear);
-    if endpoints_ok {
-        for i in 0..n {
-            for j in i + 1..n {
-                if free_of(nodes[i], nodes[j], obstacles, settings.clearance) {
-                    let l = (nodes[j] - nodes[i]).norm();
-                    w[i * n + j] = l;
-                    w[j * n + i] = l;
-                }
+    if !endpoints_ok {
+        return Some(vec![f64::INFINITY; n * n]);
+    }
+    // Row by row (the lower triangle mirrors the rows above), so that the matrix is written
+    // as it is computed and a stop never waits for it.
+    let mut w = Vec::with_capacity(n * n);
+    let mut tests = 0usize;
+    for i in 0..n {
+        for j in 0..n {
+            if j < i {
+                w.push(w[j * n + i]);
+                continue;
             }
+            tests += 1;
+            if stop.raised_at(tests) {
+                return None;
+            }
+            let free = j > i && free_of(nodes[i], nodes[j], obstacles, settings.clearance);
+            w.push(if free {
+                (nodes[j] - nodes[i]).norm()
+            } else {
+                f64::INFINITY
+            });
         }
     }
-    w
+    Some(w)
 }
 
 /// The start → goal unit direction and its two normals (left, up).
@@ -438,13 +475,15 @@ fn route_frame(start: V3, goal: V3, span: f64) -> [V3; 3] {
 
 impl<'a> Roadmap<'a> {
     /// Nodes on the inflated obstacle surfaces (those free of the other obstacles), with the
-    /// start and goal as nodes 0 and 1, and every free segment between two nodes as an edge.
+    /// start and goal as nodes 0 and 1, and every free segment between two nodes as an edge;
+    /// `None` if stopped.
     fn build(
         start: V3,
         goal: V3,
         obstacles: &'a [Obstacle3],
         settings: &'a RoadmapSettings,
-    ) -> Self {
+        stop: Interrupt<'a>,
+    ) -> Option<Self> {
         let m = settings.margin;
         let clear = 1.0 + settings.clearance;
         let fast: Vec<Fast> = obstacles.iter().map(Fast::new).collect();
@@ -455,6 +494,9 @@ impl<'a> Roadmap<'a> {
         let span = (goal - start).norm().max(1e-9);
         let (zlo, zhi) = ring_altitudes(start, goal, obstacles, m, span);
         for (j, o) in obstacles.iter().enumerate() {
+            if stop.raised() {
+                return None;
+            }
             for p in surface_points(o, settings, budget, zlo, zhi) {
                 if fast
                     .iter()
@@ -466,8 +508,8 @@ impl<'a> Roadmap<'a> {
                 }
             }
         }
-        let w = visibility_weights(&nodes, &fast, settings);
-        Roadmap {
+        let w = visibility_weights(&nodes, &fast, settings, stop)?;
+        Some(Roadmap {
             obstacles,
             fast,
             settings,
@@ -475,17 +517,23 @@ impl<'a> Roadmap<'a> {
             owner,
             w,
             frame: route_frame(start, goal, span),
-        }
+            stop,
+        })
     }
 
-    /// Dijkstra from node 0 to node 1 on the weights `w`.
+    /// Dijkstra from node 0 to node 1 on the weights `w` (`None` when unreachable or
+    /// stopped).
     fn dijkstra(&self, w: &[f64]) -> Option<Vec<usize>> {
         let n = self.nodes.len();
         let mut dist = vec![f64::INFINITY; n];
         let mut prev = vec![usize::MAX; n];
         let mut done = vec![false; n];
         dist[0] = 0.0;
-        loop {
+        for step in 1.. {
+            // A step costs O(n): poll more often than every POLL_EVERY steps.
+            if self.stop.raised_at(step * 16) {
+                return None;
+            }
             let mut best = usize::MAX;
             let mut bd = f64::INFINITY;
             for i in 0..n {
@@ -519,12 +567,16 @@ impl<'a> Roadmap<'a> {
         Some(seq)
     }
 
-    fn routes(&self, k: usize) -> Vec<Route3> {
-        let mut w = self.w.clone();
+    /// The routes, on the roadmap's weights (penalised in place: used once).
+    fn routes(&mut self, k: usize) -> Vec<Route3> {
+        let mut w = std::mem::take(&mut self.w);
         let mut out: Vec<Route3> = Vec::new();
         let mut seen_raw: Vec<Vec<usize>> = Vec::new();
         let mut seen_sig: Vec<Vec<i8>> = Vec::new();
         for _ in 0..k * self.settings.rounds_per_route.max(1) {
+            if self.stop.raised() {
+                break;
+            }
             let Some(seq) = self.dijkstra(&w) else {
                 break;
             };
@@ -610,7 +662,7 @@ impl<'a> Roadmap<'a> {
             let total = length_of(&pts);
             let mut p = densify(&pts, total / 48.0);
             for _ in 0..30 {
-                if self.pull_strings(&mut p) < 1e-6 * total {
+                if self.stop.raised() || self.pull_strings(&mut p) < 1e-6 * total {
                     break;
                 }
             }

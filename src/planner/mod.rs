@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::continuation::{self, Context, Growth, StepReport};
+use crate::geometry::Interrupt;
 use crate::model::Model;
 
 mod assemble;
@@ -158,7 +159,7 @@ fn run_strategy(settings: &Settings, cx: &mut Context) -> Run {
         Strategy::Simultaneous => (Growth::Simultaneous, CandidateSource::Simultaneous),
         _ => (Growth::Sequential, CandidateSource::Sequential),
     };
-    let shortest = global::shortest_length(cx.model);
+    let shortest = global::shortest_length(cx.model, Interrupt::new(cx.cancel));
     let o = continuation::run(cx, growth);
     let outcome = if o.failure.is_none() && settings.k_refinement {
         global::refine_outcome(settings, cx, o)

@@ -226,7 +226,7 @@ mod tests {
     use super::planar::{near_seeds, solve_class};
     use super::reach::{best_paths, dist, ellipses};
     use super::*;
-    use crate::geometry::{self, Ellipse};
+    use crate::geometry::{self, Ellipse, Interrupt};
     use crate::scenario::Scenario;
     use std::sync::atomic::AtomicBool;
 
@@ -257,7 +257,14 @@ mod tests {
         let model = ex1();
         let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
         let reach = 1.1 * dist(start, goal);
-        let seeds = best_paths(start, goal, &ellipses(&model, SEED_MARGINS[0]), 1, reach);
+        let seeds = best_paths(
+            start,
+            goal,
+            &ellipses(&model, SEED_MARGINS[0]),
+            1,
+            reach,
+            Interrupt::NEVER,
+        );
         let near = near_seeds(&model, &seeds);
         assert!(
             near.iter().any(|&n| n),
@@ -292,7 +299,14 @@ mod tests {
             ));
         }
         let exact = geometry::best_paths_by_homotopy(start, goal, &all, 4);
-        let reach = best_paths(start, goal, &all, 4, 1.1 * dist(start, goal));
+        let reach = best_paths(
+            start,
+            goal,
+            &all,
+            4,
+            1.1 * dist(start, goal),
+            Interrupt::NEVER,
+        );
         assert_eq!(exact.len(), reach.len());
         for (a, b) in exact.iter().zip(&reach) {
             assert!((a.length - b.length).abs() <= 1e-12 * a.length);
@@ -308,7 +322,7 @@ mod tests {
         let model = ex1();
         let settings = Settings::default();
         let (close, _, bound) = with_context(&model, |cx| run(&settings, cx));
-        assert_eq!(bound, shortest_length(&model));
+        assert_eq!(bound, shortest_length(&model, Interrupt::NEVER));
         assert!(close
             .iter()
             .all(|c| c.info.source == CandidateSource::Homotopy));

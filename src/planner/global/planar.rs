@@ -2,7 +2,7 @@
 //! the shortest path of each of the best homotopy classes as a seed, solved at full size.
 use crate::bvp::Guess;
 use crate::continuation::{self, Context, Parameters};
-use crate::geometry::{self, length, GeoPath, V2};
+use crate::geometry::{self, length, GeoPath, Interrupt, V2};
 use crate::model::Model;
 
 use super::reach::{best_paths, dist, ellipses};
@@ -30,7 +30,7 @@ pub(super) fn planar_candidates(
     if cx.cancelled() {
         return (Vec::new(), None);
     }
-    let geo = Seeds::new(cx.model, settings.candidates);
+    let geo = Seeds::new(cx.model, settings.candidates, Interrupt::new(cx.cancel));
     // Homotopy classes in order of first appearance at the tight margin, each with its seeds;
     // the wide margin's seeds are computed when a class fails with its tight ones.
     let classes = by_sides(geo.at(SEED_MARGINS[0]));
@@ -53,10 +53,12 @@ struct Seeds<'a> {
     exact: Vec<GeoPath>,
     /// The lower bound of a class missing from the `k` best (0 when fewer exist).
     beyond: f64,
+    /// The plan's cancel flag, polled by the geometry.
+    stop: Interrupt<'a>,
 }
 
 impl<'a> Seeds<'a> {
-    fn new(model: &'a Model, k: usize) -> Self {
+    fn new(model: &'a Model, k: usize, stop: Interrupt<'a>) -> Self {
         let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
         let exact = best_paths(
             start,
@@ -64,6 +66,7 @@ impl<'a> Seeds<'a> {
             &ellipses(model, 0.0),
             k,
             1.1 * dist(start, goal),
+            stop,
         );
         let mut geo = Self {
             model,
@@ -72,6 +75,7 @@ impl<'a> Seeds<'a> {
             k,
             exact,
             beyond: 0.0,
+            stop,
         };
         if geo.exact.len() == k {
             geo.beyond = geo
@@ -93,7 +97,14 @@ impl<'a> Seeds<'a> {
         } else {
             1.1 * dist(start, goal)
         };
-        best_paths(start, goal, &ellipses(self.model, margin), self.k, reach)
+        best_paths(
+            start,
+            goal,
+            &ellipses(self.model, margin),
+            self.k,
+            reach,
+            self.stop,
+        )
     }
 
     /// The seeds of every wide margin.
@@ -225,7 +236,8 @@ fn wide_only(
 /// One homotopy class from its seeds (each from `k = initial_k`, then larger), with the
 /// obstacles of `mask` in the penalty: the first converged answer certified feasible against
 /// every obstacle. A left-out obstacle that it approaches joins `mask` and the class is
-/// solved again.
+/// solved again; if the plan is cancelled meanwhile, the first converged answer is the
+/// class's answer when it is certified feasible (a best so far).
 pub(super) fn solve_class(
     cx: &mut Context,
     seeds: &[GeoPath],
@@ -233,11 +245,14 @@ pub(super) fn solve_class(
 ) -> Option<continuation::Outcome> {
     let model = cx.model;
     let p = model.obstacles.len();
+    let mut pending: Option<continuation::Outcome> = None;
+    let stopped =
+        |pending: Option<continuation::Outcome>| pending.filter(|o| super::certified(model, o));
     'again: loop {
         for seed in seeds {
             for factor in SEED_K_FACTORS {
                 if cx.cancelled() {
-                    return None;
+                    return stopped(pending);
                 }
                 let params = Parameters {
                     sigma: mask.iter().map(|&a| a.then_some(1.0)).collect(),
@@ -252,6 +267,9 @@ pub(super) fn solve_class(
                 if !near.is_empty() {
                     for i in near {
                         mask[i] = true;
+                    }
+                    if pending.is_none() {
+                        pending = Some(outcome(model, sol, params, last, totals));
                     }
                     continue 'again;
                 }

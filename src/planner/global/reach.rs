@@ -1,6 +1,6 @@
 //! The exact planar geometry of `global`, on the obstacles within reach only: the shortest
 //! path (the lower bound) and the best paths by homotopy class (the seeds).
-use crate::geometry::{self, Ellipse, GeoPath};
+use crate::geometry::{self, Ellipse, GeoPath, Interrupt};
 use crate::model::Model;
 
 /// Whether the geometry module gives exact answers for this model (2D, or 3D with only
@@ -20,15 +20,15 @@ pub(super) fn ellipses(model: &Model, inflate: f64) -> Vec<Ellipse> {
 }
 
 /// The shortest obstacle-free path length in the internal frame (`None` when not planar or
-/// unreachable). Its ratio to the internal `tf` is the optimality gap.
-pub fn shortest_length(model: &Model) -> Option<f64> {
+/// unreachable, or stopped by `stop`). Its ratio to the internal `tf` is the optimality gap.
+pub fn shortest_length(model: &Model, stop: Interrupt) -> Option<f64> {
     if !planar(model) {
         return None;
     }
     let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
     let all = ellipses(model, 0.0);
-    let path = within_reach(start, goal, &all, 1.1 * dist(start, goal), |sub| {
-        let p = geometry::shortest_path(start, goal, sub)?;
+    let path = within_reach(start, goal, &all, 1.1 * dist(start, goal), stop, |sub| {
+        let p = geometry::shortest_path_until(start, goal, sub, stop)?;
         let reach = p.length.max(p.polyline_length());
         Some((vec![p], reach))
     })?
@@ -52,15 +52,19 @@ pub(super) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// classes: a class of the whole set whose shortest path is within reach is one of the
 /// subset's). Otherwise `reach` grows and the subset with it, up to the whole set. The
 /// paths' `sides` are recomputed against the whole set. `None` when `solve` finds nothing on
-/// a subset (a relaxation: nothing on the whole set either).
+/// a subset (a relaxation: nothing on the whole set either), or when `stop` is raised.
 fn within_reach(
     start: [f64; 2],
     goal: [f64; 2],
     all: &[Ellipse],
     mut reach: f64,
+    stop: Interrupt,
     mut solve: impl FnMut(&[Ellipse]) -> Option<(Vec<GeoPath>, f64)>,
 ) -> Option<Vec<GeoPath>> {
     loop {
+        if stop.raised() {
+            return None;
+        }
         let sub: Vec<Ellipse> = all
             .iter()
             .filter(|e| {
@@ -85,16 +89,18 @@ fn within_reach(
 
 /// [`geometry::best_paths_by_homotopy`] on the obstacles within reach of the paths it returns
 /// (see [`within_reach`]): the same answer, at a fraction of the cost in a large field.
-/// `reach` is the first guess of the longest length (grown as needed).
+/// `reach` is the first guess of the longest length (grown as needed). Empty, or fewer paths,
+/// when `stop` is raised.
 pub(super) fn best_paths(
     start: [f64; 2],
     goal: [f64; 2],
     all: &[Ellipse],
     k: usize,
     reach: f64,
+    stop: Interrupt,
 ) -> Vec<GeoPath> {
-    within_reach(start, goal, all, reach, |sub| {
-        let paths = geometry::best_paths_by_homotopy(start, goal, sub, k);
+    within_reach(start, goal, all, reach, stop, |sub| {
+        let paths = geometry::best_paths_by_homotopy_until(start, goal, sub, k, stop);
         if paths.is_empty() {
             return None;
         }

@@ -2,7 +2,8 @@
 //! seeds, solved at full size.
 use crate::bvp::Guess;
 use crate::continuation::{self, Context, Parameters};
-use crate::geometry::roadmap3d::{self, Obstacle3, Route3};
+use crate::geometry::roadmap3d::{self, Obstacle3, RoadmapSettings, Route3};
+use crate::geometry::Interrupt;
 use crate::model::Model;
 
 use super::refine::refine_winners;
@@ -42,11 +43,13 @@ pub(super) fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<C
     }
     let seeder = Seeder::new(cx.bvp);
     let routes_of = |margin: f64| {
-        roadmap3d::best_routes(
+        roadmap3d::best_routes_until(
             model.x0,
             model.xf,
             &obstacles_3d(model, margin),
             settings.candidates,
+            &RoadmapSettings::default(),
+            Interrupt::new(cx.cancel),
         )
     };
     let tight = routes_of(SEED_MARGINS[0]);
