@@ -259,3 +259,112 @@ fn wgs84_positions_out_of_range_or_too_far_are_refused() {
     assert_eq!(e.field, "goal", "{e:?}");
     assert!(e.message.contains("100000"), "{e:?}");
 }
+
+/// A scenario at the antimeridian (origin lon 179.998, on the equator) with one box geofence
+/// from lon 179.9995 to −179.9995 (≈ 111 m), lat 0 to 0.0005 (≈ 55 m), and the goal beyond it.
+fn across_the_antimeridian(frame_wgs84: bool) -> serde_json::Value {
+    let ring = serde_json::json!([
+        [179.9995, 0.0],
+        [-179.9995, 0.0],
+        [-179.9995, 0.0005],
+        [179.9995, 0.0005],
+        [179.9995, 0.0]
+    ]);
+    let (start, goal) = if frame_wgs84 {
+        (
+            serde_json::json!([179.998, 0.0]),
+            serde_json::json!([-179.9984, 0.00025]),
+        )
+    } else {
+        (serde_json::json!([0, 0]), serde_json::json!([400, 27]))
+    };
+    let mut json = serde_json::json!({
+        "start": start, "goal": goal, "speed": 10,
+        "origin": {"lat": 0.0, "lon": 179.998, "alt": 0},
+        "geofences": {"type": "FeatureCollection", "features": [
+            {"type": "Feature", "properties": {},
+             "geometry": {"type": "Polygon", "coordinates": [ring]}}]}
+    });
+    if frame_wgs84 {
+        json["frame"] = "wgs84".into();
+    }
+    json
+}
+
+/// Longitudes are unwrapped around the origin: the box across the antimeridian is fitted as
+/// the ellipse of a 111 × 55 m box (semi-axes w/√2, h/√2), not one spanning the globe, and a
+/// plan around it (local or WGS84 positions) succeeds, its WGS84 positions east of 180°
+/// given back as negative longitudes.
+#[test]
+fn a_geofence_across_the_antimeridian_is_fitted_where_it_is() {
+    let (w, h) = (111.32, 55.3);
+    for wgs84 in [false, true] {
+        let sc = Scenario::from_json(&across_the_antimeridian(wgs84).to_string()).unwrap();
+        let fitted = sc.expanded().unwrap().1;
+        let f = &fitted[0];
+        let (a, b) = (
+            f.semi_axes[0].max(f.semi_axes[1]),
+            f.semi_axes[0].min(f.semi_axes[1]),
+        );
+        assert!((a - w / 2f64.sqrt()).abs() < 0.01 * a, "{f:?}");
+        assert!((b - h / 2f64.sqrt()).abs() < 0.01 * b, "{f:?}");
+        assert!(f.center[0].abs() > 179.999, "{f:?}");
+        let r = planner::plan(&sc, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+        assert_eq!(r.status, PlanStatus::Succeeded, "{:?}", r.failure);
+        if wgs84 {
+            let last = &r.trajectory.last().unwrap().position;
+            assert!((last[0] - -179.9984).abs() < 1e-9, "{last:?}");
+            assert!(r.trajectory.iter().all(|p| p.position[0].abs() <= 180.0));
+        }
+    }
+}
+
+/// A keep-out larger than the 100 km planning radius is refused naming the feature (its
+/// radius or buffer, or the feature for a polygon), never an obstacle the user did not send;
+/// a start inside a geofence names the feature too.
+#[test]
+fn a_keep_out_beyond_the_planning_radius_names_the_feature() {
+    let point = |props: serde_json::Value| {
+        serde_json::json!({"type": "Feature", "properties": props,
+            "geometry": {"type": "Point", "coordinates": [4.9, 52.37]}})
+    };
+    // A 188 × 20 km rectangle whose corners are within 95 km of the origin.
+    let (de, dn) = (94_000.0 / 67_950.0, 10_000.0 / 111_250.0);
+    let (lon, lat) = (4.9041, 52.3676);
+    let long_box = serde_json::json!({"type": "Feature", "properties": {},
+        "geometry": {"type": "Polygon", "coordinates": [[
+            [lon - de, lat - dn], [lon + de, lat - dn], [lon + de, lat + dn],
+            [lon - de, lat + dn], [lon - de, lat - dn]]]}});
+    let cases = [
+        (
+            point(serde_json::json!({"radius_m": 1e300})),
+            "geofences.features[1].properties.radius_m",
+        ),
+        (
+            point(serde_json::json!({"radius_m": 150_000})),
+            "geofences.features[1].properties.radius_m",
+        ),
+        (
+            point(serde_json::json!({"radius_m": 50, "buffer_m": 1e300})),
+            "geofences.features[1].properties.buffer_m",
+        ),
+        (long_box, "geofences.features[1]"),
+    ];
+    for (feature, field) in cases {
+        let e = Scenario::from_json(&with_feature(1, feature))
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert_eq!(e.field, field, "{e:?}");
+        assert!(e.message.contains("planning radius"), "{e:?}");
+    }
+    // The start (the origin) inside a circle geofence.
+    let circle = serde_json::json!({"type": "Feature", "properties": {"radius_m": 50},
+        "geometry": {"type": "Point", "coordinates": [lon, lat]}});
+    let sc = Scenario::from_json(&with_feature(1, circle)).unwrap();
+    let e = sc.validate().unwrap_err();
+    assert_eq!(e.field, "start", "{e:?}");
+    assert!(e.message.contains("geofences.features[1]"), "{e:?}");
+    let e = planner::plan(&sc, &mut |_| {}, &AtomicBool::new(false)).unwrap_err();
+    assert!(e.message.contains("geofences.features[1]"), "{e:?}");
+}

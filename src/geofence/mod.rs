@@ -11,6 +11,10 @@
 //! * `properties.buffer_m` (≥ 0): every vertex is replaced by a 32-gon circumscribing the
 //!   buffer's disk before the fit, so the ellipse contains the buffered shape.
 //!
+//! Longitudes are unwrapped around the origin's (a ring from lon 179.9995 to −179.9995 is the
+//! 111 m across the antimeridian, not the 359.999° the other way), and a keep-out larger than
+//! the planning radius [`MAX_DISTANCE_M`] is refused, naming the feature.
+//!
 //! In a 3D scenario each fitted ellipse becomes an infinite vertical cylinder.
 pub mod fit;
 mod geojson;
@@ -82,6 +86,30 @@ pub fn obstacles(
     Ok((specs, reports))
 }
 
+/// `e`, an error about obstacle `i`, naming the feature when `i` is a fitted geofence: the
+/// field `geofences.features[f]` for the obstacle's own fields, the feature in the message
+/// for a start or goal inside it.
+pub fn named_by_feature(e: ScenarioError, i: usize, fitted: &[FittedGeofence]) -> ScenarioError {
+    let Some(r) = fitted.iter().find(|r| r.obstacle == i) else {
+        return e;
+    };
+    let feature = format!("geofences.features[{}]", r.feature);
+    let own = format!("obstacles[{i}]");
+    match e.field.strip_prefix(&own) {
+        Some(rest) => ScenarioError::new(
+            feature,
+            format!("its fitted ellipse (obstacle {i}){rest}: {}", e.message),
+        ),
+        None => ScenarioError::new(
+            e.field,
+            e.message.replace(
+                &format!("obstacle {i} "),
+                &format!("{feature} (obstacle {i}) "),
+            ),
+        ),
+    }
+}
+
 fn spec_of(e: &fit::Ellipse, dim: usize) -> ObstacleSpec {
     let (center, semi_axes, rotation) = (e.center.to_vec(), e.semi_axes.to_vec(), e.rotation);
     if dim == 2 {
@@ -125,6 +153,12 @@ impl Shape {
                 if e[0].hypot(e[1]) > MAX_DISTANCE_M {
                     return Err(far(*c));
                 }
+                if *r > MAX_DISTANCE_M {
+                    return Err(too_large(&format!("{field}.properties.radius_m"), *r));
+                }
+                if r + b > MAX_DISTANCE_M {
+                    return Err(too_large(&format!("{field}.properties.buffer_m"), r + b));
+                }
                 let ellipse = fit::Ellipse {
                     center: e,
                     semi_axes: [r + b, r + b],
@@ -133,6 +167,10 @@ impl Shape {
                 Ok((ellipse, std::f64::consts::PI * r * r))
             }
             Shape::Ring(ring, b) => {
+                if *b > MAX_DISTANCE_M {
+                    return Err(too_large(&format!("{field}.properties.buffer_m"), *b));
+                }
+                let ring: Vec<[f64; 2]> = ring.iter().map(|p| unwrapped(origin, *p)).collect();
                 let mut local = Vec::new();
                 for w in ring.windows(2) {
                     let (a, z) = (enu(origin, w[0]), enu(origin, w[1]));
@@ -157,10 +195,32 @@ impl Shape {
                 let ellipse = fit::enclosing_ellipse(&points).ok_or_else(|| {
                     ScenarioError::new(field, "the polygon is degenerate (no area)")
                 })?;
+                let largest = ellipse.semi_axes[0].max(ellipse.semi_axes[1]);
+                if largest.is_nan() || largest > MAX_DISTANCE_M {
+                    return Err(too_large(field, largest));
+                }
                 Ok((ellipse, area))
             }
         }
     }
+}
+
+/// A keep-out of semi-axis (or radius) `size` m beyond the planning radius.
+fn too_large(field: &str, size: f64) -> ScenarioError {
+    ScenarioError::new(
+        field,
+        format!(
+            "the keep-out is larger than the planning radius: {size} m against \
+             {MAX_DISTANCE_M} m around the origin"
+        ),
+    )
+}
+
+/// `p` with its longitude within 180° of the origin's (it may leave [−180, 180]), so that
+/// the straight lon/lat edges between vertices take the short way across the antimeridian.
+fn unwrapped(origin: &GeoOrigin, p: [f64; 2]) -> [f64; 2] {
+    let d = (p[0] - origin.lon + 180.0).rem_euclid(360.0) - 180.0;
+    [origin.lon + d, p[1]]
 }
 
 /// East, north (m) of a lon/lat position, at the origin's height.

@@ -67,7 +67,7 @@ fn plan_inner(
         .then_some(expanded.origin)
         .flatten();
     let scenario = expanded.as_ref();
-    scenario.validate()?;
+    scenario.validate_fitted(&geofences)?;
     let started = Instant::now();
     let layers = Layers::of(&scenario.solver)?;
     let settings = &layers.planner;

@@ -307,7 +307,8 @@ impl Scenario {
 
     /// Check everything that can be checked before solving. The first violation is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        self.expanded()?.0.validate_expanded()
+        let (expanded, fitted) = self.expanded()?;
+        expanded.validate_fitted(&fitted)
     }
 
     /// The scenario with its geofences fitted and appended to `obstacles` (itself when it has
@@ -339,8 +340,15 @@ impl Scenario {
         Ok((Cow::Owned(out), reports))
     }
 
-    /// [`Scenario::validate`] of a scenario whose geofences are already obstacles.
-    fn validate_expanded(&self) -> Result<(), ScenarioError> {
+    /// [`Scenario::validate`] of a scenario whose geofences are already obstacles (`fitted`,
+    /// from [`Scenario::expanded`]): an error about a fitted obstacle names its feature,
+    /// `geofences.features[i]`, not an obstacle the user never sent.
+    pub fn validate_fitted(&self, fitted: &[FittedGeofence]) -> Result<(), ScenarioError> {
+        self.validate_expanded(fitted)
+    }
+
+    /// [`Scenario::validate_fitted`].
+    fn validate_expanded(&self, fitted: &[FittedGeofence]) -> Result<(), ScenarioError> {
         let dist = self.check_leg()?;
         if self.obstacles.len() > MAX_OBSTACLES {
             return Err(ScenarioError::new(
@@ -352,7 +360,8 @@ impl Scenario {
             ));
         }
         for (i, ob) in self.obstacles.iter().enumerate() {
-            self.check_obstacle(i, ob, dist)?;
+            self.check_obstacle(i, ob, dist)
+                .map_err(|e| geofence::named_by_feature(e, i, fitted))?;
         }
         self.check_extras()?;
         self.check_origin()?;
