@@ -81,7 +81,9 @@ pub struct ServeArgs {
     pub body_read_timeout: f64,
     /// Seconds a keep-alive connection may stay open with no request in flight and no byte
     /// either way (HTTP/1.1 and HTTP/2); then it is closed (HTTP/2: GOAWAY and a PING), and
-    /// dropped 1 s later if it has not closed by itself. Valid 0.01–3600.
+    /// dropped 1 s later if it has not closed by itself. HTTP/2, a request in flight or not:
+    /// nothing from the client for idle + header timeout brings a PING, unanswered for this
+    /// long it closes the connection. Valid 0.01–3600.
     #[arg(long, env = "UAVPLAN_IDLE_TIMEOUT", default_value_t = 5.0)]
     pub idle_timeout: f64,
     /// Most open client connections; beyond it a new one gets a 503 and is closed. Keep it

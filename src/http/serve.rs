@@ -10,8 +10,12 @@
 //!   close began, with no request in flight (an HTTP/2 client that ignores GOAWAY and never
 //!   answers the PING), is dropped: whatever a client does, an idle connection is gone by the
 //!   idle timeout + [`CLOSE_GRACE`].
+//! * HTTP/2 keep-alive: a connection that has received nothing for idle + header timeout, a
+//!   request in flight or not, gets a PING; unanswered within the idle timeout, the connection
+//!   is closed (a vanished client, or one that opened a stream and fell silent, flow control
+//!   stalling it with nothing blocked at the socket).
 //! * Connection cap: beyond it a new connection gets a canned 503 (its request, if any, read
-//!   and discarded for up to [`REFUSAL_LINGER`] after the answer, so that the close does not
+//!   and discarded for up to [`REFUSAL_LINGER`] and 2 MiB after the answer, so that the close does not
 //!   reset the answer away) and is closed; accept errors (EMFILE, ENFILE, …) back off instead
 //!   of spinning.
 //! * Shutdown: [`Edge::close`] asks every connection to close gracefully; past its deadline
@@ -373,8 +377,10 @@ pub const REFUSAL_LINGER: Duration = Duration::from_secs(1);
 /// the 503 is written and the connection closed at once.
 pub const MAX_LINGERING_REFUSALS: usize = 64;
 
-/// Bytes of a refused connection's request read and discarded at most.
-const REFUSAL_DRAIN_BYTES: usize = 64 << 10;
+/// Bytes of a refused connection's request read and discarded at most: a request at the
+/// default body limit (1 MiB) with room to spare (a client blocked sending a body that is cut
+/// off gets a reset instead of the answer).
+const REFUSAL_DRAIN_BYTES: usize = 2 << 20;
 
 impl Edge {
     /// Start accepting on `listener`, serving `router`.
@@ -602,7 +608,13 @@ async fn serve_one(
         .http1()
         .timer(TokioTimer::new())
         .header_read_timeout(limits.header_read_timeout);
-    builder.http2().timer(TokioTimer::new());
+    // A PING once nothing has come from the client for idle + header timeout (with a request
+    // in flight: an idle connection is closed before), unanswered for the idle timeout: closed.
+    builder
+        .http2()
+        .timer(TokioTimer::new())
+        .keep_alive_interval(Some(limits.idle_timeout + limits.header_read_timeout))
+        .keep_alive_timeout(limits.idle_timeout);
     let conn = builder.serve_connection(io, tracked_service(router, info.clone()));
     tokio::pin!(conn);
     // How often the connection is checked: often enough for the shortest limit.

@@ -486,9 +486,11 @@ async fn the_503_over_the_cap_is_well_formed_with_or_without_a_request_body() {
         tokio::time::sleep(Duration::from_millis(50)).await;
         // Nothing sent, a GET, and POSTs whose body the server never reads (a close with
         // unread input would reset the connection and lose the answer).
+        // Near the default body limit (1 MiB): more than the sockets buffer, so the client is
+        // still sending when the answer comes.
         let big = format!(
             r#"{{"name":"fast","start":[0,0],"goal":[10,10],"speed":1,"pad":"{}"}}"#,
-            "x".repeat(48 << 10)
+            "x".repeat(1_000_000)
         );
         let post = |body: &str| {
             format!(
@@ -504,11 +506,13 @@ async fn the_503_over_the_cap_is_well_formed_with_or_without_a_request_body() {
             ),
         ];
         for i in 0..4 {
-            requests.push((format!("POST with a 48 KiB body #{i}"), post(&big)));
+            requests.push((format!("POST with a 1 MB body #{i}"), post(&big)));
         }
         for (what, request) in requests {
             let mut s = connect(&app).await;
-            s.write_all(request.as_bytes()).await.unwrap();
+            s.write_all(request.as_bytes())
+                .await
+                .unwrap_or_else(|e| panic!("{what}: sending: {e}"));
             let (bytes, closed) = read_until_closed(&mut s, Duration::from_secs(5)).await;
             assert!(closed.is_some(), "{what}: closed");
             assert_over_cap_answer(&bytes, &what);
@@ -591,6 +595,53 @@ async fn a_transfer_encoding_other_than_chunked_is_refused_with_501() {
             assert!(message.contains("Transfer-Encoding"), "{v}");
         }
         assert!(app.server.state.store.local().is_empty(), "no job was created");
+    })
+    .await
+}
+
+/// An HTTP/2 `GET path` on stream 1 (HPACK literals, no Huffman): a HEADERS frame.
+fn h2_get(path: &str, authority: &str) -> Vec<u8> {
+    let mut block = vec![0x82, 0x86]; // :method GET, :scheme http
+    for (index, value) in [(4u8, path), (1u8, authority)] {
+        // Literal without indexing, indexed name (:path 4, :authority 1).
+        assert!(value.len() < 127);
+        block.extend_from_slice(&[index, value.len() as u8]);
+        block.extend_from_slice(value.as_bytes());
+    }
+    let len = (block.len() as u32).to_be_bytes();
+    // HEADERS, END_STREAM | END_HEADERS, stream 1.
+    let mut frame = vec![len[1], len[2], len[3], 0x01, 0x05, 0, 0, 0, 1];
+    frame.extend_from_slice(&block);
+    frame
+}
+
+#[tokio::test]
+async fn a_silent_http2_client_with_a_stream_open_is_dropped_after_the_keep_alive_ping() {
+    bounded(async {
+        let (idle, head) = (0.3, 0.3);
+        let app = spawn_fake(|a| {
+            a.idle_timeout = idle;
+            a.header_read_timeout = head;
+            a.write_timeout = 30.0;
+        })
+        .await;
+        let id = app.submit(&fake("slow")).await;
+        // Open the job's event stream, then send nothing more: no WINDOW_UPDATE (the stream
+        // stalls once the window is full, with nothing blocked at the socket), no PING answer.
+        let mut s = connect(&app).await;
+        let mut hello = H2_PREFACE_AND_SETTINGS.to_vec();
+        hello.extend(h2_get(&format!("/v1/plans/{id}/events"), "127.0.0.1"));
+        s.write_all(&hello).await.unwrap();
+        let (bytes, closed) = read_until_closed(&mut s, Duration::from_secs(10)).await;
+        let types = h2_frame_types(&bytes);
+        assert!(types.contains(&1), "the stream was answered: {types:?}");
+        let closed = closed.expect("a silent client with a stream open is never dropped");
+        println!("silent HTTP/2 client with a stream open dropped after {closed:?}");
+        // PING after idle + header timeout without a byte from the client, then the idle
+        // timeout to answer it.
+        assert!(types.contains(&6), "a PING before the drop: {types:?}");
+        assert!(closed < Duration::from_secs(5), "{closed:?}");
+        app.cancel(&id).await;
     })
     .await
 }
