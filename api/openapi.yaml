@@ -993,6 +993,52 @@ components:
             the start) and positions come back in lon/lat, each with its local_position; every
             position must lie within 100 km of the origin.
         metadata: {type: [object, 'null'], description: 'The client''s own JSON object (a vehicle, a mission id), at most 4096 bytes as compact JSON (else 422 on `metadata`); not used by the planner, echoed in the job, its listing and its final event.'}
+        wind:
+          oneOf:
+            - $ref: '#/components/schemas/Wind'
+            - type: 'null'
+    Wind:
+      type: object
+      additionalProperties: false
+      description: >-
+        The wind; absent or null is still air. Exactly one form: `velocity`, `speed` with
+        `from_deg`, or `grid` (else 422 on `wind`). Velocities are in scenario units per time
+        unit (frame wgs84: east/north(/up) m/s). The wind must be slower than `speed` everywhere:
+        uniformly, and on every grid node (else 422 naming the value).
+      properties:
+        velocity:
+          type: array
+          items: {type: number}
+          minItems: 2
+          maxItems: 3
+          description: 'A uniform wind `[wx, wy]` (2D) or `[wx, wy, wz]` (3D), as many components as the scenario has.'
+        speed: {type: number, minimum: 0, description: 'A uniform wind speed, with from_deg.'}
+        from_deg: {type: number, description: 'The direction the uniform wind blows from, degrees clockwise from north (+y): 270 blows towards +x. The velocity is −speed·(sin D, cos D).'}
+        grid: {$ref: '#/components/schemas/WindGrid'}
+    WindGrid:
+      type: object
+      additionalProperties: false
+      required: [origin, spacing, u, v]
+      description: >-
+        A horizontal wind field on a regular grid, node (i, j) at (x0 + i·dx, y0 + j·dy); frame
+        wgs84: origin [lon, lat] and spacing in degrees (mapped to the local frame by the scale at
+        the grid's centre). Interpolated by bicubic Hermite patches with finite-difference node
+        slopes (C¹, exact for linear fields); outside the grid the wind is held at the nearest
+        boundary value and the result says `left_wind_grid`. A 3D scenario uses the field at
+        every altitude. The grid must contain start and goal; at most 250000 nodes.
+      properties:
+        origin: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: 'Node (0, 0), [x0, y0].'}
+        spacing: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: 'Node spacing [dx, dy], both > 0.'}
+        u:
+          type: array
+          minItems: 2
+          description: 'x (east) components, u[j][i]: at least 2 rows of the same length ≥ 2.'
+          items: {type: array, minItems: 2, items: {type: number}}
+        v:
+          type: array
+          minItems: 2
+          description: 'y (north) components, the same shape as u.'
+          items: {type: array, minItems: 2, items: {type: number}}
     PlanRequest:
       description: 'A Scenario plus, for POST /v1/plans only, `callback_url` (taken out of the body before the scenario is read, so the Scenario schema itself has no such field; /v1/solve refuses it with a 422).'
       allOf:

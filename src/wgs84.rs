@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::geodesy::{enu_to_geodetic, geodetic_to_enu, Geodetic};
 use crate::planner::{PlanResult, TrajectoryPoint};
 use crate::scenario::{GeoOrigin, Scenario};
-use crate::scenario::{ObstacleSpec, ScenarioError};
+use crate::scenario::{ObstacleSpec, ScenarioError, WindGrid};
 
 /// Largest distance (m) of any position from the origin: beyond it the tangent frame drifts
 /// from the ellipsoid by more than 0.8 km in height (d²/2R), too far to plan in honestly.
@@ -95,7 +95,51 @@ pub fn to_local(s: &Scenario) -> Result<Scenario, ScenarioError> {
         };
         *c = local(&origin, c, &field)?;
     }
+    if let Some(g) = out.wind.as_mut().and_then(|w| w.grid.as_mut()) {
+        local_grid(&origin, g)?;
+    }
     Ok(out)
+}
+
+/// A lon/lat wind grid in the local frame: its origin node mapped exactly, its spacing in
+/// metres by the local scale (east metres per degree of longitude, north metres per degree of
+/// latitude) at the grid's centre. A regular grid in degrees is regular in the tangent plane
+/// only to first order; across a 0.1° grid at 45° the east scale varies by about 0.2 %.
+/// Malformed grids are left as they are for the validation to name.
+fn local_grid(origin: &GeoOrigin, g: &mut WindGrid) -> Result<(), ScenarioError> {
+    let (nx, ny) = (g.u.first().map_or(0, Vec::len), g.u.len());
+    let ok = g.origin.len() == 2
+        && g.spacing.len() == 2
+        && g.origin.iter().chain(&g.spacing).all(|v| v.is_finite())
+        && g.spacing.iter().all(|h| *h > 0.0)
+        && nx >= 2
+        && ny >= 2;
+    if !ok {
+        return Ok(());
+    }
+    let corner = geodetic(&g.origin, "wind.grid.origin", origin.alt)?;
+    let centre = [
+        g.origin[0] + 0.5 * (nx - 1) as f64 * g.spacing[0],
+        g.origin[1] + 0.5 * (ny - 1) as f64 * g.spacing[1],
+    ];
+    let centre = geodetic(&centre, "wind.grid", origin.alt)?;
+    let delta = 1e-4;
+    let at = |dlon: f64, dlat: f64| {
+        let p = Geodetic {
+            lat: (centre.lat + dlat).clamp(-90.0, 90.0),
+            lon: centre.lon + dlon,
+            alt: origin.alt,
+        };
+        geodetic_to_enu(origin, p)
+    };
+    let (e1, e0) = (at(delta, 0.0), at(-delta, 0.0));
+    let (n1, n0) = (at(0.0, delta), at(0.0, -delta));
+    let per_lon = (e1[0] - e0[0]) / (2.0 * delta);
+    let per_lat = (n1[1] - n0[1]) / (2.0 * delta);
+    let c = geodetic_to_enu(origin, corner);
+    g.origin = vec![c[0], c[1]];
+    g.spacing = vec![g.spacing[0] * per_lon, g.spacing[1] * per_lat];
+    Ok(())
 }
 
 /// Gives a local-frame result's positions back in WGS84 (each keeps its local position).

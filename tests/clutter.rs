@@ -102,6 +102,7 @@ fn field(n: usize, d: usize, seed: u64) -> Scenario {
         origin: None,
         geofences: None,
         frame: Default::default(),
+        wind: None,
         metadata: None,
     }
 }
@@ -142,6 +143,7 @@ fn ellipsoids(seed: u64) -> Scenario {
         origin: None,
         geofences: None,
         frame: Default::default(),
+        wind: None,
         metadata: None,
     }
 }

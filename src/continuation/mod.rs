@@ -112,6 +112,7 @@ impl Parameters {
             xf: model.xf,
             v: 1.0,
             terms,
+            wind: model.wind.clone(),
         }
     }
 

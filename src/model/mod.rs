@@ -12,11 +12,13 @@ pub mod layout;
 pub mod obstacle;
 pub mod ocp;
 pub mod resolution;
+pub mod wind;
 
 use crate::bvp::{Guess, Solution};
 use frame::Frame;
 use layout::StateLayout;
 use obstacle::Quadric;
+use wind::WindField;
 
 /// An obstacle that was moved off the initial straight line (section 3.3's remedy).
 #[derive(Clone, Debug, PartialEq)]
@@ -46,6 +48,9 @@ pub struct Model {
     pub original: Vec<Quadric>,
     /// Obstacles moved off the initial straight line.
     pub adjustments: Vec<Adjustment>,
+    /// The wind, internal frame (`None`: still air). Set after [`Model::new`], from the
+    /// frame: `model.wind = spec.field(&model.frame)`.
+    pub wind: Option<WindField>,
 }
 
 impl Model {
@@ -87,6 +92,7 @@ impl Model {
             obstacles,
             original,
             adjustments,
+            wind: None,
         }
     }
 
@@ -108,7 +114,14 @@ impl Model {
     /// The straight line from start to goal at unit speed: `x = x_0 + s (x_f − x_0)`,
     /// `λ = −(x_f − x_0) / |x_f − x_0|` (so `H = 0` without obstacles), `tf = |x_f − x_0| = 1`,
     /// on `points` uniform mesh points.
+    ///
+    /// In a wind, the same line flown at the ground speed of each point: the mesh uniform in
+    /// time, `tf` the line's time at those ground speeds, the heading the one that holds the
+    /// line, `λ = −û / (1 + û·w)` (so `H = 0` without obstacles).
     pub fn straight_line_guess(&self, points: usize) -> Guess {
+        if let Some(wind) = &self.wind {
+            return self.straight_line_guess_in(wind, points);
+        }
         let l = self.layout();
         let mesh: Vec<f64> = (0..points)
             .map(|j| j as f64 / (points - 1) as f64)
@@ -122,6 +135,46 @@ impl Model {
                 *lam = -(xf[a] - x0[a]);
             }
             l.set_tf(y, 1.0);
+        })
+    }
+
+    /// [`Model::straight_line_guess`] in `wind`.
+    fn straight_line_guess_in(&self, wind: &WindField, points: usize) -> Guess {
+        let l = self.layout();
+        let (x0, xf) = (self.x0, self.xf);
+        let mut e = [0.0; 3];
+        for a in 0..self.d {
+            e[a] = xf[a] - x0[a];
+        }
+        let at = |r: f64| [0, 1, 2].map(|a| x0[a] + r * e[a]);
+        // Time along the line: Simpson's rule on 1 / ground speed, 8 panels per guess interval.
+        let panels = 8 * (points - 1);
+        let pace = |r: f64| 1.0 / wind.track(&at(r), &e).0;
+        let mut times = vec![0.0; points];
+        let h = 1.0 / panels as f64;
+        for j in 1..points {
+            let mut t = 0.0;
+            for k in (j - 1) * 8..j * 8 {
+                let r = k as f64 * h;
+                t += h / 6.0 * (pace(r) + 4.0 * pace(r + 0.5 * h) + pace(r + h));
+            }
+            times[j] = times[j - 1] + t;
+        }
+        let tf = times[points - 1];
+        let mesh: Vec<f64> = times.iter().map(|t| t / tf).collect();
+        let mut j = 0;
+        Guess::from_fn(l.n(), mesh, |_, y| {
+            let r = j as f64 / (points - 1) as f64;
+            j += 1;
+            let p = at(r);
+            let (_, u) = wind.track(&p, &e);
+            let w = wind.velocity(&p);
+            let mu = 1.0 / (1.0 + (0..self.d).map(|a| u[a] * w[a]).sum::<f64>());
+            l.pos_mut(y).copy_from_slice(&p[..self.d]);
+            for (a, lam) in l.costate_mut(y).iter_mut().enumerate() {
+                *lam = -mu * u[a];
+            }
+            l.set_tf(y, tf);
         })
     }
 }

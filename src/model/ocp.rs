@@ -21,10 +21,21 @@
 //! tf' [    0             0                               0   ]
 //! ∇P  = −Σ k_i ∇q_i / g_i²,    ∇²P = Σ k_i (2 ∇q_i ∇q_iᵀ / g_i³ − 2 M_i / g_i²)
 //! ```
+//!
+//! In a wind `w(x)` (see [`super::wind`]; internal units, `|w| < V`) the ground velocity is
+//! the air velocity plus the wind, and the wind's terms are added to the still-air ones (which
+//! are computed exactly as without wind):
+//!
+//! ```text
+//! x'  = tf (−V λ/|λ| + w(x))
+//! λ'  = −tf (∇P(x) + (∂w/∂x)ᵀ λ)
+//! H   = 1 + P(x) − V |λ| + λ·w(x),   H(1) = 0
+//! ```
 use crate::bvp::Problem;
 
 use super::layout::StateLayout;
 use super::obstacle::Quadric;
+use super::wind::WindField;
 
 /// One active penalty term `k / (q(x) − σ)`.
 #[derive(Clone, Debug)]
@@ -50,6 +61,8 @@ pub struct UavProblem {
     pub v: f64,
     /// Active penalty terms.
     pub terms: Vec<PenaltyTerm>,
+    /// The wind `w(x)` (`None`: still air, the paper's equations untouched).
+    pub wind: Option<WindField>,
 }
 
 /// `with_dim!(d, |d| body)`: `body` with `d` bound to the literal 2 or 3 (the space
@@ -149,7 +162,14 @@ impl UavProblem {
     /// Hamiltonian `H = 1 + P(x) − V |λ|` at a state (constant along exact solutions).
     pub fn hamiltonian(&self, y: &[f64]) -> f64 {
         let l = self.layout();
-        1.0 + self.penalty(l.pos(y)) - self.v * norm(l.costate(y))
+        let h = 1.0 + self.penalty(l.pos(y)) - self.v * norm(l.costate(y));
+        match &self.wind {
+            None => h,
+            Some(w) => {
+                let wv = w.velocity(l.pos(y));
+                h + (0..self.d).map(|a| l.costate(y)[a] * wv[a]).sum::<f64>()
+            }
+        }
     }
 
     #[inline(always)]
@@ -164,6 +184,9 @@ impl UavProblem {
             f[l.costate_start() + a] = -tf * gp[a];
         }
         f[l.tf_index()] = 0.0;
+        if let Some(wind) = &self.wind {
+            wind_rhs(wind, y, f, d);
+        }
     }
 
     #[inline(always)]
@@ -188,6 +211,54 @@ impl UavProblem {
             }
             jac[a * n + tc] = -self.v * la;
             jac[(lc + a) * n + tc] = -gp[a];
+        }
+        if let Some(wind) = &self.wind {
+            wind_jacobian(wind, y, jac, d);
+        }
+    }
+}
+
+/// The wind's part of the right-hand side: `x' += tf w(x)`, `λ' −= tf (∂w/∂x)ᵀ λ`.
+#[inline(always)]
+fn wind_rhs(wind: &WindField, y: &[f64], f: &mut [f64], d: usize) {
+    let l = StateLayout::new(d);
+    let (x, lam, tf) = l.split(y);
+    let s = wind.sample(x);
+    for a in 0..d {
+        f[a] += tf * s.w[a];
+        let jt: f64 = (0..d).map(|c| s.jac[c][a] * lam[c]).sum();
+        f[l.costate_start() + a] -= tf * jt;
+    }
+}
+
+/// The wind's part of the Jacobian (see [`wind_rhs`]): `∂x'/∂x += tf ∂w/∂x`, `∂x'/∂tf += w`,
+/// `∂λ'_a/∂x_b −= tf Σ_c λ_c ∂²w_c/∂x_a∂x_b`, `∂λ'_a/∂λ_c −= tf ∂w_c/∂x_a`,
+/// `∂λ'/∂tf −= (∂w/∂x)ᵀ λ`.
+#[inline(always)]
+fn wind_jacobian(wind: &WindField, y: &[f64], jac: &mut [f64], d: usize) {
+    let l = StateLayout::new(d);
+    let (n, lc, tc) = (l.n(), l.costate_start(), l.tf_index());
+    let (x, lam, tf) = l.split(y);
+    if wind.is_uniform() {
+        let w = wind.velocity(x);
+        for a in 0..d {
+            jac[a * n + tc] += w[a];
+        }
+        return;
+    }
+    let (s, hess) = wind.sample2(x);
+    for a in 0..d {
+        jac[a * n + tc] += s.w[a];
+        let mut jt = 0.0;
+        for c in 0..d {
+            jac[a * n + c] += tf * s.jac[a][c];
+            jac[(lc + a) * n + lc + c] -= tf * s.jac[c][a];
+            jt += s.jac[c][a] * lam[c];
+        }
+        jac[(lc + a) * n + tc] -= jt;
+        for b in 0..d {
+            let h: f64 = (0..d).map(|c| lam[c] * hess[c][a][b]).sum();
+            jac[(lc + a) * n + b] -= tf * h;
         }
     }
 }
@@ -252,6 +323,15 @@ impl Problem for UavProblem {
             jac[d * n + a] = gp[a];
             jac[d * n + lc + a] = -self.v * lam[a] / ln;
         }
+        if let Some(wind) = &self.wind {
+            // H += λ·w(x): ∂H/∂x_a += Σ_c λ_c ∂w_c/∂x_a, ∂H/∂λ_a += w_a.
+            let s = wind.sample(l.pos(yb));
+            for a in 0..d {
+                let jt: f64 = (0..d).map(|c| lam[c] * s.jac[c][a]).sum();
+                jac[d * n + a] += jt;
+                jac[d * n + lc + a] += s.w[a];
+            }
+        }
     }
 
     fn in_domain(&self, _s: f64, y: &[f64]) -> bool {
@@ -292,6 +372,40 @@ mod tests {
             xf: [0.7, 0.7, 0.1],
             v: 1.0,
             terms,
+            wind: None,
+        }
+    }
+
+    /// [`problem`] in a uniform wind (`grid: false`) or a sheared and swirling gridded one.
+    fn windy(d: usize, grid: bool) -> UavProblem {
+        use crate::model::frame::Frame;
+        use crate::model::wind::GridInput;
+        let frame = Frame::new(&[0.0; 3][..d], &[1.0, 0.0, 0.0][..d], 1.0);
+        let wind = if grid {
+            let (nx, ny) = (9, 8);
+            let (mut u, mut v) = (vec![], vec![]);
+            for j in 0..ny {
+                for i in 0..nx {
+                    let (x, y) = (-1.0 + 0.4 * i as f64, -1.0 + 0.35 * j as f64);
+                    u.push(0.3 * y + 0.1 * (2.0 * x).sin());
+                    v.push(-0.2 * x * y);
+                }
+            }
+            let g = GridInput {
+                origin: [-1.0, -1.0],
+                spacing: [0.4, 0.35],
+                nx,
+                ny,
+                u: &u,
+                v: &v,
+            };
+            WindField::grid(&g, &frame)
+        } else {
+            WindField::uniform([0.3, -0.2, 0.1], &frame)
+        };
+        UavProblem {
+            wind: Some(wind),
+            ..problem(d)
         }
     }
 
@@ -322,8 +436,11 @@ mod tests {
 
     #[test]
     fn rhs_and_bc_jacobians_match_finite_differences() {
-        for d in [2, 3] {
-            let p = problem(d);
+        let cases = [2, 3]
+            .into_iter()
+            .flat_map(|d| [problem(d), windy(d, false), windy(d, true)]);
+        for p in cases {
+            let d = p.d;
             let n = p.dimension();
             let y: Vec<f64> = (0..n)
                 .map(|i| [0.41, 0.33, -0.6, -0.8, 1.3, 0.2, 0.9][i % 7] + 0.01 * i as f64)
@@ -382,6 +499,7 @@ mod tests {
             xf: [1.0, 0.0, 0.0],
             v: 1.0,
             terms: vec![],
+            wind: None,
         };
         assert!(p.hamiltonian(&[1.0, 0.0, -1.0, 0.0, 1.0]).abs() < 1e-15);
         let mut f = [0.0; 5];

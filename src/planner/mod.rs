@@ -72,13 +72,14 @@ fn plan_inner(
     let layers = Layers::of(&scenario.solver)?;
     let settings = &layers.planner;
     let strategy = settings.strategy;
-    let model = Model::new(
+    let mut model = Model::new(
         &scenario.start,
         &scenario.goal,
         scenario.speed,
         &scenario.quadrics(),
         layers.center_offset,
     );
+    model.wind = scenario.wind.as_ref().and_then(|w| w.field(&model.frame));
     let mut observer = |r: &StepReport| progress(&progress_of(&model, strategy, r));
     let cx = &mut Context {
         model: &model,
@@ -102,7 +103,8 @@ fn plan_inner(
     if cancel.load(Ordering::Relaxed) {
         mark_cancelled(&mut result);
     }
-    if let Some(len) = run.shortest {
+    // The still-air shortest time is no bound in a wind (the wind's bound is the geometry's).
+    if let Some(len) = run.shortest.filter(|_| model.wind.is_none()) {
         set_lower_bound(&mut result, model.frame.time_to_world(len));
     }
     if !geofences.is_empty() {

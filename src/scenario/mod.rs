@@ -14,10 +14,12 @@ use crate::wgs84::{self, InputFrame};
 
 mod error;
 mod obstacle;
+mod wind;
 
 use error::check_point;
 pub use error::{ScenarioError, MAX_MAGNITUDE};
 pub use obstacle::ObstacleSpec;
+pub use wind::{WindForm, WindGrid, WindSpec, MAX_WIND_NODES};
 
 /// Largest number of obstacles a scenario may hold.
 pub const MAX_OBSTACLES: usize = 1024;
@@ -63,6 +65,9 @@ pub struct Scenario {
     /// see [`crate::wgs84`]).
     #[serde(default, skip_serializing_if = "is_local")]
     pub frame: InputFrame,
+    /// The wind (absent: still air): uniform or a gridded horizontal field (see [`WindSpec`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<WindSpec>,
 }
 
 fn is_local(f: &InputFrame) -> bool {
@@ -362,6 +367,9 @@ impl Scenario {
         for (i, ob) in self.obstacles.iter().enumerate() {
             self.check_obstacle(i, ob, dist)
                 .map_err(|e| geofence::named_by_feature(e, i, fitted))?;
+        }
+        if let Some(w) = &self.wind {
+            w.validate(self.dimension(), self.speed, [&self.start, &self.goal])?;
         }
         self.check_extras()?;
         self.check_origin()?;

@@ -124,7 +124,8 @@ fn solver_settings_schema_matches_the_type_and_its_defaults() {
     let sc: Scenario = Scenario::from_json(
         r#"{"name":"n","start":[0,0],"goal":[1,1],"speed":1,"samples":10,
             "origin":{"lat":0,"lon":0},"metadata":{"vehicle":"v1"},
-            "geofences":{"type":"FeatureCollection","features":[]},"frame":"wgs84"}"#,
+            "geofences":{"type":"FeatureCollection","features":[]},"frame":"wgs84",
+            "wind":{"velocity":[0.1,0]}}"#,
     )
     .unwrap();
     let keys: BTreeSet<String> = serde_json::to_value(&sc)

@@ -288,3 +288,134 @@ async fn bad_requests_get_400_413_415() {
     })
     .await
 }
+
+/// Every bad `wind` is a 422 naming the field (issue 22): too fast (uniform, by speed, on a
+/// grid node), both forms, ragged or empty rows, non-finite values, spacing ≤ 0, a grid that
+/// does not contain start and goal.
+#[tokio::test]
+async fn bad_winds_get_422_with_the_field() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let grid = |f: &dyn Fn(&mut Value)| {
+            with(|v| {
+                let mut g = json!({"origin": [-1, -1], "spacing": [6, 6],
+                                   "u": [[0.1, 0.2, 0.1], [0, 0, 0], [0.3, 0.1, 0]],
+                                   "v": [[0, 0, 0], [0.1, 0.1, 0.1], [0, 0, 0]]});
+                f(&mut g);
+                v["wind"] = json!({ "grid": g });
+            })
+        };
+        let cases: Vec<(&str, String, &str)> = vec![
+            (
+                "as fast as V",
+                with(|v| v["wind"] = json!({"velocity": [0.6, 0.8]})),
+                "wind.velocity",
+            ),
+            (
+                "faster than V",
+                with(|v| v["wind"] = json!({"velocity": [2, 0]})),
+                "wind.velocity",
+            ),
+            (
+                "wrong dimension",
+                with(|v| v["wind"] = json!({"velocity": [0.1, 0, 0]})),
+                "wind.velocity",
+            ),
+            (
+                "speed ≥ V",
+                with(|v| v["wind"] = json!({"speed": 1, "from_deg": 90})),
+                "wind.speed",
+            ),
+            (
+                "no from_deg",
+                with(|v| v["wind"] = json!({"speed": 0.5})),
+                "wind.from_deg",
+            ),
+            (
+                "no speed",
+                with(|v| v["wind"] = json!({"from_deg": 10})),
+                "wind.speed",
+            ),
+            ("empty", with(|v| v["wind"] = json!({})), "wind"),
+            (
+                "both forms",
+                with(|v| v["wind"] = json!({"velocity": [0.1, 0], "speed": 0.1, "from_deg": 0})),
+                "wind",
+            ),
+            (
+                "unknown field",
+                with(|v| v["wind"] = json!({"gust": 1})),
+                "wind.gust",
+            ),
+            (
+                "node too fast",
+                grid(&|g| g["u"][2][1] = json!(1.0)),
+                "wind.grid.u[2][1]",
+            ),
+            (
+                "ragged row",
+                grid(&|g| g["v"][1] = json!([0, 0])),
+                "wind.grid.v[1]",
+            ),
+            (
+                "empty row",
+                grid(&|g| g["u"][0] = json!([])),
+                "wind.grid.u[0]",
+            ),
+            (
+                "one row",
+                grid(&|g| g["u"] = json!([[0, 0, 0]])),
+                "wind.grid.u",
+            ),
+            (
+                "NaN node",
+                grid(&|g| g["u"][1][1] = json!("NaN")),
+                "wind.grid.u[1][1]",
+            ),
+            (
+                "spacing 0",
+                grid(&|g| g["spacing"] = json!([0, 6])),
+                "wind.grid.spacing[0]",
+            ),
+            (
+                "spacing < 0",
+                grid(&|g| g["spacing"] = json!([6, -1])),
+                "wind.grid.spacing[1]",
+            ),
+            (
+                "goal outside",
+                grid(&|g| g["spacing"] = json!([5, 5])),
+                "wind.grid",
+            ),
+            (
+                "start outside",
+                grid(&|g| g["origin"] = json!([0.5, -1])),
+                "wind.grid",
+            ),
+        ];
+        let mut failures = vec![];
+        for (what, body, field) in &cases {
+            let r = app.post_json("/v1/plans", body).await;
+            let status = r.status().as_u16();
+            let e: Value = r.json().await.unwrap_or(Value::Null);
+            let got_field = e["error"]["field"].as_str().unwrap_or("<none>");
+            if status != 422 || e["error"]["code"] != "invalid_scenario" || got_field != *field {
+                failures.push(format!("{what}: {status} {e}"));
+            }
+        }
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
+        // Well-formed winds are accepted as jobs.
+        for ok in [
+            json!({"velocity": [0.3, 0]}),
+            json!({"speed": 0.5, "from_deg": 270}),
+        ] {
+            let r = app
+                .post_json("/v1/plans", &with(|v| v["wind"] = ok.clone()))
+                .await;
+            assert_eq!(r.status().as_u16(), 202, "{ok}");
+        }
+        let r = app.post_json("/v1/plans", &grid(&|_| {})).await;
+        assert_eq!(r.status().as_u16(), 202, "grid");
+    })
+    .await
+}

@@ -31,6 +31,7 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         metadata: None,
         geofences: None,
         frame: Default::default(),
+        wind: None,
     }
 }
 
@@ -120,6 +121,7 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         metadata: None,
         geofences: None,
         frame: Default::default(),
+        wind: None,
     }
 }
 
