@@ -426,7 +426,8 @@ const GL_W: [f64; 5] = [
     0.066_671_344_308_688_14,
 ];
 
-fn gl10(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+/// 10-point Gauss–Legendre on `[a, b]`.
+pub(super) fn gl10(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
     let mut s = 0.0;
     for i in 0..5 {
@@ -435,7 +436,8 @@ fn gl10(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     s * r
 }
 
-fn adaptive_gl(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
+/// `∫_a^b f` by adaptive bisection of [`gl10`] to the absolute `tol` (or 1e-15 relative).
+pub(super) fn adaptive_gl(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
     let whole = gl10(f, a, b);
     let m = 0.5 * (a + b);
     let halves = gl10(f, a, m) + gl10(f, m, b);

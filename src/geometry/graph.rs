@@ -5,6 +5,7 @@ use super::ellipse::{ArcTable, Ellipse, Prepared};
 use super::homotopy::SideFrame;
 use super::interrupt::Interrupt;
 use super::tangents::{common_tangents, support_table, tangent_grid};
+use super::wind_metric::Air;
 use super::{length, GeoPath, V2};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -58,6 +59,10 @@ pub(crate) struct Graph<'a> {
     pub out: Vec<Vec<usize>>,
     /// Polled by the searches on the graph.
     pub stop: Interrupt<'a>,
+    /// The weight of each edge in the searches: its length, or its time in `air`.
+    pub cost: Vec<f64>,
+    /// The air of the costs (`None`: still air, the costs are the lengths).
+    pub air: Option<Air<'a>>,
 }
 
 #[derive(Clone, Copy)]
@@ -159,6 +164,7 @@ impl<'a> Graph<'a> {
         for (k, ed) in edges.iter().enumerate() {
             out[ed.from].push(k);
         }
+        let cost = edges.iter().map(|ed| ed.len).collect();
         Some(Graph {
             obstacles,
             start,
@@ -168,11 +174,13 @@ impl<'a> Graph<'a> {
             edges,
             out,
             stop,
+            cost,
+            air: None,
         })
     }
 
-    /// Dijkstra from the start to the goal; returns the edge sequence (`None` when
-    /// unreachable or stopped).
+    /// Dijkstra from the start to the goal (on the edges' [`Graph::cost`]); returns the edge
+    /// sequence (`None` when unreachable or stopped).
     pub fn shortest(&self) -> Option<Vec<usize>> {
         let nn = self.nodes.len();
         let mut dist = vec![f64::INFINITY; nn];
@@ -194,7 +202,7 @@ impl<'a> Graph<'a> {
             }
             for &k in &self.out[v] {
                 let ed = &self.edges[k];
-                let nd = d + ed.len;
+                let nd = d + self.cost[k];
                 if nd < dist[ed.to] {
                     dist[ed.to] = nd;
                     prev[ed.to] = k;

@@ -88,7 +88,8 @@ struct Search<'g, 'a> {
     frame: &'g SideFrame,
     /// Edge signatures on first use: the search expands a fraction of the graph.
     contrib: Vec<Option<Vec<(usize, i8)>>>,
-    /// The heuristic: Euclidean distance of each node to the goal.
+    /// The heuristic: Euclidean distance of each node to the goal (in a wind: a lower bound
+    /// of the time to it).
     hn: Vec<f64>,
     states: Vec<State>,
     index: HashMap<(usize, Box<[i8]>), usize>,
@@ -99,7 +100,7 @@ struct Search<'g, 'a> {
 impl<'g, 'a> Search<'g, 'a> {
     /// The search with the start state (node 0, signature 0) open.
     fn new(graph: &'g Graph<'a>, frame: &'g SideFrame, max_states: usize) -> Self {
-        let hn: Vec<f64> = graph.pos.iter().map(|&p| length(p - graph.goal)).collect();
+        let hn: Vec<f64> = graph.pos.iter().map(|&p| graph.to_goal(p)).collect();
         let start = State {
             node: 0,
             sig: vec![0i8; graph.obstacles.len()].into_boxed_slice(),
@@ -141,7 +142,7 @@ impl<'g, 'a> Search<'g, 'a> {
         if !ok {
             return;
         }
-        let nc = self.states[s].cost + ed.len;
+        let nc = self.states[s].cost + graph.cost[ek];
         let key = (ed.to, sig);
         match self.index.get(&key) {
             Some(&t) if self.states[t].closed || self.states[t].cost <= nc => {}

@@ -38,6 +38,13 @@
 //! are found by A* on the product graph (node, partial signature), see
 //! [`best_paths_by_homotopy`].
 //!
+//! # Wind
+//!
+//! In a uniform wind the travel time is a (non-symmetric) norm and the same graph, weighted
+//! with each edge's time in its direction, gives the exact minimum time ([`fastest_path`],
+//! [`fastest_paths_by_homotopy`]); in a wind field the graph weighted with the local winds
+//! gives seeds (see the `wind_metric` module's docs).
+//!
 //! # 3D, vertical cylinders
 //!
 //! See [`path_length_3d_cylinders`].
@@ -49,9 +56,14 @@ mod interrupt;
 mod polyline;
 pub mod roadmap3d;
 mod tangents;
+mod wind_metric;
 
 pub use ellipse::Ellipse;
 pub use interrupt::Interrupt;
+pub use wind_metric::{
+    fastest_path, fastest_paths_by_homotopy, ground_speed, stations_in_time, straight_time, Air,
+    FieldAir, TimedPath,
+};
 
 /// A 2D vector of the geometry's maths (points and directions; the public API speaks
 /// `[f64; 2]`, the serde wire type, and converts at the boundary).
@@ -110,6 +122,12 @@ pub struct GeoPath {
     /// the others even. Overlapping obstacles (connected union) always get consistent
     /// values.
     pub sides: Vec<i8>,
+}
+
+impl AsMut<GeoPath> for GeoPath {
+    fn as_mut(&mut self) -> &mut GeoPath {
+        self
+    }
 }
 
 impl GeoPath {

@@ -1,0 +1,216 @@
+//! The exact minimum time in a uniform wind (issue 22): the directed, time-weighted tangent
+//! graph against the issue's table for ex1 and against an independent brute force (a fine
+//! visibility graph over sampled boundaries, each edge timed by solving the wind triangle).
+
+mod geometry_helpers;
+
+use geometry_helpers::*;
+use std::f64::consts::{PI, TAU};
+use uavplan::geometry::{self, shortest_path, Air, Ellipse, FieldAir, Interrupt, TimedPath};
+
+/// The issue's table: exact minimum times of ex1 (start (0, 0), goal (10, 10), V = 1).
+const EX1_TABLE: [([f64; 2], f64); 5] = [
+    ([0.0, 0.0], 14.755148),
+    ([0.3, 0.0], 12.545904),
+    ([-0.3, 0.0], 19.139310),
+    ([0.0, 0.3], 12.549170),
+    ([0.2, -0.2], 15.436419),
+];
+
+/// The time to fly `d` straight at airspeed `v` in the wind `w`, from the wind triangle
+/// `|d/T − w| = v`: the positive root of `(v² − |w|²)T² + 2(d·w)T − |d|² = 0`.
+fn triangle_time(d: [f64; 2], w: [f64; 2], v: f64) -> f64 {
+    let a = v * v - (w[0] * w[0] + w[1] * w[1]);
+    let b = 2.0 * (d[0] * w[0] + d[1] * w[1]);
+    let c = -(d[0] * d[0] + d[1] * d[1]);
+    (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a)
+}
+
+fn uniform(wind: [f64; 2], speed: f64) -> Air<'static> {
+    Air::Uniform { wind, speed }
+}
+
+fn fastest_path(s: [f64; 2], g: [f64; 2], obs: &[Ellipse], air: Air) -> Option<TimedPath> {
+    geometry::fastest_path(s, g, obs, air, Interrupt::NEVER)
+}
+
+fn fastest_paths_by_homotopy(
+    s: [f64; 2],
+    g: [f64; 2],
+    obs: &[Ellipse],
+    air: Air,
+    k: usize,
+) -> Vec<TimedPath> {
+    geometry::fastest_paths_by_homotopy(s, g, obs, air, k, Interrupt::NEVER)
+}
+
+#[test]
+fn ex1_in_the_issue_winds_takes_the_exact_times() {
+    let obs = ex1();
+    for (wind, exact) in EX1_TABLE {
+        let p = fastest_path([0.0, 0.0], [10.0, 10.0], &obs, uniform(wind, 1.0)).unwrap();
+        let rel = (p.time - exact).abs() / exact;
+        println!("wind {wind:?}: {:.7} vs {exact} (rel {rel:.1e})", p.time);
+        assert!(rel < 1e-6, "wind {wind:?}: {} vs {exact}", p.time);
+    }
+}
+
+/// In still air the time-weighted graph is the length graph over `V`.
+#[test]
+fn no_wind_is_the_shortest_path_over_the_speed() {
+    let obs = ex1();
+    let a = shortest_path([0.0, 0.0], [10.0, 10.0], &obs).unwrap();
+    let b = fastest_path([0.0, 0.0], [10.0, 10.0], &obs, uniform([0.0, 0.0], 2.0)).unwrap();
+    assert!((b.time - a.length / 2.0).abs() < 1e-12 * a.length);
+    assert_eq!(a.sides, b.path.sides);
+}
+
+/// Samples per ellipse of the brute force.
+const N: usize = 360;
+
+/// Brute force: vertices of each ellipse's circumscribed `N`-gon (just outside, so that
+/// consecutive vertices see each other), start and goal; every mutually visible ordered pair
+/// is an edge timed by [`triangle_time`]; dense Dijkstra. Its time is that of a feasible
+/// path, hence ≥ the exact optimum, and exceeds it by O((2π/N)²).
+fn brute_force(start: [f64; 2], goal: [f64; 2], obs: &[Ellipse], w: [f64; 2]) -> f64 {
+    let rho = (1.0 + 1e-9) / (PI / N as f64).cos();
+    let mut pts = vec![start, goal];
+    for e in obs {
+        for k in 0..N {
+            let p = e.point_scaled(k as f64 * TAU / N as f64, rho);
+            if obs.iter().all(|o| o.g(p) > 0.0) {
+                pts.push(p);
+            }
+        }
+    }
+    let free = |p: [f64; 2], q: [f64; 2]| obs.iter().all(|e| e.segment_min_g(p, q) > 0.0);
+    let n = pts.len();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut done = vec![false; n];
+    dist[0] = 0.0;
+    loop {
+        let (mut v, mut best) = (usize::MAX, f64::INFINITY);
+        for i in 0..n {
+            if !done[i] && dist[i] < best {
+                (v, best) = (i, dist[i]);
+            }
+        }
+        if v == usize::MAX || v == 1 {
+            break;
+        }
+        done[v] = true;
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            let d = [pts[i][0] - pts[v][0], pts[i][1] - pts[v][1]];
+            let t = best + triangle_time(d, w, 1.0);
+            if t < dist[i] && free(pts[v], pts[i]) {
+                dist[i] = t;
+            }
+        }
+    }
+    dist[1]
+}
+
+/// A seeded scene of 2–5 rotated (possibly overlapping) ellipses and a wind of 10–70 % of V.
+fn scene(seed: u64) -> ([f64; 2], [f64; 2], Vec<Ellipse>, [f64; 2]) {
+    let mut rng = Rng(seed);
+    let n = 2 + (rng.next_u64() % 4) as usize;
+    let start = [0.0, rng.uniform(0.0, 3.0)];
+    let goal = [10.0, rng.uniform(7.0, 10.0)];
+    let mut obs = Vec::new();
+    while obs.len() < n {
+        let e = Ellipse::new(
+            [rng.uniform(1.5, 8.5), rng.uniform(1.0, 9.0)],
+            [rng.uniform(0.5, 2.0), rng.uniform(0.3, 1.5)],
+            rng.uniform(-PI, PI),
+        );
+        if e.g(start) > 0.05 && e.g(goal) > 0.05 {
+            obs.push(e);
+        }
+    }
+    let (m, a) = (rng.uniform(0.1, 0.7), rng.uniform(-PI, PI));
+    (start, goal, obs, [m * a.cos(), m * a.sin()])
+}
+
+/// The exact graph agrees with the brute force both ways (the metric is not symmetric), and
+/// its homotopy classes are distinct, sorted by time and no faster than the fastest path.
+#[test]
+fn exact_times_match_a_brute_force_visibility_graph_both_ways() {
+    let mut worst: f64 = 0.0;
+    for seed in 0..12u64 {
+        let (s, g, obs, w) = scene(0x0057_1d00 + seed);
+        for (a, b) in [(s, g), (g, s)] {
+            let Some(p) = fastest_path(a, b, &obs, uniform(w, 1.0)) else {
+                assert!(brute_force(a, b, &obs, w).is_infinite(), "seed {seed}");
+                continue;
+            };
+            let bf = brute_force(a, b, &obs, w);
+            let rel = (bf - p.time) / p.time;
+            worst = worst.max(rel);
+            assert!(
+                p.time <= bf * (1.0 + 1e-12),
+                "seed {seed}: {} > {bf}",
+                p.time
+            );
+            assert!(rel < 2e-4, "seed {seed}: exact {} brute {bf}", p.time);
+            // the polyline is feasible and its time is the path's (to the polygon's excess)
+            let poly: f64 = p
+                .path
+                .points
+                .windows(2)
+                .map(|q| triangle_time([q[1][0] - q[0][0], q[1][1] - q[0][1]], w, 1.0))
+                .sum();
+            assert!(poly >= p.time * (1.0 - 1e-12) && poly <= p.time * (1.0 + 1e-6));
+            for q in p.path.points.windows(2) {
+                assert!(obs.iter().all(|e| e.segment_min_g(q[0], q[1]) > -1e-9));
+            }
+            let ks = fastest_paths_by_homotopy(a, b, &obs, uniform(w, 1.0), 4);
+            assert_eq!(ks[0], p);
+            for i in 1..ks.len() {
+                assert!(ks[i].time >= ks[i - 1].time * (1.0 - 1e-12));
+                for j in 0..i {
+                    assert_ne!(ks[i].path.sides, ks[j].path.sides);
+                }
+            }
+        }
+    }
+    println!("worst brute/exact − 1 = {worst:e}");
+}
+
+/// A head wind and a tail wind along the straight line, no obstacle: `L/(V ∓ |w|)`.
+#[test]
+fn a_free_straight_line_in_a_head_and_a_tail_wind() {
+    let (s, g) = ([0.0, 0.0], [3.0, 4.0]);
+    let tail = fastest_path(s, g, &[], uniform([0.3, 0.4], 1.0)).unwrap();
+    assert!((tail.time - 5.0 / 1.5).abs() < 1e-14);
+    let head = fastest_path(s, g, &[], uniform([-0.3, -0.4], 1.0)).unwrap();
+    assert!((head.time - 5.0 / 0.5).abs() < 1e-13);
+}
+
+/// A field given as a uniform closure gives the uniform answer; a non-uniform field's
+/// graph time is that of its path re-timed by a fine quadrature through the field.
+#[test]
+fn field_times_are_the_times_through_the_field() {
+    let obs = ex1();
+    let shear = |p: [f64; 2]| [0.04 * p[1], 0.0];
+    let air = Air::Field(FieldAir {
+        wind: &shear,
+        speed: 1.0,
+        max_wind: 0.4,
+        step: 0.25,
+    });
+    let p = fastest_path([0.0, 0.0], [10.0, 10.0], &obs, air).unwrap();
+    // re-time the polyline: each piece split in 64, the wind at each sub-piece's midpoint
+    let mut t = 0.0;
+    for q in p.path.points.windows(2) {
+        let d = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
+        for j in 0..64 {
+            let f = (j as f64 + 0.5) / 64.0;
+            let m = [q[0][0] + f * d[0], q[0][1] + f * d[1]];
+            t += triangle_time([d[0] / 64.0, d[1] / 64.0], shear(m), 1.0);
+        }
+    }
+    assert!((t - p.time).abs() < 1e-5 * p.time, "{t} vs {}", p.time);
+}
