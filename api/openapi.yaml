@@ -318,7 +318,7 @@ paths:
 
                     id: 2
                     event: started
-                    data: {"id":"6f1c…","status":"running","started_at":"2026-12-12T09:00:00.002Z","worker":0}
+                    data: {"id":"6f1c…","status":"running","started_at":"2026-12-12T09:00:00.002Z","worker":0,"attempt":1}
 
                     id: 3
                     event: progress
@@ -620,10 +620,11 @@ paths:
                 required: [status]
                 properties:
                   status: {type: string, const: ready}
-                  workers: {type: integer}
-                  workers_busy: {type: integer}
-                  queue_depth: {type: integer}
-                  queue_capacity: {type: integer}
+                  workers: {type: integer, description: This replica's worker threads.}
+                  workers_busy: {type: integer, description: This replica's workers running a job.}
+                  queue_depth: {type: integer, description: "Jobs waiting for a worker: with the Redis store, over every replica (the shared queue)."}
+                  queue_capacity: {type: integer, description: "Jobs that may wait beyond the running ones: `--queue`; with the Redis store, summed over the live replicas."}
+                  cluster_workers: {type: integer, description: "Redis store: the workers of the live replicas."}
                   store: {type: string, enum: [memory, redis]}
               examples:
                 ready: {value: {status: ready, workers: 2, workers_busy: 1, queue_depth: 0, queue_capacity: 64, store: memory}}
@@ -1313,6 +1314,7 @@ components:
         status: {const: running}
         started_at: {type: string, format: date-time}
         worker: {type: integer}
+        attempt: {type: integer, minimum: 1, description: "The run's number: 1, or more when a shared store runs the job again after the replica running it stopped (counted against `--max-attempts`)."}
     FinalEvent:
       type: object
       required: [id, status]

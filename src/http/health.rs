@@ -18,13 +18,19 @@ pub async fn healthz() -> Json<serde_json::Value> {
 /// `GET /readyz`: 200 while jobs are accepted, 503 once shutting down or while the job
 /// store cannot be reached.
 pub async fn readyz(State(st): State<AppState>) -> Response {
-    let body = json!({
+    let mut body = json!({
         "workers": st.pool.workers(),
         "workers_busy": st.pool.busy(),
         "queue_depth": st.pool.queued(),
         "queue_capacity": st.pool.queue_capacity(),
         "store": st.store.kind(),
     });
+    // A shared store's queue is the cluster's: its depth and limit over every replica.
+    if let Some(q) = st.store.shared_queue().await {
+        body["queue_depth"] = json!(q.depth);
+        body["queue_capacity"] = json!(q.capacity);
+        body["cluster_workers"] = json!(q.workers);
+    }
     if st.shutdown.is_triggered() || st.pool.is_closed() {
         let mut resp = super::ApiError::ShuttingDown.into_response();
         *resp.status_mut() = StatusCode::SERVICE_UNAVAILABLE;

@@ -12,9 +12,11 @@ use super::AppState;
 /// `GET /metrics`.
 pub async fn metrics(State(st): State<AppState>) -> Response {
     st.store.local().evict();
+    // A shared store's queue is the cluster's (depth and limit over every replica).
+    let shared = st.store.shared_queue().await;
     let g = Gauges {
-        queue_depth: st.pool.queued(),
-        queue_capacity: st.pool.queue_capacity(),
+        queue_depth: shared.map_or_else(|| st.pool.queued(), |q| q.depth),
+        queue_capacity: shared.map_or_else(|| st.pool.queue_capacity(), |q| q.capacity),
         workers: st.pool.workers(),
         workers_busy: st.pool.busy(),
         jobs_stored: st.store.local().len(),

@@ -192,13 +192,18 @@ async fn idempotency_keys_and_the_queue_limit_hold_across_replicas() {
         assert_eq!(id["id"], id2["id"]);
         let r3 = post(&b, "k1", fake("fast")).await.unwrap();
         assert_eq!(r3.status(), 422);
-        // Capacity: workers (1) + queue (1) active jobs over all replicas.
-        let second = b.submit(&fake("slow")).await;
+        // Capacity: workers (1) + queue (1) of each live replica, over all replicas.
+        cluster_of(&a, 2).await;
+        let mut more = Vec::new();
+        for _ in 0..3 {
+            more.push(b.submit(&fake("slow")).await);
+        }
         let r4 = a.post_json("/v1/plans", &fake("slow")).await;
         assert_eq!(r4.status(), 429);
         assert!(r4.headers().contains_key("retry-after"));
-        for (app, id) in [(&a, id["id"].as_str().unwrap()), (&b, second.as_str())] {
-            app.cancel(id).await;
+        a.cancel(id["id"].as_str().unwrap()).await;
+        for id in &more {
+            b.cancel(id).await;
         }
     })
     .await
@@ -470,8 +475,26 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         );
         let ids: Vec<u64> = ev.iter().map(|(i, _)| *i).collect();
         assert_eq!(ids, (1..=ids.len() as u64).collect::<Vec<_>>());
+        // The rerun says so.
+        let attempts = started_attempts(&b.url, &id).await;
+        assert_eq!(attempts.last(), Some(&2), "{attempts:?}");
     })
     .await
+}
+
+/// The `attempt` of each `started` event of `id`.
+async fn started_attempts(url: &str, id: &str) -> Vec<u64> {
+    let text = reqwest::get(format!("{url}/v1/plans/{id}/events"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.split("\n\n")
+        .filter(|b| b.lines().any(|l| l == "event: started"))
+        .filter_map(|b| b.lines().find_map(|l| l.strip_prefix("data: ")))
+        .filter_map(|d| serde_json::from_str::<Value>(d).ok()?["attempt"].as_u64())
+        .collect()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -579,6 +602,335 @@ async fn with_aof_a_restart_of_redis_and_every_replica_loses_no_job() {
             .await;
             assert_eq!(v["status"], "succeeded", "{v}");
         }
+    })
+    .await
+}
+
+/// How the stall tests stop Redis.
+#[derive(Clone, Copy, Debug)]
+enum Stall {
+    /// `DEBUG SLEEP <s>`: the server blocks.
+    DebugSleep(u64),
+    /// `CLIENT PAUSE <ms>`: every client's commands wait.
+    ClientPause(u64),
+    /// SIGSTOP, then SIGCONT after this many seconds.
+    Sigstop(u64),
+}
+
+impl Stall {
+    fn length(self) -> Duration {
+        match self {
+            Self::DebugSleep(s) | Self::Sigstop(s) => Duration::from_secs(s),
+            Self::ClientPause(ms) => Duration::from_millis(ms),
+        }
+    }
+
+    /// Stall `redis`; returns once the stall is over.
+    async fn run(self, redis: &RedisServer) {
+        match self {
+            Self::DebugSleep(s) => {
+                let h = redis.stall(&["DEBUG", "SLEEP", &s.to_string()]);
+                tokio::task::spawn_blocking(move || h.join().unwrap())
+                    .await
+                    .unwrap();
+            }
+            Self::ClientPause(ms) => {
+                let h = redis.stall(&["CLIENT", "PAUSE", &ms.to_string()]);
+                let r = tokio::task::spawn_blocking(move || h.join().unwrap())
+                    .await
+                    .unwrap();
+                assert_eq!(r.as_deref().map(str::trim), Some("+OK"));
+                tokio::time::sleep(self.length()).await;
+            }
+            Self::Sigstop(s) => {
+                redis.freeze(true);
+                tokio::time::sleep(Duration::from_secs(s)).await;
+                redis.freeze(false);
+            }
+        }
+    }
+}
+
+/// Replicas for the stall tests: one worker each, a lease longer than the stall (a lease
+/// shorter than a stall rightly lapses).
+fn stall_proof(url: &str) -> impl FnOnce(&mut ServeArgs) {
+    let url = url.to_string();
+    move |a| {
+        on(&url)(a);
+        a.lease_timeout = 10.0;
+    }
+}
+
+/// Wait until Redis has the `started` event of `id` (events reach it in batches).
+async fn started_in_redis(redis: &RedisServer, id: &str) {
+    let key = format!("uavplan:job:{id}");
+    let t0 = Instant::now();
+    while redis.string(&["HGET", &key, "status"]).as_deref() != Some("running") {
+        assert!(t0.elapsed() < Duration::from_secs(10), "{id} never ran");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// Two jobs running on two replicas while Redis stalls: each finishes once, on its first
+/// run, with contiguous events; a third replica follows them through Redis.
+async fn a_stall_costs_no_run(stall: Stall) {
+    let Some(redis) = RedisServer::start(false) else {
+        return;
+    };
+    let r = [
+        spawn_fake(stall_proof(&redis.url())).await,
+        spawn_fake(stall_proof(&redis.url())).await,
+    ];
+    // Longer than the stall: they run through it and end after it.
+    let job = fake(&format!(
+        "sleep-{}",
+        (stall.length() + Duration::from_millis(2500)).as_millis()
+    ));
+    let ids = [r[0].submit(&job).await, r[1].submit(&job).await];
+    for id in &ids {
+        started_in_redis(&redis, id).await;
+    }
+    // Follow both from a replica that runs neither (its copies come from Redis).
+    let watcher = spawn_fake(stall_proof(&redis.url())).await;
+    let mut follows = Vec::new();
+    for id in &ids {
+        let mut sse = watcher.events(id, None).await;
+        follows.push(tokio::spawn(async move {
+            let (mut events, mut widest) = (Vec::new(), Duration::ZERO);
+            let mut last = Instant::now();
+            while let Some(e) = sse.next().await {
+                widest = widest.max(last.elapsed());
+                last = Instant::now();
+                let end = e.is_final();
+                events.push(e);
+                if end {
+                    break;
+                }
+            }
+            (events, widest)
+        }));
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let t0 = Instant::now();
+    stall.run(&redis).await;
+    println!("{stall:?}: Redis answered again after {:?}", t0.elapsed());
+    for (id, follow) in ids.iter().zip(follows) {
+        let v = r[0]
+            .wait_status(id, &["succeeded", "failed", "cancelled"])
+            .await;
+        assert_eq!(v["status"], "succeeded", "{v}");
+        let (seen, widest) = follow.await.unwrap();
+        println!("{stall:?}: {id}: widest gap between events seen elsewhere {widest:?}");
+        assert_eq!(seen.last().map(|e| e.event.as_str()), Some("succeeded"));
+        // The whole stream, as Redis holds it.
+        let all = watcher.events(id, None).await.until_final().await;
+        assert_eq!(all, seen, "the follower saw the stream as stored");
+        let ids: Vec<u64> = all.iter().map(|e| e.id.unwrap()).collect();
+        assert_eq!(
+            ids,
+            (1..=ids.len() as u64).collect::<Vec<_>>(),
+            "contiguous"
+        );
+        let started: Vec<&Sse> = all.iter().filter(|e| e.event == "started").collect();
+        assert_eq!(started.len(), 1, "one run: {:?}", started);
+        assert_eq!(started[0].json()["attempt"], 1);
+        assert_eq!(finals(&all), 1);
+        let attempts = redis.string(&["HGET", &format!("uavplan:job:{id}"), "attempts"]);
+        assert_eq!(attempts.as_deref(), Some("1"), "claimed once");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn debug_sleep_of_redis_costs_no_run() {
+    bounded(a_stall_costs_no_run(Stall::DebugSleep(3))).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn client_pause_of_redis_costs_no_run() {
+    bounded(a_stall_costs_no_run(Stall::ClientPause(5000))).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigstop_of_redis_costs_no_run() {
+    bounded(a_stall_costs_no_run(Stall::Sigstop(3))).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_submit_under_client_pause_is_202_and_stored_or_503_and_not() {
+    bounded(async {
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
+        let a = spawn_fake(on(&redis.url())).await;
+        let pause = redis.stall(&["CLIENT", "PAUSE", "5000"]);
+        let paused = tokio::task::spawn_blocking(move || pause.join().unwrap());
+        assert_eq!(paused.await.unwrap().as_deref().map(str::trim), Some("+OK"));
+        // Submissions at 0.2 s, 1.7 s and 3.2 s into the pause: each outlives the client's
+        // response timeout (2 s) before Redis runs it.
+        let mut posts = Vec::new();
+        for i in 0..3u64 {
+            let (client, at) = (a.client.clone(), a.at("/v1/plans"));
+            posts.push(tokio::spawn(async move {
+                tokio::time::sleep(Duration::from_millis(200 + 1500 * i)).await;
+                client
+                    .post(at)
+                    .header("content-type", "application/json")
+                    .body(fake("fast"))
+                    .send()
+                    .await
+                    .unwrap()
+            }));
+        }
+        let mut accepted = Vec::new();
+        for p in posts {
+            let r = p.await.unwrap();
+            let status = r.status().as_u16();
+            let v: Value = r.json().await.unwrap();
+            match status {
+                202 => accepted.push(v["id"].as_str().unwrap().to_string()),
+                503 => assert_eq!(v["error"]["code"], "store_unavailable", "{v}"),
+                other => panic!("{other}: {v}"),
+            }
+        }
+        println!("under CLIENT PAUSE 5000: {} of 3 accepted", accepted.len());
+        for id in &accepted {
+            let v = a
+                .wait_status(id, &["succeeded", "failed", "cancelled"])
+                .await;
+            assert_eq!(v["status"], "succeeded", "{v}");
+            let ev = a.events(id, None).await.until_final().await;
+            assert_eq!(ev.iter().filter(|e| e.event == "started").count(), 1);
+        }
+        // Every stored job was answered 202: nothing extra in Redis or in the listing.
+        assert_eq!(
+            redis.int(&["ZCARD", "uavplan:owner:-"]),
+            accepted.len() as i64
+        );
+        let list: Value = a
+            .client
+            .get(a.at("/v1/plans"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        let listed = list["items"].as_array().unwrap().len();
+        assert_eq!(listed, accepted.len(), "{list}");
+    })
+    .await
+}
+
+/// `/readyz` of `app` (with a shared store, the cluster's queue).
+async fn readyz(app: &TestApp) -> Value {
+    app.client
+        .get(app.at("/readyz"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+/// Wait until `app` sees `n` live replicas' workers.
+async fn cluster_of(app: &TestApp, n: u64) {
+    let t0 = Instant::now();
+    while readyz(app).await["cluster_workers"] != n {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "{}",
+            readyz(app).await
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_queue_limit_is_the_sum_over_the_live_replicas() {
+    bounded(async {
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
+        let url = redis.url();
+        let mut r = Vec::new();
+        for _ in 0..2 {
+            let u = url.clone();
+            r.push(
+                spawn_fake(move |a: &mut ServeArgs| {
+                    on(&u)(a);
+                    a.queue = 1;
+                })
+                .await,
+            );
+        }
+        cluster_of(&r[0], 2).await;
+        // 2 replicas × (1 worker + 1 queued): 4 jobs, all sent to one replica.
+        let mut ids = Vec::new();
+        for _ in 0..4 {
+            ids.push(r[0].submit(&fake("slow")).await);
+        }
+        let full = r[0].post_json("/v1/plans", &fake("slow")).await;
+        assert_eq!(full.status(), 429);
+        // Both workers run at once; the other two wait in the shared queue.
+        let t0 = Instant::now();
+        loop {
+            let mut running = 0;
+            for id in &ids {
+                running += usize::from(r[1].get_job(id).await["status"] == "running");
+            }
+            if running == 2 {
+                break;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(10), "{running} running");
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        for app in &r {
+            let v = readyz(app).await;
+            assert_eq!(v["queue_depth"], 2, "{v}");
+            assert_eq!(v["queue_capacity"], 2, "{v}");
+            assert!(app.metrics().await.contains("uavplan_queue_depth 2"));
+        }
+        for id in &ids {
+            r[1].cancel(id).await;
+        }
+    })
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn retention_clears_the_sorted_sets_with_the_keys() {
+    bounded(async {
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
+        let url = redis.url();
+        let a = spawn_fake(move |s: &mut ServeArgs| {
+            on(&url)(s);
+            s.keep_secs = 1.0;
+        })
+        .await;
+        for _ in 0..5 {
+            let id = a.submit(&fake("fast")).await;
+            a.wait_status(&id, &["succeeded"]).await;
+        }
+        assert_eq!(redis.int(&["ZCARD", "uavplan:owner:-"]), 5);
+        // Keys expire after 1 s; the sweep runs every third of the lease (2 s).
+        let t0 = Instant::now();
+        while redis.int(&["ZCARD", "uavplan:finished"]) + redis.int(&["ZCARD", "uavplan:owner:-"])
+            > 0
+        {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "finished: {}, owner: {}",
+                redis.int(&["ZCARD", "uavplan:finished"]),
+                redis.int(&["ZCARD", "uavplan:owner:-"])
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        // Left: the queue, the counters and the live replicas, no job.
+        let keys = redis.int(&["DBSIZE"]);
+        assert!(keys <= 6, "{keys} keys");
     })
     .await
 }

@@ -70,6 +70,9 @@ pub struct JobState {
     pub finished_at: Option<SystemTime>,
     /// Index of the worker thread that ran the job.
     pub worker: Option<usize>,
+    /// The run's number, counted by a shared store (1: the first; more: run again after its
+    /// replica stopped), sent in the `started` event.
+    pub attempt: u32,
     /// Time the job spent queued, from creation to the start of its solve.
     pub queue_wait: Option<Duration>,
     /// Time from the start of the solve to the job's end.
@@ -94,6 +97,7 @@ impl Default for JobState {
             started_at: None,
             finished_at: None,
             worker: None,
+            attempt: 1,
             queue_wait: None,
             solve_time: None,
         }
@@ -243,7 +247,10 @@ impl Job {
         st.started_at = Some(now);
         st.worker = Some(worker);
         st.queue_wait = Some(self.created.elapsed());
-        let data = json!({"id": self.id, "status": "running", "started_at": rfc3339(now), "worker": worker});
+        let data = json!({
+            "id": self.id, "status": "running", "started_at": rfc3339(now), "worker": worker,
+            "attempt": st.attempt,
+        });
         self.push(&mut st, "started", data.to_string());
         true
     }

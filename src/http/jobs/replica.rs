@@ -115,6 +115,7 @@ impl Job {
                 st.status = JobStatus::Running;
                 st.started_at = v["started_at"].as_str().and_then(parse_rfc3339);
                 st.worker = v["worker"].as_u64().map(|w| w as usize);
+                st.attempt = v["attempt"].as_u64().map_or(1, |a| a as u32);
                 "started"
             }
             "progress" => {
@@ -155,12 +156,14 @@ impl Job {
     }
 
     /// Running → queued, without an event: a job taken over from a lost replica, about to
-    /// run again here (its `started` event follows).
-    pub(crate) fn requeue_local(&self) {
+    /// run again here (its `started` event follows, with the run's number).
+    /// `attempt`: the number of the run about to start.
+    pub(crate) fn requeue_local(&self, attempt: u32) {
         let mut st = self.lock();
         if st.status == JobStatus::Running {
             st.status = JobStatus::Queued;
         }
+        st.attempt = attempt;
     }
 
     /// Raise the cancel flag as a cancel recorded in the shared store asks.

@@ -55,6 +55,17 @@ pub type Page = (Vec<Arc<Job>>, bool);
 #[error("the job store is unavailable: {0}")]
 pub struct StoreError(pub String);
 
+/// The queue of a shared store, over every replica (`/readyz`, `/metrics`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SharedQueue {
+    /// Jobs waiting for a worker of any replica.
+    pub depth: usize,
+    /// Workers of the live replicas.
+    pub workers: usize,
+    /// Sum of the live replicas' `--queue`.
+    pub capacity: usize,
+}
+
 /// Where accepted jobs live. Every method is cheap for the memory store; for a shared one it
 /// is a round trip, hence futures.
 pub trait JobStore: Send + Sync + 'static {
@@ -83,4 +94,9 @@ pub trait JobStore: Send + Sync + 'static {
     /// [`CancelCause::Shutdown`] (it ends here) or [`CancelCause::HandOver`] (back to the
     /// shared queue).
     fn shutdown_cause(&self) -> CancelCause;
+    /// The shared queue over every replica (`None`: the store keeps no shared queue, or it
+    /// cannot be read now; the pool's own figures apply).
+    fn shared_queue(&self) -> BoxFuture<'_, Option<SharedQueue>> {
+        Box::pin(async { None })
+    }
 }

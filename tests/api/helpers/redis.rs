@@ -70,6 +70,8 @@ impl RedisServer {
             .args(["--protected-mode", "yes", "--save", ""])
             .args(["--appendonly", if self.aof { "yes" } else { "no" }])
             .args(["--appendfsync", "always"])
+            // `DEBUG SLEEP` stalls it in the tests (Redis 7 refuses DEBUG otherwise).
+            .args(["--enable-debug-command", "local"])
             .arg("--dir")
             .arg(&self.dir)
             .stdout(Stdio::null())
@@ -106,20 +108,49 @@ impl RedisServer {
         self.spawn();
     }
 
-    /// Send one command; the reply's text.
-    fn send(&self, args: &[&str]) -> Option<String> {
-        let mut s = TcpStream::connect(("127.0.0.1", self.port)).ok()?;
-        s.set_read_timeout(Some(Duration::from_secs(2))).ok()?;
-        let mut req = format!("*{}\r\n", args.len());
-        for a in args {
-            req.push_str(&format!("${}\r\n{a}\r\n", a.len()));
-        }
-        s.write_all(req.as_bytes()).ok()?;
-        let mut buf = [0u8; 4096];
-        let n = s.read(&mut buf).ok()?;
-        Some(String::from_utf8_lossy(&buf[..n]).to_string())
+    /// Stall it: `args` (`DEBUG SLEEP 3`, `CLIENT PAUSE 5000`) sent from a connection of its
+    /// own on a thread (the reply of `DEBUG SLEEP` comes after the stall); the thread's
+    /// handle.
+    pub fn stall(&self, args: &[&str]) -> std::thread::JoinHandle<Option<String>> {
+        let port = self.port;
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        std::thread::spawn(move || {
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            send_to(port, &args, Duration::from_secs(30))
+        })
     }
 
+    /// SIGSTOP the server (`false`: SIGCONT).
+    pub fn freeze(&self, stop: bool) {
+        let pid = self.child.as_ref().expect("running").id().to_string();
+        let sig = if stop { "-STOP" } else { "-CONT" };
+        assert!(Command::new("kill")
+            .args([sig, &pid])
+            .status()
+            .is_ok_and(|s| s.success()));
+    }
+
+    /// Send one command; the reply's text.
+    fn send(&self, args: &[&str]) -> Option<String> {
+        send_to(self.port, args, Duration::from_secs(2))
+    }
+}
+
+/// Send one command to the server on `port`; the reply's text (waited for up to `wait`).
+fn send_to(port: u16, args: &[&str], wait: Duration) -> Option<String> {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).ok()?;
+    s.set_read_timeout(Some(wait)).ok()?;
+    let mut req = format!("*{}\r\n", args.len());
+    for a in args {
+        req.push_str(&format!("${}\r\n{a}\r\n", a.len()));
+    }
+    s.write_all(req.as_bytes()).ok()?;
+    let mut buf = [0u8; 4096];
+    let n = s.read(&mut buf).ok()?;
+    Some(String::from_utf8_lossy(&buf[..n]).to_string())
+}
+
+impl RedisServer {
     /// Send one command; the first reply line.
     pub fn cmd(&self, args: &[&str]) -> Option<String> {
         self.send(args)?.lines().next().map(str::to_string)

@@ -40,6 +40,10 @@ pub const PREFIX: &str = "uavplan:";
 pub const QUEUE: &str = "uavplan:queue";
 /// The queue's consumer group.
 pub const GROUP: &str = "workers";
+/// The live replicas, by the end of their heartbeat's lease.
+pub const REPLICAS: &str = "uavplan:replicas";
+/// Each live replica's `workers:queue`.
+pub const CAPACITIES: &str = "uavplan:capacities";
 
 fn job_key(id: &str) -> String {
     format!("{PREFIX}job:{id}")
@@ -125,8 +129,12 @@ pub struct RedisSettings {
     pub lease: Duration,
     /// Runs of a job before it fails `worker_lost`.
     pub max_attempts: u32,
-    /// Most active (queued + running) jobs over all replicas.
-    pub capacity: usize,
+    /// This replica's `--workers` and `--queue`: the live replicas' sums limit the active
+    /// (queued + running) jobs of the cluster.
+    pub capacity: (usize, usize),
+    /// How long a submission whose reply Redis owes is retried before it is given up as not
+    /// stored.
+    pub submit_window: Duration,
     /// How long a finished job is kept.
     pub keep_for: Duration,
     /// Most finished jobs kept.
@@ -147,12 +155,36 @@ impl RedisSettings {
             ),
             lease: config.lease_timeout,
             max_attempts: config.max_attempts,
-            capacity: config.workers + config.queue,
+            capacity: (config.workers, config.queue),
+            submit_window: submit_window(config.request_timeout),
             keep_for: config.keep_for,
             keep_jobs: config.keep_jobs,
             metrics,
         }
     }
+}
+
+/// How long a submission is retried while Redis does not answer: up to 15 s, and within the
+/// request's time limit (less the clock margin and a last round trip), at least 0.5 s.
+fn submit_window(request_timeout: Duration) -> Duration {
+    request_timeout
+        .saturating_sub(CLOCK_MARGIN + Duration::from_secs(2))
+        .clamp(Duration::from_millis(500), Duration::from_secs(15))
+}
+
+/// How far the replicas' clocks may be from Redis's: a submission not answered by its "not
+/// after" time plus this is given up (Redis refuses it after that time).
+const CLOCK_MARGIN: Duration = Duration::from_secs(2);
+
+/// Whether a command that failed with `e` may still have run in Redis (a timeout, a
+/// connection lost after sending): its outcome must be resolved before any decision.
+fn ambiguous(e: &redis::RedisError) -> bool {
+    e.is_io_error() && !e.is_connection_refusal()
+}
+
+/// This replica's `workers:queue` as the scripts read it.
+fn capacity_arg(c: (usize, usize)) -> String {
+    format!("{}:{}", c.0, c.1)
 }
 
 /// A job this replica runs: its run's token, queue entry and what of its events is written.
@@ -281,13 +313,57 @@ impl RedisStore {
         let sub = Submission::of(n);
         // A free worker here takes the job in the same script (no trip through the feeder).
         let taker = self.reserve_taker();
-        let r = self.invoke_submit(&mut c, &sub, &taker).await;
+        let r = self.submit_resolved(&mut c, &sub, &taker).await;
         // Only an accepted job can use the reserved worker (see `start_taken`).
         if !matches!(r.as_deref().map(<[String]>::first), Ok(Some(v)) if v == "new") {
             self.release_worker(taker.here);
         }
-        let r = r.map_err(|e| SubmitError::Unavailable(e.to_string()))?;
-        self.submitted(sub.job, &r, taker).await
+        self.submitted(sub.job, &r?, taker).await
+    }
+
+    /// Run the submit script until its outcome is known. A reply lost to a timeout leaves
+    /// it unknown (Redis may run the script later): the same submission is sent again (the
+    /// script is idempotent) until Redis answers or the script's "not after" time (plus the
+    /// clock margin) has passed, after which Redis refuses it: so a 503 means not stored.
+    async fn submit_resolved(
+        &self,
+        c: &mut ConnectionManager,
+        sub: &Submission,
+        taker: &Taker,
+    ) -> Result<Vec<String>, SubmitError> {
+        let window = self.settings.submit_window;
+        let not_after = now_ms() + window.as_millis() as u64;
+        let give_up = tokio::time::Instant::now() + window + CLOCK_MARGIN;
+        let mut backoff = Duration::from_millis(50);
+        let mut tries = 0u32;
+        loop {
+            tries += 1;
+            match self.invoke_submit(c, sub, taker, not_after).await {
+                Ok(r) if r.first().map(String::as_str) == Some("expired") => {
+                    return Err(SubmitError::Unavailable(
+                        "Redis answered too late; the job was not stored".into(),
+                    ))
+                }
+                Ok(r) => {
+                    if tries > 1 {
+                        tracing::info!(job_id = %sub.job.id, tries, verdict = %r.first().map_or("", |v| v), "submission resolved after a lost reply");
+                    }
+                    return Ok(r);
+                }
+                Err(e) if !ambiguous(&e) => return Err(SubmitError::Unavailable(e.to_string())),
+                Err(e) if tokio::time::Instant::now() >= give_up => {
+                    tracing::warn!(job_id = %sub.job.id, error = %e, "Redis did not answer a submission in time; it was not stored");
+                    return Err(SubmitError::Unavailable(format!(
+                        "Redis did not answer within {window:?} ({e}); the job was not stored"
+                    )));
+                }
+                Err(e) => {
+                    tracing::debug!(job_id = %sub.job.id, error = %e, "submission outcome unknown; asking again");
+                    tokio::time::sleep(backoff).await;
+                    backoff = (backoff * 2).min(Duration::from_millis(500));
+                }
+            }
+        }
     }
 
     /// A worker of this replica for the job being submitted, with its run's fencing token,
@@ -308,6 +384,7 @@ impl RedisStore {
         c: &mut ConnectionManager,
         sub: &Submission,
         taker: &Taker,
+        not_after: u64,
     ) -> redis::RedisResult<Vec<String>> {
         let job = &sub.job;
         let consumer = if taker.here {
@@ -329,15 +406,18 @@ impl RedisStore {
             .key(format!("{PREFIX}active"))
             .key(format!("{PREFIX}seq"))
             .key(hooks_key())
+            .key(CAPACITIES)
             .arg(&job.id)
             .arg(&sub.meta)
             .arg(&sub.queued)
-            .arg(self.settings.capacity)
+            .arg(capacity_arg(self.settings.capacity))
             .arg(if sub.idem.is_some() { "1" } else { "0" })
             .arg(if sub.callback { "1" } else { "0" })
             .arg(self.webhooks.config.max_pending)
             .arg(consumer)
             .arg(&taker.token)
+            .arg(not_after)
+            .arg(&self.settings.replica)
             .invoke_async(c)
             .await
     }
@@ -370,6 +450,8 @@ impl RedisStore {
                 metrics.job_rejected("queue_full");
                 let active: usize = r.get(1).and_then(|a| a.parse().ok()).unwrap_or(0);
                 let workers = self.pool.workers().max(1);
+                // The cluster's workers are not known here: the queue ahead per worker is
+                // over-estimated, never under.
                 Err(SubmitError::QueueFull(
                     self.pool.retry_after(active.saturating_sub(workers)),
                 ))
@@ -433,7 +515,7 @@ impl RedisStore {
             [v, entry, id] if v == "other" => {
                 let (entry, id) = (entry.clone(), id.clone());
                 tokio::spawn(async move {
-                    run::take(&me, &entry, &id).await;
+                    run::take(&me, &entry, &id, run::Mode::Fresh).await;
                     me.release_worker(reserved);
                 });
             }
@@ -501,10 +583,17 @@ impl RedisStore {
             match r.first().map(String::as_str) {
                 Some("queued") => {
                     let o = job.cancelled_outcome(cause, true);
-                    match run::write_final(self, job, o, "", "queued", &[]).await? {
+                    let holder = run::new_holder();
+                    match run::write_final(self, job, o, "", "queued", &[], &holder).await? {
                         run::Written::Done => return Ok(CancelResult::Cancelled),
                         run::Written::Final(s) => return Ok(CancelResult::AlreadyFinished(s)),
                         run::Written::Moved => continue,
+                        run::Written::Superseded(_) => continue,
+                        run::Written::Gap(_) => {
+                            // This copy is behind the stream: catch up, then ask again.
+                            follow::catch_up(self, job).await;
+                            continue;
+                        }
                     }
                 }
                 Some("requested") => {
@@ -526,6 +615,8 @@ impl RedisStore {
 
     async fn close_inner(&self) -> usize {
         self.closed.store(true, Ordering::SeqCst);
+        // This replica's capacity leaves the cluster's now.
+        run::heartbeat(self, false).await;
         self.free.notify_waiters();
         let queued = self.pool.take_shared_queued();
         let n = queued.len();
@@ -589,5 +680,24 @@ impl JobStore for RedisStore {
     }
     fn shutdown_cause(&self) -> CancelCause {
         CancelCause::HandOver
+    }
+    fn shared_queue(&self) -> BoxFuture<'_, Option<super::SharedQueue>> {
+        async move {
+            let mut c = self.conn().ok()?;
+            let mut inv = self.scripts.depth.key(QUEUE);
+            inv.key(CAPACITIES);
+            let r = inv.invoke_async::<Vec<String>>(&mut c);
+            let r = tokio::time::timeout(Duration::from_millis(500), r)
+                .await
+                .ok()?
+                .ok()?;
+            let n = |i: usize| r.get(i).and_then(|v| v.parse::<usize>().ok()).unwrap_or(0);
+            Some(super::SharedQueue {
+                depth: n(0),
+                workers: n(1),
+                capacity: n(2),
+            })
+        }
+        .boxed()
     }
 }

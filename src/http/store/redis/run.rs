@@ -12,7 +12,8 @@ use redis::streams::{
 use redis::AsyncCommands;
 
 use super::{
-    events_key, follow, job_key, now_ms, RedisStore, Running, StoreError, GROUP, PREFIX, QUEUE,
+    ambiguous, capacity_arg, events_key, follow, job_key, now_ms, RedisStore, Running, StoreError,
+    CAPACITIES, GROUP, PREFIX, QUEUE, REPLICAS,
 };
 use crate::http::jobs::{CancelCause, Job, JobEvent, JobStatus, Outcome};
 use crate::http::pool::Finisher;
@@ -81,8 +82,10 @@ pub(super) async fn feeder(s: Arc<RedisStore>) {
                     // A submission may have taken a worker while the read was blocked.
                     if !reclaim && s.free_workers() == 0 {
                         release(&s, &entry, &id).await;
+                    } else if reclaim {
+                        take(&s, &entry, &id, Mode::Lapsed).await;
                     } else {
-                        take(&s, &entry, &id).await;
+                        take(&s, &entry, &id, Mode::Fresh).await;
                     }
                 }
             }
@@ -171,27 +174,46 @@ pub(super) struct Claimed {
     pub cancel: String,
 }
 
+/// Which queue entries a claim may take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Mode {
+    /// A fresh entry: only a job no run holds.
+    Fresh,
+    /// An entry whose lease lapsed: its run (if any) is taken over.
+    Lapsed,
+}
+
+/// Longest a claim or a catch-up is retried while Redis does not answer.
+fn resolve_within(s: &RedisStore) -> Duration {
+    s.settings.lease / 2
+}
+
 /// Claim one entry's job and hand it to a worker (or fail it `worker_lost` after too many runs).
-pub(super) async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
+pub(super) async fn take(s: &Arc<RedisStore>, entry: &str, id: &str, mode: Mode) {
     let token = new_token(s);
-    let Ok(mut c) = s.conn() else { return };
-    let r: redis::RedisResult<Vec<String>> = s
-        .scripts
-        .claim
-        .key(job_key(id))
-        .key(QUEUE)
-        .key(events_key(id))
-        .arg(&token)
-        .arg(entry)
-        .invoke_async(&mut c)
-        .await;
-    let (attempts, cancel, last): (u32, String, u64) = match r.as_deref() {
-        Ok([v, a, c, l]) if v == "run" => {
-            (a.parse().unwrap_or(1), c.clone(), l.parse().unwrap_or(0))
-        }
+    let Some(r) = claim(s, entry, id, &token, mode).await else {
+        return;
+    };
+    let (attempts, cancel, last, previous): (u32, String, u64, String) = match r.as_slice() {
+        [v, a, c, l, p] if v == "run" => (
+            a.parse().unwrap_or(1),
+            c.clone(),
+            l.parse().unwrap_or(0),
+            p.clone(),
+        ),
         _ => return,
     };
+    if attempts > 1 {
+        let replica = previous.split(':').next().unwrap_or("");
+        tracing::warn!(
+            job_id = %id, attempt = attempts, previous_replica = %replica,
+            "running the job again: its last run ended without a final status (its replica \
+             stopped, or could not reach Redis, for longer than the lease)"
+        );
+    }
     let Some(job) = run_copy(s, id, last).await else {
+        // The claim stands: its lease lapses and the job runs again (attempt + 1).
+        tracing::warn!(job_id = %id, "cannot load a claimed job; its lease will lapse");
         return;
     };
     let entry = entry.to_string();
@@ -208,12 +230,54 @@ pub(super) async fn take(s: &Arc<RedisStore>, entry: &str, id: &str) {
     .await;
 }
 
+/// The claim script's reply, retried with the same token (it is idempotent) while its
+/// outcome is unknown; `None` if Redis refused or never answered.
+async fn claim(
+    s: &RedisStore,
+    entry: &str,
+    id: &str,
+    token: &str,
+    mode: Mode,
+) -> Option<Vec<String>> {
+    let mut c = s.conn().ok()?;
+    let give_up = tokio::time::Instant::now() + resolve_within(s);
+    let mut backoff = Duration::from_millis(50);
+    loop {
+        let r: redis::RedisResult<Vec<String>> = s
+            .scripts
+            .claim
+            .key(job_key(id))
+            .key(QUEUE)
+            .key(events_key(id))
+            .arg(token)
+            .arg(entry)
+            .arg(match mode {
+                Mode::Fresh => "fresh",
+                Mode::Lapsed => "lapsed",
+            })
+            .invoke_async(&mut c)
+            .await;
+        match r {
+            Ok(v) => return Some(v),
+            Err(e) if ambiguous(&e) && tokio::time::Instant::now() < give_up => {
+                tracing::debug!(job_id = %id, error = %e, "claim outcome unknown; asking again");
+                tokio::time::sleep(backoff).await;
+                backoff = (backoff * 2).min(Duration::from_millis(500));
+            }
+            Err(e) => {
+                tracing::warn!(job_id = %id, error = %e, "cannot claim a job; its entry stays pending");
+                return None;
+            }
+        }
+    }
+}
+
 /// Start a claimed run on this replica's copy: its publisher, then a worker.
 pub(super) async fn start(s: &Arc<RedisStore>, job: Arc<Job>, claimed: Claimed) {
     if job.status().is_final() {
         return;
     }
-    job.requeue_local();
+    job.requeue_local(claimed.attempts);
     if !claimed.cancel.is_empty() {
         job.raise_stored_cancel(&claimed.cancel);
     }
@@ -229,7 +293,7 @@ pub(super) async fn start(s: &Arc<RedisStore>, job: Arc<Job>, claimed: Claimed) 
         .insert(job.id.clone(), run.clone());
     if claimed.attempts > s.settings.max_attempts {
         let o = worker_lost(claimed.attempts - 1);
-        let _ = write_final(s, &job, o, &run.token, "", &[]).await;
+        let _ = write_final(s, &job, o, &run.token, "", &[], &new_holder()).await;
         forget(s, &run);
         return;
     }
@@ -240,16 +304,34 @@ pub(super) async fn start(s: &Arc<RedisStore>, job: Arc<Job>, claimed: Claimed) 
 }
 
 /// The copy a run works on: this replica's if it has one (SSE streams here follow that object),
-/// else one loaded from Redis; caught up unless it already holds the `last` event.
+/// else one loaded from Redis; caught up to the `last` event (retried while Redis does not
+/// answer: a run on a copy behind the stream would write over the last run's events).
 async fn run_copy(s: &RedisStore, id: &str, last: u64) -> Option<Arc<Job>> {
-    let job = match s.index.get(id) {
-        Some(job) => job,
-        None => s.index.insert(follow::load(s, id).await.ok().flatten()?),
-    };
-    if job.next_event_id() <= last {
-        follow::catch_up(s, &job).await;
+    let give_up = tokio::time::Instant::now() + resolve_within(s);
+    let mut backoff = Duration::from_millis(50);
+    loop {
+        let job = match s.index.get(id) {
+            Some(job) => Some(job),
+            None => follow::load(s, id)
+                .await
+                .ok()
+                .flatten()
+                .map(|j| s.index.insert(j)),
+        };
+        if let Some(job) = job {
+            if job.next_event_id() <= last {
+                follow::catch_up(s, &job).await;
+            }
+            if job.next_event_id() > last {
+                return Some(job);
+            }
+        }
+        if tokio::time::Instant::now() >= give_up {
+            return None;
+        }
+        tokio::time::sleep(backoff).await;
+        backoff = (backoff * 2).min(Duration::from_millis(500));
     }
-    Some(job)
 }
 
 fn worker_lost(runs: u32) -> Outcome {
@@ -299,14 +381,32 @@ async fn publish(s: &RedisStore, run: &Running) {
     for e in &events {
         inv.arg(e.id).arg(e.kind).arg(e.data());
     }
+    // A lost reply is no verdict: the next call sends the same events again and the script
+    // skips those it already has.
     match inv.invoke_async::<Vec<String>>(&mut c).await.as_deref() {
         Ok([v]) if v == "ok" => *published = last,
-        Ok(_) => {
-            // Another replica runs it now (or it ended there): stop here.
+        Ok([v, n]) if v == "gap" => {
+            // Redis has fewer events than this run thought: send again from its last one.
+            *published = n.parse().unwrap_or(0).min(*published);
+        }
+        Ok([v, holder]) if v == "superseded" => lost(run, holder),
+        Ok(v) => {
+            // Ended elsewhere (its lease had lapsed, and another run wrote the final status).
+            tracing::warn!(job_id = %run.job.id, reply = ?v, "the job ended on another replica; stopping this run");
             run.job.raise_cancel(CancelCause::LeaseLost);
         }
         Err(e) => tracing::debug!(error = %e, "Redis store: cannot write events yet"),
     }
+}
+
+/// The run's lease is lost: another run (`holder`, its token) has taken the job.
+fn lost(run: &Running, holder: &str) {
+    if run.job.status().is_final() {
+        return;
+    }
+    let replica = holder.split(':').next().unwrap_or("");
+    tracing::warn!(job_id = %run.job.id, holder_replica = %replica, "lease lost: another run holds the job; stopping this one");
+    run.job.raise_cancel(CancelCause::LeaseLost);
 }
 
 /// The run's events after `published`, but the final one.
@@ -315,11 +415,14 @@ fn unpublished(run: &Running, published: u64) -> Vec<Arc<JobEvent>> {
     events.into_iter().filter(|e| !e.is_final()).collect()
 }
 
-/// Renew the lease of every job running here, every third of the lease.
+/// Every third of the lease: this replica's heartbeat, the lease of every job running here,
+/// the retention of finished jobs. A renewal Redis did not answer is tried again soon (a
+/// stall must not eat the lease); a lease is lost only when another run holds the job.
 pub(super) async fn leases(s: Arc<RedisStore>) {
-    let mut tick = tokio::time::interval(s.settings.lease / 3);
+    let period = s.settings.lease / 3;
+    let mut next = tokio::time::Instant::now();
     loop {
-        tick.tick().await;
+        tokio::time::sleep_until(next).await;
         let runs: Vec<_> = s
             .running
             .lock()
@@ -327,23 +430,83 @@ pub(super) async fn leases(s: Arc<RedisStore>) {
             .values()
             .cloned()
             .collect();
-        let Ok(mut c) = s.conn() else { continue };
-        for run in runs {
-            let r: redis::RedisResult<Vec<String>> = s
-                .scripts
-                .renew
-                .key(job_key(&run.job.id))
-                .key(QUEUE)
-                .arg(&run.token)
-                .arg(&run.entry)
-                .arg(&s.settings.replica)
-                .invoke_async(&mut c)
-                .await;
-            if matches!(r.as_deref(), Ok([v]) if v == "lost") {
-                tracing::warn!(job_id = %run.job.id, "lease lost: another replica runs the job");
-                run.job.raise_cancel(CancelCause::LeaseLost);
-            }
+        let renewed = futures_util::future::join_all(runs.iter().map(|r| renew(&s, r))).await;
+        let beat = heartbeat(&s, true).await;
+        retain(&s).await;
+        let all = beat && renewed.iter().all(|ok| *ok);
+        next = tokio::time::Instant::now()
+            + if all {
+                period
+            } else {
+                period.min(Duration::from_millis(250))
+            };
+    }
+}
+
+/// Renew one run's lease; whether Redis answered.
+async fn renew(s: &RedisStore, run: &Arc<Running>) -> bool {
+    let Ok(mut c) = s.conn() else { return false };
+    let r: redis::RedisResult<Vec<String>> = s
+        .scripts
+        .renew
+        .key(job_key(&run.job.id))
+        .key(QUEUE)
+        .arg(&run.token)
+        .arg(&run.entry)
+        .arg(&s.settings.replica)
+        .invoke_async(&mut c)
+        .await;
+    match r.as_deref() {
+        // Still this replica's run (not one that ended here meanwhile)?
+        Ok([v, holder]) if v == "lost" && still_running(s, run) => lost(run, holder),
+        Ok(_) => {}
+        Err(e) => {
+            tracing::debug!(job_id = %run.job.id, error = %e, "cannot renew a lease yet");
+            return false;
         }
+    }
+    true
+}
+
+fn still_running(s: &RedisStore, run: &Arc<Running>) -> bool {
+    s.running(&run.job.id).is_some_and(|r| Arc::ptr_eq(&r, run)) && !run.job.status().is_final()
+}
+
+/// This replica's heartbeat (`live`: for one more lease; `false`: it leaves the cluster's
+/// capacity); whether Redis answered.
+pub(super) async fn heartbeat(s: &RedisStore, live: bool) -> bool {
+    let Ok(mut c) = s.conn() else { return false };
+    let lease = if live {
+        s.settings.lease.as_millis() as u64
+    } else {
+        0
+    };
+    let r: redis::RedisResult<Vec<String>> = s
+        .scripts
+        .heartbeat
+        .key(REPLICAS)
+        .key(CAPACITIES)
+        .arg(&s.settings.replica)
+        .arg(capacity_arg(s.settings.capacity))
+        .arg(lease)
+        .invoke_async(&mut c)
+        .await;
+    r.is_ok()
+}
+
+/// Forget the finished jobs whose keys have expired from the sorted sets that list them.
+async fn retain(s: &RedisStore) {
+    let Ok(mut c) = s.conn() else { return };
+    let r: redis::RedisResult<Vec<String>> = s
+        .scripts
+        .retain
+        .key(format!("{PREFIX}finished"))
+        .key(super::hooks_key())
+        .arg(s.settings.keep_for.as_millis() as u64)
+        .invoke_async(&mut c)
+        .await;
+    if let Err(e) = r {
+        tracing::debug!(error = %e, "retention sweep failed");
     }
 }
 
@@ -355,12 +518,22 @@ pub(super) enum Written {
     Final(JobStatus),
     /// A queued job's cancel found it taken by a worker meanwhile.
     Moved,
+    /// Redis holds fewer of the run's events than it thought: the last id Redis has.
+    Gap(u64),
+    /// Another run holds the job now (its token).
+    Superseded(String),
+}
+
+/// A final write's holder: kept with the final status (a retry recognises its own write)
+/// and the webhook delivery's holder.
+pub(super) fn new_holder() -> String {
+    uuid::Uuid::new_v4().simple().to_string()
 }
 
 /// Settle `o` and write it as the job's final status unless another won; on success the local
 /// copy ends with it too. `token`: the run's ('' for a queued job's cancel); `expect`: the
 /// status the job must still have ('' any); `before`: the run's events not yet written, written
-/// in the same script.
+/// in the same script; `holder`: the write's (the same for each retry of one final write).
 pub(super) async fn write_final(
     s: &RedisStore,
     job: &Arc<Job>,
@@ -368,9 +541,9 @@ pub(super) async fn write_final(
     token: &str,
     expect: &str,
     before: &[Arc<JobEvent>],
+    holder: &str,
 ) -> Result<Written, StoreError> {
     let mut c = s.conn()?;
-    let holder = uuid::Uuid::new_v4().simple().to_string();
     loop {
         let Some(f) = job.prepare_final(o.clone()) else {
             return Ok(Written::Final(job.status()));
@@ -392,7 +565,7 @@ pub(super) async fn write_final(
             .arg(now_ms())
             .arg(s.settings.keep_jobs)
             .arg(now_ms() + s.hook_hold().as_millis() as u64)
-            .arg(&holder);
+            .arg(holder);
         for e in before {
             inv.arg(e.id).arg(e.kind).arg(e.data());
         }
@@ -408,13 +581,20 @@ pub(super) async fn write_final(
                     crate::http::pool::record_finished(metrics, job, ran, status, code);
                 });
                 s.index.note_finished(job);
-                s.deliver_webhook(job.clone(), holder, None);
+                s.deliver_webhook(job.clone(), holder.to_string(), None);
                 return Ok(Written::Done);
             }
             Some("cancel") => {
                 job.raise_stored_cancel(r.get(1).map(String::as_str).unwrap_or("client"));
             }
             Some("moved") => return Ok(Written::Moved),
+            Some("gap") => {
+                let n = r.get(1).and_then(|n| n.parse().ok()).unwrap_or(0);
+                return Ok(Written::Gap(n));
+            }
+            Some("superseded") => {
+                return Ok(Written::Superseded(r.get(1).cloned().unwrap_or_default()))
+            }
             Some("final") => {
                 return Ok(Written::Final(super::status_of(
                     r.get(1).map(String::as_str).unwrap_or(""),
@@ -505,16 +685,31 @@ async fn finish_run(s: &RedisStore, run: &Arc<Running>, o: Outcome) {
     }
     let give_up = tokio::time::Instant::now() + s.settings.lease;
     let mut backoff = Duration::from_millis(50);
+    // One holder for every try: a try whose reply was lost is recognised by the next.
+    let holder = new_holder();
     loop {
         // The events not yet written go in the final script (one round trip).
         let mut published = run.published.lock().await;
         let before = unpublished(run, *published);
-        match write_final(s, job, o.clone(), &run.token, "", &before).await {
+        match write_final(s, job, o.clone(), &run.token, "", &before, &holder).await {
             Ok(Written::Done) => {
                 *published = before.last().map_or(*published, |e| e.id);
                 break;
             }
-            Ok(_) => break,
+            Ok(Written::Gap(n)) => {
+                // Send again from Redis's last event (at most once per event missing).
+                if n >= *published {
+                    tracing::warn!(job_id = %job.id, "final write: Redis holds events this run did not send; giving up the run");
+                    break;
+                }
+                *published = n;
+            }
+            Ok(Written::Superseded(holder)) => {
+                let replica = holder.split(':').next().unwrap_or("").to_string();
+                tracing::warn!(job_id = %job.id, holder_replica = %replica, "final status not written: another run holds the job");
+                break;
+            }
+            Ok(Written::Final(_) | Written::Moved) => break,
             Err(e) if tokio::time::Instant::now() < give_up => {
                 drop(published);
                 tracing::warn!(job_id = %job.id, error = %e.0, "cannot write the final status yet");

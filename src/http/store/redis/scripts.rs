@@ -1,28 +1,59 @@
 //! The Lua scripts that make each change of a shared job atomic. Keys (prefix `uavplan:`):
 //! `job:{id}` (hash: `meta`, `seq`, `status`, `entry`, `runner`, `attempts`, `cancel`, `idem`,
-//! `oidx`), `events:{id}` (stream; entry id `0-n` is the SSE id n), `queue` (stream, group
+//! `oidx`, `fin`: the final write's holder), `events:{id}` (stream; entry id `0-n` is the SSE id n), `queue` (stream, group
 //! `workers`; its entries carry job ids), `idem:{key}`, `owner:{name}` (zset by seq),
 //! `finished` (zset by finish time; members `id|owner-index`), `active`, `seq`, `hooks` (zset
 //! of the webhooks to deliver, by the time a replica may take one: `+inf` while the job runs,
 //! then the end of the delivering replica's lease; the job hash keeps `hook`, the delivery's
-//! record, and `hook_token`, its holder); channel
+//! record, and `hook_token`, its holder), `replicas` (zset of the live replicas by the end of
+//! their heartbeat's lease) and `capacities` (hash: replica → `workers:queue`); channel
 //! `notify` (`e {id}`: new events, `c {id} {cause}`: cancel requested).
 //! Every script returns an array of strings, its first the verdict.
 use redis::Script;
 
-/// KEYS: job, events, queue, idem, owner index, active, seq, hooks.
-/// ARGV: id, meta, queued event data, capacity, use idem (1/0), has a webhook (1/0),
-/// most webhooks pending, consumer ('' none), run token. With a consumer (the submitting
+/// KEYS: job, events, queue, idem, owner index, active, seq, hooks, capacities.
+/// ARGV: id, meta, queued event data, this replica's `workers:queue`, use idem (1/0), has a
+/// webhook (1/0), most webhooks pending, consumer ('' none), run token, not after (ms since
+/// the epoch, Redis's clock), replica name. With a consumer (the submitting
 /// replica has a free worker) the script also reads the queue's next entry for it: its own
 /// job's, claimed at once (`new`, seq, `run`, entry), or an older one's (`new`, seq, `other`,
 /// entry, job id) for the replica to claim as its feeder would.
+///
+/// Idempotent: a retry of a submit whose reply was lost finds its job (the id is made by the
+/// replica) and answers as the first run did (`new`, and `run` if it claimed it). Past "not
+/// after" a first run stores nothing (`expired`): a replica that got no answer by then knows
+/// the job was not stored. The active jobs are limited by the sum of `workers + queue` over the
+/// live replicas (the capacities hash, kept by [`HEARTBEAT`]; this replica's own if missing).
 pub const SUBMIT: &str = r#"
+if redis.call('EXISTS', KEYS[1]) == 1 then
+  local seq = redis.call('HGET', KEYS[1], 'seq') or '0'
+  if ARGV[9] ~= '' and redis.call('HGET', KEYS[1], 'runner') == ARGV[9] then
+    return {'new', seq, 'run', redis.call('HGET', KEYS[1], 'entry')}
+  end
+  return {'new', seq}
+end
+local t = redis.call('TIME')
+if tonumber(t[1]) * 1000 + math.floor(tonumber(t[2]) / 1000) > tonumber(ARGV[10]) then
+  return {'expired'}
+end
 if ARGV[5] == '1' then
   local existing = redis.call('GET', KEYS[4])
   if existing then return {'existing', existing} end
 end
+local cap = 0
+local mine = false
+local caps = redis.call('HGETALL', KEYS[9])
+for i = 1, #caps, 2 do
+  local w, q = string.match(caps[i + 1], '^(%d+):(%d+)$')
+  cap = cap + tonumber(w) + tonumber(q)
+  if caps[i] == ARGV[11] then mine = true end
+end
+if not mine then
+  local w, q = string.match(ARGV[4], '^(%d+):(%d+)$')
+  cap = cap + tonumber(w) + tonumber(q)
+end
 local active = tonumber(redis.call('GET', KEYS[6]) or '0')
-if active >= tonumber(ARGV[4]) then return {'full', tostring(active)} end
+if active >= cap then return {'full', tostring(active), tostring(cap)} end
 if ARGV[6] == '1' then
   local hooks = redis.call('ZCARD', KEYS[8])
   if hooks >= tonumber(ARGV[7]) then return {'hooks_full', tostring(hooks)} end
@@ -50,8 +81,46 @@ end
 return {'new', tostring(seq)}
 "#;
 
-/// Take a queue entry for a run. KEYS: job, queue, events. ARGV: runner token, entry id.
-/// Returns `run`, the run's number, the cancel asked for ('' none) and the last event's id.
+/// A replica's heartbeat: it is live for one more lease, with its capacity; replicas whose
+/// heartbeat lapsed are dropped. KEYS: replicas (zset by the end of their lease), capacities
+/// (hash replica → `workers:queue`). ARGV: replica, `workers:queue`, lease ms ('0': leave).
+pub const HEARTBEAT: &str = r#"
+local t = redis.call('TIME')
+local now = tonumber(t[1]) * 1000 + math.floor(tonumber(t[2]) / 1000)
+for _, r in ipairs(redis.call('ZRANGEBYSCORE', KEYS[1], '-inf', now)) do
+  redis.call('HDEL', KEYS[2], r)
+  redis.call('ZREM', KEYS[1], r)
+end
+if ARGV[3] == '0' then
+  redis.call('HDEL', KEYS[2], ARGV[1])
+  redis.call('ZREM', KEYS[1], ARGV[1])
+else
+  redis.call('ZADD', KEYS[1], now + tonumber(ARGV[3]), ARGV[1])
+  redis.call('HSET', KEYS[2], ARGV[1], ARGV[2])
+end
+return {'ok'}
+"#;
+
+/// The cluster's queue: jobs waiting (queue entries not delivered to a replica), the
+/// workers and queue limits summed over the live replicas. KEYS: queue, capacities.
+pub const DEPTH: &str = r#"
+local len = redis.call('XLEN', KEYS[1])
+local pending = redis.call('XPENDING', KEYS[1], 'workers')[1]
+local w, q = 0, 0
+local caps = redis.call('HVALS', KEYS[2])
+for i = 1, #caps do
+  local a, b = string.match(caps[i], '^(%d+):(%d+)$')
+  w = w + tonumber(a)
+  q = q + tonumber(b)
+end
+return {tostring(len - pending), tostring(w), tostring(q)}
+"#;
+
+/// Take a queue entry for a run. KEYS: job, queue, events. ARGV: runner token, entry id,
+/// mode (`fresh`: only a job no run holds; `lapsed`: take it over from a run whose lease
+/// lapsed). Returns `run`, the run's number, the cancel asked for ('' none), the last event's
+/// id and the runner it took over from ('' none); `busy` (a run holds it) or `skip`.
+/// Idempotent: a retry with the same token returns the same run.
 pub const CLAIM: &str = r#"
 local st = redis.call('HGET', KEYS[1], 'status')
 local entry = redis.call('HGET', KEYS[1], 'entry')
@@ -60,12 +129,18 @@ if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' or entry
   redis.call('XDEL', KEYS[2], ARGV[2])
   return {'skip'}
 end
-local a = redis.call('HINCRBY', KEYS[1], 'attempts', 1)
-redis.call('HSET', KEYS[1], 'runner', ARGV[1])
+local runner = redis.call('HGET', KEYS[1], 'runner') or ''
 local last = redis.call('XREVRANGE', KEYS[3], '+', '-', 'COUNT', 1)
 local seq = '0'
 if #last > 0 then seq = string.match(last[1][1], '-(%d+)$') end
-return {'run', tostring(a), redis.call('HGET', KEYS[1], 'cancel') or '', seq}
+local cancel = redis.call('HGET', KEYS[1], 'cancel') or ''
+if runner == ARGV[1] then
+  return {'run', redis.call('HGET', KEYS[1], 'attempts'), cancel, seq, ''}
+end
+if ARGV[3] == 'fresh' and runner ~= '' then return {'busy'} end
+local a = redis.call('HINCRBY', KEYS[1], 'attempts', 1)
+redis.call('HSET', KEYS[1], 'runner', ARGV[1])
+return {'run', tostring(a), cancel, seq, runner}
 "#;
 
 /// Put back a queue entry read when no worker was free any more (a submission took it), at
@@ -86,21 +161,29 @@ return {'ok'}
 "#;
 
 /// Append events of the run. KEYS: job, events. ARGV: token, job id, then (id, kind, data)*.
+/// Idempotent: events already in the stream (ids below the next one: a write whose reply was
+/// lost, then retried) are skipped. Returns `ok`; `final` (status); `superseded` and the
+/// runner now holding the job; `gap` and the last id written (the run must resend from it).
 pub const APPEND: &str = r#"
 local st = redis.call('HGET', KEYS[1], 'status')
-if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final'} end
-if redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'superseded'} end
+if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final', st or ''} end
+local runner = redis.call('HGET', KEYS[1], 'runner') or ''
+if runner ~= ARGV[1] then return {'superseded', runner} end
 local last = redis.call('XREVRANGE', KEYS[2], '+', '-', 'COUNT', 1)
 local next = 1
 if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
+local wrote = false
 for i = 3, #ARGV, 3 do
   local id = tonumber(ARGV[i])
-  if id ~= next then return {'superseded'} end
-  redis.call('XADD', KEYS[2], '0-' .. id, 'kind', ARGV[i + 1], 'data', ARGV[i + 2])
-  if ARGV[i + 1] == 'started' then redis.call('HSET', KEYS[1], 'status', 'running') end
-  next = next + 1
+  if id >= next then
+    if id ~= next then return {'gap', tostring(next - 1)} end
+    redis.call('XADD', KEYS[2], '0-' .. id, 'kind', ARGV[i + 1], 'data', ARGV[i + 2])
+    if ARGV[i + 1] == 'started' then redis.call('HSET', KEYS[1], 'status', 'running') end
+    next = next + 1
+    wrote = true
+  end
 end
-redis.call('PUBLISH', 'uavplan:notify', 'e ' .. ARGV[2])
+if wrote then redis.call('PUBLISH', 'uavplan:notify', 'e ' .. ARGV[2]) end
 return {'ok'}
 "#;
 
@@ -109,27 +192,41 @@ return {'ok'}
 /// settled against a cancel (1/0), expected status ('' any), keep ms, now ms, keep jobs,
 /// webhook lease end ms, webhook holder: the writer takes the job's webhook, if it has one;
 /// then the run's events not yet written, (id, kind, data)*, appended before the final one.
+/// Idempotent: the holder is kept as `fin`, so a retry of a write whose reply was lost finds
+/// it done (`ok`); events already in the stream are skipped. `superseded` comes with the
+/// runner now holding the job, `gap` with the last id written (resend from it).
 pub const FINISH: &str = r#"
 local st = redis.call('HGET', KEYS[1], 'status')
 if not st then return {'gone'} end
-if st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final', st} end
+if st == 'succeeded' or st == 'failed' or st == 'cancelled' then
+  if redis.call('HGET', KEYS[1], 'fin') == ARGV[12] then return {'ok'} end
+  return {'final', st}
+end
 if ARGV[7] ~= '' and st ~= ARGV[7] then return {'moved', st} end
-if ARGV[1] ~= '' and redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'superseded'} end
+local runner = redis.call('HGET', KEYS[1], 'runner') or ''
+if ARGV[1] ~= '' and runner ~= ARGV[1] then return {'superseded', runner} end
 local c = redis.call('HGET', KEYS[1], 'cancel')
 if c and c ~= '' and ARGV[6] ~= '1' then return {'cancel', c} end
 local last = redis.call('XREVRANGE', KEYS[2], '+', '-', 'COUNT', 1)
 local next = 1
 if #last > 0 then next = tonumber(string.match(last[1][1], '-(%d+)$')) + 1 end
+local expect = next
 for i = 13, #ARGV, 3 do
-  if tonumber(ARGV[i]) ~= next + (i - 13) / 3 then return {'superseded'} end
+  local id = tonumber(ARGV[i])
+  if id >= expect then
+    if id ~= expect then return {'gap', tostring(next - 1)} end
+    expect = expect + 1
+  end
 end
-if tonumber(ARGV[3]) ~= next + (#ARGV - 12) / 3 then return {'superseded'} end
+if tonumber(ARGV[3]) ~= expect then return {'gap', tostring(next - 1)} end
 for i = 13, #ARGV, 3 do
-  redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[i + 1], 'data', ARGV[i + 2])
-  next = next + 1
+  if tonumber(ARGV[i]) >= next then
+    redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[i + 1], 'data', ARGV[i + 2])
+    next = next + 1
+  end
 end
 redis.call('XADD', KEYS[2], '0-' .. next, 'kind', ARGV[4], 'data', ARGV[5])
-redis.call('HSET', KEYS[1], 'status', ARGV[4], 'runner', '')
+redis.call('HSET', KEYS[1], 'status', ARGV[4], 'runner', '', 'fin', ARGV[12])
 if redis.call('ZSCORE', KEYS[6], ARGV[2]) then
   redis.call('ZADD', KEYS[6], tonumber(ARGV[11]), ARGV[2])
   redis.call('HSET', KEYS[1], 'hook_token', ARGV[12])
@@ -183,11 +280,36 @@ redis.call('PUBLISH', 'uavplan:notify', 'c ' .. ARGV[2] .. ' ' .. c)
 return {'requested'}
 "#;
 
-/// Keep a run's lease. KEYS: job, queue. ARGV: token, entry, consumer.
+/// Keep a run's lease. KEYS: job, queue. ARGV: token, entry, consumer. Returns `ok`,
+/// `final` (the job has ended) or `lost` and the runner now holding it.
 pub const RENEW: &str = r#"
-if redis.call('HGET', KEYS[1], 'runner') ~= ARGV[1] then return {'lost'} end
+local st = redis.call('HGET', KEYS[1], 'status')
+if (not st) or st == 'succeeded' or st == 'failed' or st == 'cancelled' then return {'final'} end
+local runner = redis.call('HGET', KEYS[1], 'runner') or ''
+if runner ~= ARGV[1] then return {'lost', runner} end
 redis.call('XCLAIM', KEYS[2], 'workers', ARGV[3], 0, ARGV[2], 'JUSTID')
 return {'ok'}
+"#;
+
+/// Retention of what the finish script keeps: forget every job finished more than keep ms
+/// ago (its keys expire then) from the `finished`, owner and `hooks` sorted sets, and its
+/// idempotency key, at most 100 per call. KEYS: finished, hooks. ARGV: keep ms. Returns
+/// `ok` and how many were forgotten.
+pub const RETAIN: &str = r#"
+local t = redis.call('TIME')
+local now = tonumber(t[1]) * 1000 + math.floor(tonumber(t[2]) / 1000)
+local old = redis.call('ZRANGEBYSCORE', KEYS[1], '-inf', now - tonumber(ARGV[1]), 'LIMIT', 0, 100)
+for _, m in ipairs(old) do
+  local id, idx = string.match(m, '^([^|]*)|(.*)$')
+  local k = 'uavplan:job:' .. id
+  local ik = redis.call('HGET', k, 'idem')
+  if ik and ik ~= '' then redis.call('DEL', ik) end
+  redis.call('DEL', k, 'uavplan:events:' .. id)
+  if idx ~= '' then redis.call('ZREM', idx, id) end
+  redis.call('ZREM', KEYS[1], m)
+  redis.call('ZREM', KEYS[2], id)
+end
+return {'ok', tostring(#old)}
 "#;
 
 /// Give a job back to the queue (shutdown). KEYS: job, queue, events. ARGV: token, job id,
@@ -269,6 +391,12 @@ pub struct Scripts {
     pub hook_claim: Script,
     /// [`HOOK_SAVE`].
     pub hook_save: Script,
+    /// [`HEARTBEAT`].
+    pub heartbeat: Script,
+    /// [`DEPTH`].
+    pub depth: Script,
+    /// [`RETAIN`].
+    pub retain: Script,
 }
 
 impl Default for Scripts {
@@ -284,6 +412,9 @@ impl Default for Scripts {
             hand_back: Script::new(HAND_BACK),
             hook_claim: Script::new(HOOK_CLAIM),
             hook_save: Script::new(HOOK_SAVE),
+            heartbeat: Script::new(HEARTBEAT),
+            depth: Script::new(DEPTH),
+            retain: Script::new(RETAIN),
         }
     }
 }
