@@ -14,6 +14,11 @@
 //!   answered 202 is honoured, a superseded run cannot write.
 //! * Redis down: submissions and reads answer 503, `/readyz` is not ready; the connection
 //!   manager reconnects with backoff. Running jobs finish when it returns (or are rerun).
+//! * Redis slow (a reply later than the 2 s response timeout): the command may still run, so
+//!   every script is idempotent and sent again until Redis answers; a run is given up only
+//!   when another run holds the job. A submission is answered once its outcome is known.
+//! * The queue limit is the cluster's: `workers + queue` summed over the live replicas
+//!   (heartbeats every third of the lease).
 mod follow;
 mod hooks;
 mod run;
