@@ -28,7 +28,9 @@ info:
       (`UAVPLAN_BODY_READ_TIMEOUT`, else 408); a keep-alive connection with no request and no
       traffic is closed after 5 s (`UAVPLAN_IDLE_TIMEOUT`; HTTP/2: GOAWAY and a PING), and
       dropped 1 s later if it has not closed by then (a client that ignores GOAWAY and does
-      not answer the PING); at most 512 connections are open (`UAVPLAN_MAX_CONNECTIONS`), more
+      not answer the PING); over HTTP/2, a connection that has sent nothing for 15 s (idle +
+      header timeouts), a request in flight or not, gets a PING and is closed if it does not
+      answer within 5 s; at most 512 connections are open (`UAVPLAN_MAX_CONNECTIONS`), more
       get a 503 (`too_many_connections`) and are closed; a client that stops reading for 20 s
       is disconnected (`UAVPLAN_WRITE_TIMEOUT`); a request with both `Content-Length` and
       `Transfer-Encoding` is a 400 (RFC 9112 §6.3), one whose `Transfer-Encoding` is not

@@ -594,6 +594,19 @@ async fn a_transfer_encoding_other_than_chunked_is_refused_with_501() {
             let message = v["error"]["message"].as_str().unwrap();
             assert!(message.contains("Transfer-Encoding"), "{v}");
         }
+        // A last coding other than chunked: the body's end is unknown, the HTTP layer (hyper)
+        // refuses it before the router, with a bare 400, and closes.
+        for te in ["gzip", "chunked, gzip", "identity"] {
+            let mut s = connect(&app).await;
+            let req = format!(
+                "POST /v1/plans HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: {te}\r\n\r\n{body}"
+            );
+            s.write_all(req.as_bytes()).await.unwrap();
+            let (bytes, closed) = read_until_closed(&mut s, Duration::from_secs(5)).await;
+            let text = String::from_utf8_lossy(&bytes);
+            assert!(text.starts_with("HTTP/1.1 400"), "{te}: {text}");
+            assert!(closed.is_some(), "{te}: the connection is closed after it");
+        }
         assert!(app.server.state.store.local().is_empty(), "no job was created");
     })
     .await
