@@ -5,8 +5,12 @@
 mod geometry_helpers;
 
 use geometry_helpers::*;
+use serde_json::{json, Value};
 use std::f64::consts::{PI, TAU};
+use std::sync::atomic::AtomicBool;
 use uavplan::geometry::{self, shortest_path, Air, Ellipse, FieldAir, Interrupt, TimedPath};
+use uavplan::planner::{self, LowerBoundKind, PlanStatus};
+use uavplan::scenario::Scenario;
 
 /// The issue's table: exact minimum times of ex1 (start (0, 0), goal (10, 10), V = 1).
 const EX1_TABLE: [([f64; 2], f64); 5] = [
@@ -16,6 +20,10 @@ const EX1_TABLE: [([f64; 2], f64); 5] = [
     ([0.0, 0.3], 12.549170),
     ([0.2, -0.2], 15.436419),
 ];
+
+/// How far above the exact optimum `global`'s flight time may be (relative): the penalty's
+/// bias at the default `k_floor`.
+const GLOBAL_TOL: f64 = 1e-3;
 
 /// The time to fly `d` straight at airspeed `v` in the wind `w`, from the wind triangle
 /// `|d/T − w| = v`: the positive root of `(v² − |w|²)T² + 2(d·w)T − |d|² = 0`.
@@ -213,4 +221,67 @@ fn field_times_are_the_times_through_the_field() {
         }
     }
     assert!((t - p.time).abs() < 1e-5 * p.time, "{t} vs {}", p.time);
+}
+
+/// ex1 with a `wind` (uniform velocity or any wind JSON) and `solver` overrides.
+fn ex1_in(wind: Value) -> Scenario {
+    let path = format!("{}/scenarios/ex1.json", env!("CARGO_MANIFEST_DIR"));
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["wind"] = wind;
+    v["solver"] = json!({"strategy": "global"});
+    Scenario::from_json(&v.to_string()).unwrap()
+}
+
+/// The issue's table by `lower_bound` (exact, to the geometry's precision) and by `global`'s
+/// flight time (a feasible trajectory: never below the optimum, and within `GLOBAL_TOL`).
+#[test]
+fn lower_bound_and_global_take_the_exact_times_of_ex1_in_the_issue_winds() {
+    for (wind, exact) in EX1_TABLE {
+        let r = planner::plan(
+            &ex1_in(json!({"velocity": wind})),
+            &mut |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        let lb = r.lower_bound.expect("a planar scenario has a bound");
+        let want_kind = (wind != [0.0, 0.0]).then_some(LowerBoundKind::Exact);
+        assert_eq!(r.lower_bound_kind, want_kind, "wind {wind:?}");
+        assert!(
+            (lb - exact).abs() < 1e-6 * exact,
+            "wind {wind:?}: bound {lb} vs {exact}"
+        );
+        assert_eq!(
+            r.status,
+            PlanStatus::Succeeded,
+            "wind {wind:?}: {:?}",
+            r.failure
+        );
+        let tf = r.flight_time.unwrap();
+        println!(
+            "wind {wind:?}: bound {lb:.7}, global {tf:.7}, exact {exact}, gap {:.2e}",
+            tf / exact - 1.0
+        );
+        assert!(
+            tf >= exact * (1.0 - 1e-7),
+            "wind {wind:?}: {tf} below the optimum {exact}"
+        );
+        assert!(
+            tf <= exact * (1.0 + GLOBAL_TOL),
+            "wind {wind:?}: {tf} vs {exact}"
+        );
+        assert_eq!(r.optimality_gap, Some((tf / lb - 1.0).max(0.0)));
+    }
+}
+
+/// A uniform wind given as a grid: the field's bound (the disc of every ground velocity it
+/// allows) is the uniform wind's exact time, reported as `relaxed`.
+#[test]
+fn a_uniform_grid_bounds_like_the_uniform_wind() {
+    let row = |c: f64| vec![c; 5];
+    let grid = json!({"grid": {"origin": [-2.0, -2.0], "spacing": [4.0, 4.0],
+        "u": vec![row(0.3); 5], "v": vec![row(0.0); 5]}});
+    let r = planner::plan(&ex1_in(grid), &mut |_| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(r.lower_bound_kind, Some(LowerBoundKind::Relaxed));
+    let lb = r.lower_bound.unwrap();
+    assert!((lb - 12.545904).abs() < 1e-6 * lb, "{lb}");
 }

@@ -264,6 +264,54 @@ impl GridField {
     }
 }
 
+impl GridField {
+    /// The node spacing `[dx, dy]` (internal units).
+    pub fn spacing(&self) -> [f64; 2] {
+        self.spacing
+    }
+
+    /// Per cell (row-major), per component, an interval `[lo, hi]` holding every value the
+    /// interpolant takes on the cell (and so, clamped, outside the grid): the node values
+    /// enter as a convex combination, each slope term is at most `¼ max |h·slope|` and the
+    /// cross term `1/16 max |dx·dy·f_xy|` (`|h₁₀(t)| + |h₁₁(t)| = t(1 − t) ≤ ¼`).
+    pub fn cell_bounds(&self) -> Vec<[[f64; 2]; 2]> {
+        let (nx, [hx, hy]) = (self.nx, self.spacing);
+        let mut out = Vec::with_capacity((self.nx - 1) * (self.ny - 1));
+        for j in 0..self.ny - 1 {
+            for i in 0..nx - 1 {
+                let corners = [
+                    j * nx + i,
+                    j * nx + i + 1,
+                    (j + 1) * nx + i,
+                    (j + 1) * nx + i + 1,
+                ];
+                let mut cell = [[0.0; 2]; 2];
+                for (c, nd) in self.nodes.iter().enumerate() {
+                    let top = |v: &[f64], s: f64| {
+                        corners
+                            .iter()
+                            .map(|&k| (s * v[k]).abs())
+                            .fold(0.0, f64::max)
+                    };
+                    let lo = corners
+                        .iter()
+                        .map(|&k| nd.f[k])
+                        .fold(f64::INFINITY, f64::min);
+                    let hi = corners
+                        .iter()
+                        .map(|&k| nd.f[k])
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    let slack =
+                        0.25 * (top(&nd.fx, hx) + top(&nd.fy, hy)) + top(&nd.fxy, hx * hy) / 16.0;
+                    cell[c] = [lo - slack, hi + slack];
+                }
+                out.push(cell);
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -31,7 +31,7 @@ pub use assemble::DENSE_CHECK_POINTS;
 pub use progress::Progress;
 pub use result::{
     Alternative, BestSoFar, CandidateInfo, CandidateSource, ContinuousPath, Failure, FailureCode,
-    ObstacleReport, PlanResult, PlanStats, PlanStatus, TrajectoryPoint,
+    LowerBoundKind, ObstacleReport, PlanResult, PlanStats, PlanStatus, TrajectoryPoint,
 };
 pub use settings::{Settings, SettingsError};
 
@@ -103,9 +103,10 @@ fn plan_inner(
     if cancel.load(Ordering::Relaxed) {
         mark_cancelled(&mut result);
     }
-    // The still-air shortest time is no bound in a wind (the wind's bound is the geometry's).
-    if let Some(len) = run.shortest.filter(|_| model.wind.is_none()) {
+    // In a wind the bound is the wind's (exact in a uniform wind, relaxed in a field).
+    if let Some(len) = run.shortest {
         set_lower_bound(&mut result, model.frame.time_to_world(len));
+        result.lower_bound_kind = global::bound_kind(&model);
     }
     if !geofences.is_empty() {
         result.geofences = Some(geofences);

@@ -189,6 +189,12 @@ pub struct PlanResult {
     /// `max(0, flight_time / lower_bound − 1)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimality_gap: Option<f64>,
+    /// In a wind, what `lower_bound` is: `exact` (the minimum time: uniform wind, 2D or level
+    /// flight among cylinders) or `relaxed` (a valid bound only: a gridded field, or a climb in
+    /// 3D; the gap then overstates the distance to the optimum). Absent in still air, where
+    /// the bound is exact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_bound_kind: Option<LowerBoundKind>,
     /// How each geofence of the request was fitted (its obstacle index, shape, inflation).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub geofences: Option<Vec<FittedGeofence>>,
@@ -239,6 +245,7 @@ impl PlanResult {
             failure: None,
             lower_bound: None,
             optimality_gap: None,
+            lower_bound_kind: None,
             geofences: None,
             alternatives: None,
             best_so_far: None,
@@ -263,6 +270,16 @@ impl PlanResult {
         self.status = PlanStatus::Failed;
         self.failure = Some(failure);
     }
+}
+
+/// What a result's `lower_bound` is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LowerBoundKind {
+    /// The exact minimum time (to the geometry's precision).
+    Exact,
+    /// A valid lower bound, not the minimum.
+    Relaxed,
 }
 
 /// Where a result's trajectory comes from.

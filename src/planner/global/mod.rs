@@ -18,8 +18,12 @@
 //! each turned into a BVP guess the same way, solved at full size and k-refined; plus the
 //! results of both paper strategies, each k-refined. The best feasible answer wins.
 //!
+//! In a wind the bound and the seeds come from the time-weighted graph (`wind.rs`: exact in a
+//! uniform wind, a valid bound in a field).
+//!
 //! Files: `reach.rs` the exact planar geometry (bound, seeds), `planar.rs` and `roadmap.rs`
-//! the seeded candidates of each case, `seed.rs` what their seeds share, `paper.rs` the paper's strategies as candidates,
+//! the seeded candidates of each case, `seed.rs` what their seeds share, `wind.rs` the wind's
+//! bound and seeds, `paper.rs` the paper's strategies as candidates,
 //! `refine.rs` their k-refinement; this file runs them and ranks the answers.
 use crate::bvp::{Solution, Statistics};
 use crate::continuation::{self, Context, Parameters, StepReport, Totals};
@@ -34,12 +38,14 @@ mod reach;
 mod refine;
 mod roadmap;
 mod seed;
+mod wind;
 
 use paper::paper_candidates;
 use planar::planar_candidates;
 pub use reach::{planar, shortest_length};
 pub use refine::refine_outcome;
 use roadmap::roadmap_candidates;
+pub use wind::bound_kind;
 
 /// Seeds are computed around the obstacles inflated to these values of `g` (axes × `sqrt(1 + m)`),
 /// so that the guess lies strictly inside the penalty's domain. The tight margin keeps narrow

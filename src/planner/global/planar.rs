@@ -2,12 +2,13 @@
 //! the shortest path of each of the best homotopy classes as a seed, solved at full size.
 use crate::bvp::Guess;
 use crate::continuation::{self, Context, Parameters};
-use crate::geometry::{self, length, GeoPath, Interrupt, V2};
+use crate::geometry::{self, length, Ellipse, GeoPath, Interrupt, TimedPath, V2};
 use crate::model::Model;
 
 use super::reach::{best_paths, dist, ellipses};
 use super::refine::{refine_if_it_can_win, refine_winners};
 use super::seed::{grouped, guess_along, Group};
+use super::wind::{self, Use};
 use super::{approached, info, outcome, Candidate, SEED_K_FACTORS, SEED_MARGINS, SEED_POINTS};
 use crate::planner::{CandidateSource, Settings};
 
@@ -40,17 +41,18 @@ pub(super) fn planar_candidates(
         let wide = wide.unwrap_or_else(|| geo.wide());
         out = wide_only(settings, cx, &classes, wide, union);
     }
-    (out, geo.exact.first().map(|p| geo.lift(p.length)))
+    (out, geo.exact.first().map(|p| geo.bound(p)))
 }
 
 /// The planar geometry of a plan: the exact shortest paths of the `k` best homotopy classes
-/// (around the obstacles as given), and the seeds around the inflated obstacles.
+/// (around the obstacles as given), and the seeds around the inflated obstacles. In a wind:
+/// the fastest paths, in the metric of the wind's bound ([`wind`]).
 struct Seeds<'a> {
     model: &'a Model,
     start: [f64; 2],
     goal: [f64; 2],
     k: usize,
-    exact: Vec<GeoPath>,
+    exact: Vec<TimedPath>,
     /// The lower bound of a class missing from the `k` best (0 when fewer exist).
     beyond: f64,
     /// The plan's cancel flag, polled by the geometry.
@@ -60,51 +62,61 @@ struct Seeds<'a> {
 impl<'a> Seeds<'a> {
     fn new(model: &'a Model, k: usize, stop: Interrupt<'a>) -> Self {
         let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
-        let exact = best_paths(
-            start,
-            goal,
-            &ellipses(model, 0.0),
-            k,
-            1.1 * dist(start, goal),
-            stop,
-        );
         let mut geo = Self {
             model,
             start,
             goal,
             k,
-            exact,
+            exact: Vec::new(),
             beyond: 0.0,
             stop,
         };
+        let reach = 1.1 * dist(start, goal);
+        geo.exact = geo.classes(&ellipses(model, 0.0), reach, Use::Bound);
         if geo.exact.len() == k {
-            geo.beyond = geo
-                .exact
-                .iter()
-                .map(|p| geo.lift(p.length))
-                .fold(0.0, f64::max);
+            geo.beyond = geo.exact.iter().map(|p| geo.bound(p)).fold(0.0, f64::max);
         }
         geo
+    }
+
+    /// The `k` best classes among `obstacles` (shortest paths in still air, fastest in a wind).
+    fn classes(&self, obstacles: &[Ellipse], reach: f64, purpose: Use) -> Vec<TimedPath> {
+        let (start, goal, k, stop) = (self.start, self.goal, self.k, self.stop);
+        match &self.model.wind {
+            None => best_paths(start, goal, obstacles, k, reach, stop)
+                .into_iter()
+                .map(|path| TimedPath {
+                    time: path.length,
+                    path,
+                })
+                .collect(),
+            Some(w) => wind::classes(self.model, w, obstacles, (k, reach), purpose, stop),
+        }
+    }
+
+    /// The lower bound of the class of an exact path: its length lifted to 3D in still air,
+    /// [`wind::class_bound`] in a wind.
+    fn bound(&self, p: &TimedPath) -> f64 {
+        match &self.model.wind {
+            None => self.lift(p.path.length),
+            Some(w) => wind::class_bound(self.model, w, p.time),
+        }
     }
 
     /// The seeds around the obstacles inflated to `g = margin`.
     fn at(&self, margin: f64) -> Vec<GeoPath> {
         let (start, goal) = (self.start, self.goal);
         // Seeds around slightly inflated obstacles: a little longer than the exact paths.
-        let longest = self.exact.iter().map(|p| p.length).fold(0.0, f64::max);
+        let longest = self.exact.iter().map(|p| p.path.length).fold(0.0, f64::max);
         let reach = if self.exact.len() == self.k {
             longest * (1.0 + margin)
         } else {
             1.1 * dist(start, goal)
         };
-        best_paths(
-            start,
-            goal,
-            &ellipses(self.model, margin),
-            self.k,
-            reach,
-            self.stop,
-        )
+        self.classes(&ellipses(self.model, margin), reach, Use::Seed)
+            .into_iter()
+            .map(|p| p.path)
+            .collect()
     }
 
     /// The seeds of every wide margin.
@@ -127,8 +139,8 @@ impl<'a> Seeds<'a> {
     fn bound_of(&self, sides: &[i8]) -> f64 {
         self.exact
             .iter()
-            .find(|p| p.sides == sides)
-            .map_or(self.beyond, |p| self.lift(p.length))
+            .find(|p| p.path.sides == sides)
+            .map_or(self.beyond, |p| self.bound(p))
     }
 }
 
@@ -323,6 +335,9 @@ fn segment_distance(c: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 /// A BVP guess from a planar path: `x` uniform in arc length (3D: `z` climbing linearly),
 /// `tf` = path length ([`guess_along`]).
 fn seed_guess(model: &Model, seed: &GeoPath, params: &Parameters) -> Guess {
+    if let Some(w) = &model.wind {
+        return wind::seed_guess(model, w, seed, params);
+    }
     let d = model.d;
     let pts = seed.resample_with_headings(SEED_POINTS);
     let dz = if d == 3 {

@@ -21,12 +21,18 @@ pub(super) fn ellipses(model: &Model, inflate: f64) -> Vec<Ellipse> {
 
 /// The shortest obstacle-free path length in the internal frame (`None` when not planar or
 /// unreachable, or stopped by `stop`). Its ratio to the internal `tf` is the optimality gap.
+///
+/// In a wind: the lower bound of the flight time (internal time) of [`super::wind`], whose
+/// kind [`super::bound_kind`] says.
 pub fn shortest_length(model: &Model, stop: Interrupt) -> Option<f64> {
     if !planar(model) {
         return None;
     }
     let (start, goal) = ([model.x0[0], model.x0[1]], [model.xf[0], model.xf[1]]);
     let all = ellipses(model, 0.0);
+    if let Some(wind) = &model.wind {
+        return super::wind::time_bound(model, wind, &all, stop);
+    }
     let path = within_reach(start, goal, &all, 1.1 * dist(start, goal), stop, |sub| {
         let p = geometry::shortest_path_until(start, goal, sub, stop)?;
         let reach = p.length.max(p.polyline_length());
@@ -52,15 +58,16 @@ pub(super) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// classes: a class of the whole set whose shortest path is within reach is one of the
 /// subset's). Otherwise `reach` grows and the subset with it, up to the whole set. The
 /// paths' `sides` are recomputed against the whole set. `None` when `solve` finds nothing on
-/// a subset (a relaxation: nothing on the whole set either), or when `stop` is raised.
-fn within_reach(
+/// a subset (a relaxation: nothing on the whole set either), or when `stop` is raised. Any
+/// metric: `longest` must bound the length of every path the answer could hold.
+pub(super) fn within_reach<T: AsMut<GeoPath>>(
     start: [f64; 2],
     goal: [f64; 2],
     all: &[Ellipse],
     mut reach: f64,
     stop: Interrupt,
-    mut solve: impl FnMut(&[Ellipse]) -> Option<(Vec<GeoPath>, f64)>,
-) -> Option<Vec<GeoPath>> {
+    mut solve: impl FnMut(&[Ellipse]) -> Option<(Vec<T>, f64)>,
+) -> Option<Vec<T>> {
     loop {
         if stop.raised() {
             return None;
@@ -79,6 +86,7 @@ fn within_reach(
         let (mut paths, longest) = solve(&sub)?;
         if longest <= reach {
             for p in &mut paths {
+                let p = p.as_mut();
                 p.sides = geometry::polyline_sides(start, goal, all, &p.points);
             }
             return Some(paths);
