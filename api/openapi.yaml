@@ -1273,6 +1273,10 @@ components:
         failure: {$ref: '#/components/schemas/Failure'}
         lower_bound: {type: number}
         optimality_gap: {type: number, minimum: 0}
+        lower_bound_kind:
+          type: string
+          enum: [exact, relaxed]
+          description: In a wind, what lower_bound is - exact (the minimum time - a uniform wind in 2D, or level flight among cylinders with no vertical wind) or relaxed (a valid bound only - a gridded field, or a climb in 3D). Absent in still air, where the bound is exact.
         geofences: {type: array, items: {$ref: '#/components/schemas/FittedGeofence'}}
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
         metadata: {type: object, description: 'The request''s metadata, echoed.'}
