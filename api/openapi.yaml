@@ -443,7 +443,7 @@ paths:
       - name: waypoints
         in: query
         required: false
-        description: Waypoints of the mission, evenly spread in time along the trajectory (the first at the start, the last at the goal; at most the number of samples).
+        description: Waypoints of the mission, evenly spread in time along the trajectory (the first at the start, the last at the goal; at most the number of samples). A scenario with waypoints adds an item at exactly each of them.
         schema: {type: integer, minimum: 2, maximum: 10000, default: 20}
     get:
       tags: [exports]
@@ -976,7 +976,12 @@ components:
           oneOf:
             - $ref: '#/components/schemas/SolverSettings'
             - type: 'null'
-        samples: {type: [integer, 'null'], minimum: 2, maximum: 100000, default: 200, description: 'Trajectory samples, uniform in time.'}
+        samples: {type: [integer, 'null'], minimum: 2, maximum: 100000, default: 200, description: 'Trajectory samples, uniform in time. With waypoints, shared among the legs in proportion to their flight times (uniform in time within a leg, each waypoint a sample, at least one interval per leg).'}
+        waypoints:
+          type: [array, 'null']
+          maxItems: 100
+          description: 'A mission: stops visited in order between start and goal (positions in the scenario frame, as start). One job, one continuous trajectory through every stop; the result gains `legs`. Each must have the dimension of start, be finite, lie outside every obstacle, and differ from the stop before it (start for the first; the last must differ from goal); otherwise 422 naming `waypoints[i]`. Not with `solver.alternatives`.'
+          items: {$ref: '#/components/schemas/Point'}
         origin:
           oneOf:
             - $ref: '#/components/schemas/GeoOrigin'
@@ -1203,6 +1208,7 @@ components:
         flight_time: {type: number}
         elapsed_ms: {type: number}
         path: {type: array, items: {type: array, items: {type: number}}, maxItems: 64}
+        leg: {type: integer, minimum: 0, description: 'With waypoints: the leg being solved (then `bvp_solve` counts the whole mission and `flight_time`, `path` and `elapsed_ms` are the leg''s).'}
     FailureCode:
       type: string
       enum: [bvp_failed, step_limit, infeasible, mirror_solution, cancelled, timeout, internal, worker_lost]
@@ -1214,6 +1220,7 @@ components:
         reason: {type: string}
         continuation_step: {type: [integer, 'null']}
         obstacle: {type: [integer, 'null']}
+        leg: {type: integer, minimum: 0, description: 'With waypoints: the leg that failed (the mission stops at it).'}
     TrajectoryPoint:
       type: object
       required: [t, position, yaw]
@@ -1281,6 +1288,23 @@ components:
         alternatives: {type: array, items: {$ref: '#/components/schemas/Alternative'}}
         metadata: {type: object, description: 'The request''s metadata, echoed.'}
         best_so_far: {$ref: '#/components/schemas/BestSoFar', description: 'On a failed result whose search was stopped (code `cancelled` or `timeout`) after a feasible route was found; the top-level `flight_time`, `path_length` and `trajectory` are then empty.'}
+        candidate: {$ref: '#/components/schemas/Candidate'}
+        legs:
+          type: array
+          description: 'With waypoints: the legs in order (on a failure, those solved before the failing one). `flight_time` and `path_length` are then their sums, `lower_bound` the sum of the legs'' bounds (absent if one has none), each obstacle''s clearance the smallest over the legs (N and k the largest), the stats summed over the legs; `candidate` is per leg.'
+          items: {$ref: '#/components/schemas/Leg'}
+    Leg:
+      type: object
+      description: One leg of a mission, from stop `index` to stop `index + 1` (stop 0 is the start).
+      required: [index, from, to, t_start, flight_time, path_length]
+      properties:
+        index: {type: integer, minimum: 0}
+        from: {type: array, items: {type: number}, description: 'In the request''s frame (local units, or [lon, lat(, alt_m)] with frame wgs84).'}
+        to: {type: array, items: {type: number}, description: Likewise.}
+        t_start: {type: number, description: 'When the trajectory leaves `from`: the sum of the previous legs'' flight times.'}
+        flight_time: {type: number}
+        path_length: {type: number}
+        lower_bound: {type: number, description: The leg's exact bound, where the geometry gives one.}
         candidate: {$ref: '#/components/schemas/Candidate'}
     BestSoFar:
       type: object

@@ -192,7 +192,8 @@ fn solve(
     let mut report = |p: &planner::Progress| {
         if show_progress {
             eprintln!(
-                "solve {:>3} step {:>3} obstacle {:>4} {} mesh {:>5} newton {:>3} tf {:.6} min g {:.4} N {:?} k {:?} {:.1} ms",
+                "{}solve {:>3} step {:>3} obstacle {:>4} {} mesh {:>5} newton {:>3} tf {:.6} min g {:.4} N {:?} k {:?} {:.1} ms",
+                p.leg.map_or_else(String::new, |l| format!("leg {l} ")),
                 p.bvp_solve,
                 p.step,
                 p.obstacle.map_or("-".to_string(), |o| o.to_string()),
@@ -264,6 +265,13 @@ fn summary(r: &PlanResult) -> String {
     }
     if let Some(f) = &r.failure {
         let _ = writeln!(s, "  failure       {}", f.reason);
+    }
+    for l in r.legs.iter().flatten() {
+        let _ = writeln!(
+            s,
+            "  leg {:>3}       t {:.6} + {:.6}  {:?} → {:?}",
+            l.index, l.t_start, l.flight_time, l.from, l.to
+        );
     }
     let _ = writeln!(s, "  obstacle      N        k   clearance");
     for (i, o) in r.obstacles.iter().enumerate() {

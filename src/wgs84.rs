@@ -86,6 +86,9 @@ pub fn to_local(s: &Scenario) -> Result<Scenario, ScenarioError> {
     out.origin = Some(origin);
     out.start = local(&origin, &s.start, "start")?;
     out.goal = local(&origin, &s.goal, "goal")?;
+    for (i, w) in out.waypoints.iter_mut().enumerate() {
+        *w = local(&origin, w, &format!("waypoints[{i}]"))?;
+    }
     for (i, ob) in out.obstacles.iter_mut().enumerate() {
         let field = format!("obstacles[{i}].center");
         let c = match ob {

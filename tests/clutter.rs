@@ -103,6 +103,7 @@ fn field(n: usize, d: usize, seed: u64) -> Scenario {
         geofences: None,
         frame: Default::default(),
         wind: None,
+        waypoints: Vec::new(),
         metadata: None,
     }
 }
@@ -144,6 +145,7 @@ fn ellipsoids(seed: u64) -> Scenario {
         geofences: None,
         frame: Default::default(),
         wind: None,
+        waypoints: Vec::new(),
         metadata: None,
     }
 }

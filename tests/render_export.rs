@@ -597,3 +597,80 @@ fn thinning_and_heading() {
     assert!((heading_deg(-std::f64::consts::FRAC_PI_2).unwrap() - 180.0).abs() < 1e-12);
     assert_eq!(heading_deg(f64::NAN), None);
 }
+
+// ---------------------------------------------------------------- missions
+
+/// A mission (scenarios/mission.json with an origin), planned: its QGC items include every
+/// waypoint exactly and in time order, GeoJSON has a point per waypoint, CSV and the SVG draw
+/// the whole trajectory.
+#[test]
+fn mission_exports_carry_the_waypoints() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mission.json");
+    let mut sc =
+        uavplan::scenario::Scenario::from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
+    sc.origin = Some(turin());
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let res = uavplan::planner::plan(&sc, &mut |_| {}, &cancel).unwrap();
+    assert_eq!(res.status, uavplan::planner::PlanStatus::Succeeded);
+    let legs = res.legs.as_ref().unwrap();
+    let ll = |p: &[f64]| {
+        let g = enu_to_geodetic(&turin(), [p[0], p[1], 0.0]);
+        (g.lat, g.lon)
+    };
+    let item_ll = |i: &Value| {
+        (
+            i["params"][4].as_f64().unwrap(),
+            i["params"][5].as_f64().unwrap(),
+        )
+    };
+    for count in [2, 5, 20] {
+        let plan = qgc_plan(&sc, &res, count).unwrap();
+        check_plan(&plan).unwrap();
+        let items = plan["mission"]["items"].as_array().unwrap();
+        let pos: Vec<(f64, f64)> = items.iter().map(item_ll).collect();
+        assert_eq!(pos[0], ll(&sc.start), "{count}");
+        assert_eq!(*pos.last().unwrap(), ll(&sc.goal), "{count}");
+        // Each waypoint is an item, exactly, in order; the samples between are the thinned ones.
+        let at: Vec<usize> = sc
+            .waypoints
+            .iter()
+            .map(|w| pos.iter().position(|&p| p == ll(w)).expect("waypoint item"))
+            .collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{count}: {at:?}");
+        assert!(items.len() >= count.max(sc.waypoints.len() + 2), "{count}");
+        assert!(items.len() <= count + sc.waypoints.len(), "{count}");
+        // The heading at a waypoint is the departing one (its outgoing leg's first sample).
+        for (k, &i) in at.iter().enumerate() {
+            let t0 = legs[k + 1].t_start;
+            let s = res.trajectory.iter().find(|p| p.t == t0).unwrap();
+            assert_eq!(
+                items[i]["params"][3].as_f64(),
+                heading_deg(s.yaw),
+                "{count}"
+            );
+        }
+        if count == 2 {
+            assert_eq!(items.len(), 4, "start, the two waypoints, goal");
+        }
+    }
+    let gj = geojson(&sc, &res);
+    let points: Vec<&Value> = gj["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["properties"]["kind"] == "waypoint")
+        .collect();
+    assert_eq!(points.len(), 2);
+    for (i, f) in points.iter().enumerate() {
+        assert_eq!(f["properties"]["index"], i);
+        assert_eq!(f["properties"]["t"].as_f64(), Some(legs[i + 1].t_start));
+        assert_eq!(f["geometry"]["type"], "Point");
+    }
+    let line = &gj["features"][0];
+    assert_eq!(line["properties"]["flight_time"].as_f64(), res.flight_time);
+    assert_eq!(line["properties"]["samples"], res.trajectory.len());
+    assert_eq!(csv(&res).lines().count(), res.trajectory.len() + 1);
+    let svg = uavplan::render::svg::plot(&sc, &res);
+    assert_eq!(svg.matches(r#"class="waypoint""#).count(), 2);
+    assert!(svg.contains("legs: 3"));
+}

@@ -300,12 +300,13 @@
    */
   function localScene(sc) {
     const origin = originOf(sc);
-    const L = { start: sc.start, goal: sc.goal, obstacles: sc.obstacles || [], fences: [], origin };
+    const L = { start: sc.start, goal: sc.goal, waypoints: sc.waypoints || [], obstacles: sc.obstacles || [], fences: [], origin };
     if (!origin) return L;
     if (sc.frame === "wgs84") {
       const pos = (p) => enu(origin, p[0], p[1], p.length > 2 ? p[2] : origin.alt).slice(0, p.length);
       L.start = pos(sc.start);
       L.goal = pos(sc.goal);
+      L.waypoints = L.waypoints.map(pos);
       L.obstacles = L.obstacles.map((ob) => Object.assign({}, ob, { center: pos(ob.center) }));
     }
     L.fences = fenceShapes(sc, origin);
@@ -331,6 +332,7 @@
     };
     add(L.start[0], L.start[1]);
     add(L.goal[0], L.goal[1]);
+    for (const p of L.waypoints) add(p[0], p[1]);
     for (const p of extra || []) add(p[0], p[1]);
     for (const f of L.fences) {
       const grow = f.buffer + (f.circle ? f.circle.r : 0);
@@ -369,9 +371,11 @@
     drawObstacles(L, L.obstacles.map(() => 0), false);
     const v = state.view, m = v.layer("markers");
     el("circle", { class: "start", cx: v.x(L.start[0]), cy: v.y(L.start[1]), r: 6 }, m);
+    L.waypoints.forEach((p, i) => el("circle", { class: "waypoint", "data-index": i, cx: v.x(p[0]), cy: v.y(p[1]), r: 4.5 }, m));
     const gx = v.x(L.goal[0]), gy = v.y(L.goal[1]);
     el("rect", { class: "goal", x: gx - 6, y: gy - 6, width: 12, height: 12, transform: "rotate(45 " + gx + " " + gy + ")" }, m);
     ui.subtitle.textContent = (sc.name ? sc.name + " · " : "") + sc.start.length + "D · " + (sc.obstacles || []).length + " obstacles" +
+      (L.waypoints.length ? " · " + L.waypoints.length + " waypoints" : "") +
       (L.fences.length ? " · " + L.fences.length + " geofence shapes (local ENU metres)" : "");
   }
 

@@ -24,6 +24,7 @@ pub const BUNDLED: &[(&str, &str)] = bundled![
     "no-obstacles",
     "poles",
     "city-geofences",
+    "mission",
 ];
 
 /// The response body, built once: the files' own text (their key order and layout, which

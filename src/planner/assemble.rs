@@ -96,6 +96,7 @@ pub(super) fn assemble(
             reason: "no BVP of the continuation converged".into(),
             continuation_step: Some(0),
             obstacle: None,
+            leg: None,
         });
         return result;
     };
@@ -109,6 +110,7 @@ pub(super) fn assemble(
             reason: format!("the BVP converged to the mirror solution (tf = {tf} ≤ 0)"),
             continuation_step: None,
             obstacle: None,
+            leg: None,
         });
         return result;
     }
@@ -120,6 +122,7 @@ pub(super) fn assemble(
             ),
             continuation_step: None,
             obstacle: Some(i),
+            leg: None,
         });
         return result;
     }
@@ -229,7 +232,7 @@ pub(super) fn alternatives_of(
 }
 
 /// `m` samples uniform in time of a solution, in scenario units, with the controls.
-fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint> {
+pub(super) fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint> {
     let l = model.layout();
     let tf = Model::tf(sol);
     let mut y = vec![0.0; sol.n];
@@ -276,5 +279,6 @@ fn failure_of(f: &continuation::Failure) -> Failure {
         reason,
         continuation_step: Some(f.step),
         obstacle: f.obstacle,
+        leg: None,
     }
 }

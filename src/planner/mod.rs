@@ -16,6 +16,7 @@ use crate::model::Model;
 
 mod assemble;
 mod global;
+mod mission;
 mod progress;
 mod result;
 mod settings;
@@ -28,6 +29,7 @@ use settings::Layers;
 
 pub use crate::scenario::{SolverSettings, Strategy};
 pub use assemble::DENSE_CHECK_POINTS;
+pub use mission::Leg;
 pub use progress::Progress;
 pub use result::{
     Alternative, BestSoFar, CandidateInfo, CandidateSource, ContinuousPath, Failure, FailureCode,
@@ -48,11 +50,28 @@ pub fn plan(
 
 /// [`plan`], also returning the continuous trajectory when a BVP solution was assembled into
 /// the result (succeeded, or failed on its clearance or sign of `tf`).
+/// A mission (`waypoints`) has no single continuous trajectory: `None` (see [`plan_legs`]).
 pub fn plan_continuous(
     scenario: &Scenario,
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
+    let (result, mut paths) = plan_inner(scenario, progress, cancel, true)?;
+    let one = if scenario.waypoints.is_empty() {
+        paths.pop()
+    } else {
+        None
+    };
+    Ok((result, one))
+}
+
+/// [`plan`], also returning the continuous trajectory of each leg (one leg without
+/// `waypoints`): of every leg when the mission succeeded, else as [`plan_continuous`].
+pub fn plan_legs(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> Result<(PlanResult, Vec<ContinuousPath>), ScenarioError> {
     plan_inner(scenario, progress, cancel, true)
 }
 
@@ -61,7 +80,8 @@ fn plan_inner(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
     want_path: bool,
-) -> Result<(PlanResult, Option<ContinuousPath>), ScenarioError> {
+) -> Result<(PlanResult, Vec<ContinuousPath>), ScenarioError> {
+    let as_given = scenario;
     let (expanded, geofences) = scenario.expanded()?;
     let wgs84_origin = (scenario.frame == crate::wgs84::InputFrame::Wgs84)
         .then_some(expanded.origin)
@@ -70,6 +90,35 @@ fn plan_inner(
     scenario.validate_fitted(&geofences)?;
     let started = Instant::now();
     let layers = Layers::of(&scenario.solver)?;
+    let (mut result, mut paths) = if scenario.waypoints.is_empty() {
+        let (r, path) = solve(scenario, &layers, progress, cancel);
+        (r, path.into_iter().collect())
+    } else {
+        mission::plan(scenario, &as_given.stops(), &layers, progress, cancel)
+    };
+    if !want_path {
+        paths.clear();
+    }
+    if !geofences.is_empty() {
+        result.geofences = Some(geofences);
+    }
+    result.metadata = scenario.metadata.clone();
+    if let Some(origin) = &wgs84_origin {
+        crate::wgs84::to_wgs84(origin, &mut result);
+    }
+    result.stats.wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
+    Ok((result, paths))
+}
+
+/// One start–goal solve of a validated scenario with the strategy of `layers`: the result
+/// (without the request-level fields: geofences, metadata, WGS84, wall time) and the
+/// continuous trajectory when a solution was assembled into it.
+fn solve(
+    scenario: &Scenario,
+    layers: &Layers,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> (PlanResult, Option<ContinuousPath>) {
     let settings = &layers.planner;
     let strategy = settings.strategy;
     let mut model = Model::new(
@@ -108,20 +157,12 @@ fn plan_inner(
         set_lower_bound(&mut result, model.frame.time_to_world(len));
         result.lower_bound_kind = global::bound_kind(&model);
     }
-    if !geofences.is_empty() {
-        result.geofences = Some(geofences);
-    }
-    result.metadata = scenario.metadata.clone();
-    if let Some(origin) = &wgs84_origin {
-        crate::wgs84::to_wgs84(origin, &mut result);
-    }
-    result.stats.wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
     let path = run
         .outcome
         .and_then(|o| o.solution)
-        .filter(|_| want_path && result.flight_time.is_some())
+        .filter(|_| result.flight_time.is_some())
         .map(|solution| ContinuousPath { model, solution });
-    Ok((result, path))
+    (result, path)
 }
 
 /// What a strategy's run leaves for the result.
@@ -190,6 +231,7 @@ fn mark_cancelled(result: &mut PlanResult) {
             reason: "cancelled before the search completed; the best feasible route found so far is in best_so_far".into(),
             continuation_step: None,
             obstacle: None,
+            leg: None,
         });
     } else if let Some(f) = result.failure.as_mut() {
         if f.code != FailureCode::Cancelled {

@@ -38,6 +38,10 @@ pub struct Progress {
     pub elapsed_ms: f64,
     /// A coarse picture of the current path (≤ 64 points, scenario units).
     pub path: Vec<Vec<f64>>,
+    /// With `waypoints`: the leg being solved (then `bvp_solve` counts the mission's solves,
+    /// and `flight_time`, `path` and `elapsed_ms` are the leg's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg: Option<usize>,
 }
 
 /// The progress of a solve of the plan with `strategy` (a solve of a continuation run reports
@@ -76,5 +80,6 @@ pub(super) fn progress_of(model: &Model, strategy: Strategy, r: &StepReport) -> 
         flight_time: model.frame.time_to_world(Model::tf(sol)),
         elapsed_ms: r.elapsed_s * 1e3,
         path,
+        leg: None,
     }
 }

@@ -7,6 +7,7 @@ use crate::geofence::FittedGeofence;
 use crate::model::clearance::{Clearance, PathPolynomials};
 use crate::model::Model;
 
+use super::mission::Leg;
 use super::Strategy;
 use crate::scenario::Scenario;
 
@@ -156,6 +157,9 @@ pub struct Failure {
     pub continuation_step: Option<u32>,
     /// Obstacle (input index) concerned, if any.
     pub obstacle: Option<usize>,
+    /// With `waypoints`: the leg (index into the mission's legs) that failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg: Option<usize>,
 }
 
 /// The result of a plan (the CLI's `--json` output and the API's result).
@@ -212,6 +216,9 @@ pub struct PlanResult {
     /// a solution was assembled.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub candidate: Option<CandidateInfo>,
+    /// With `waypoints`: the mission's legs in order (on a failure, those solved before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legs: Option<Vec<Leg>>,
 }
 
 /// The best feasible route of a search that was stopped early: certified clear of every
@@ -251,6 +258,7 @@ impl PlanResult {
             best_so_far: None,
             metadata: None,
             candidate: None,
+            legs: None,
         }
     }
 

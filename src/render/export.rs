@@ -122,7 +122,9 @@ fn status_str(s: PlanStatus) -> &'static str {
 /// `Polygon` feature per obstacle, in input order (`properties`: `kind = "obstacle"`, `index`,
 /// `type`, `center`, `semi_axes`, `rotation`, the solver's `N`, `k`, `clearance` when reported;
 /// ellipsoids add `z_min`/`z_max` (local) and, with an origin, `alt_min`/`alt_max`
-/// (ellipsoidal metres); cylinders have `vertical_extent = "unbounded"`).
+/// (ellipsoidal metres); cylinders have `vertical_extent = "unbounded"`); then, for a mission,
+/// one `Point` feature per waypoint (`properties`: `kind = "waypoint"`, `index`, `t` the time
+/// the trajectory passes it, `frame`). The trajectory is the whole mission's.
 ///
 /// Obstacle rings are the horizontal outline (ellipsoids: the largest cross-section), sampled
 /// with [`OUTLINE_VERTICES`] vertices on a polygon that circumscribes the true ellipse, closed,
@@ -139,6 +141,18 @@ pub fn geojson(scenario: &Scenario, result: &PlanResult) -> Value {
     features.push(trajectory_feature(scenario, result, origin, three, frame));
     for (i, ob) in scenario.obstacles.iter().enumerate() {
         features.push(obstacle_feature(ob, i, result, origin, frame));
+    }
+    for (i, w) in scenario.waypoints.iter().enumerate() {
+        let t = result
+            .legs
+            .as_ref()
+            .and_then(|l| l.get(i + 1))
+            .map(|l| l.t_start);
+        features.push(json!({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": position(origin, w, three)},
+            "properties": {"kind": "waypoint", "index": i, "t": t, "frame": frame},
+        }));
     }
 
     let meta = match origin {
@@ -348,7 +362,9 @@ pub fn qgc_plan(
 /// * Mission items: optional takeoff ([`QgcOptions::takeoff_altitude`]), then
 ///   `min(waypoint_count, samples)` `SimpleItem` waypoints (command 16, frame 3 =
 ///   relative to home) at trajectory samples evenly spread in time; the first is exactly the
-///   scenario's start and the last its goal. `params` = `[hold 0, acceptance radius, pass
+///   scenario's start and the last its goal. A mission (`waypoints`, a result with `legs`)
+///   adds an item at exactly each of its waypoints, in time order among the others (the
+///   waypoints' samples already picked are not repeated). `params` = `[hold 0, acceptance radius, pass
 ///   radius 0, yaw, lat, lon, alt]`, yaw = the trajectory's heading at that sample in compass
 ///   degrees. Altitude: 3D: WGS84 ellipsoidal height of the point minus the origin's; 2D:
 ///   [`QgcOptions::altitude_2d`]. `doJumpId` counts from 1.
@@ -434,7 +450,13 @@ fn mission_items(
 ) -> Vec<Value> {
     let three = dimension(result) == 3;
     let traj = &result.trajectory;
-    let idx = thin_indices(traj.len(), waypoint_count);
+    let stops = mission_stops(scenario, result);
+    let mut idx = thin_indices(traj.len(), waypoint_count);
+    if !stops.is_empty() {
+        idx.extend(stops.iter().map(|&(i, _)| i));
+        idx.sort_unstable();
+        idx.dedup();
+    }
     let home_alt = origin.alt;
     // The geodetic point and its altitude above home (3D) or the fixed 2D altitude.
     let locate = |p: &[f64]| -> (Geodetic, f64) {
@@ -468,12 +490,13 @@ fn mission_items(
     }
     let last = idx.len() - 1;
     for (k, &i) in idx.iter().enumerate() {
+        let stop = stops.iter().find(|&&(j, _)| j == i).map(|&(_, w)| w);
         let p: &[f64] = if k == 0 {
             &scenario.start
         } else if k == last {
             &scenario.goal
         } else {
-            traj[i].local()
+            stop.unwrap_or(traj[i].local())
         };
         let (g, rel) = locate(p);
         items.push(json!({
@@ -495,6 +518,19 @@ fn mission_items(
         jump += 1;
     }
     items
+}
+
+/// A mission's waypoints with the trajectory sample at each (the first of its outgoing leg,
+/// at that leg's `t_start`); empty without `legs`.
+fn mission_stops<'a>(scenario: &'a Scenario, result: &PlanResult) -> Vec<(usize, &'a [f64])> {
+    let legs = result.legs.as_deref().unwrap_or_default();
+    let traj = &result.trajectory;
+    legs.iter()
+        .skip(1)
+        .zip(&scenario.waypoints)
+        .map(|(leg, w)| (traj.partition_point(|p| p.t < leg.t_start), w.as_slice()))
+        .filter(|&(i, _)| i < traj.len())
+        .collect()
 }
 
 /// The geofence's exclusion `circles` (round ellipses and cylinders) and `polygons` (the rest).

@@ -15,11 +15,13 @@ use crate::wgs84::{self, InputFrame};
 mod error;
 mod obstacle;
 mod wind;
+mod waypoints;
 
 use error::check_point;
 pub use error::{ScenarioError, MAX_MAGNITUDE};
 pub use obstacle::ObstacleSpec;
 pub use wind::{WindForm, WindGrid, WindSpec, MAX_WIND_NODES};
+pub use waypoints::MAX_WAYPOINTS;
 
 /// Largest number of obstacles a scenario may hold.
 pub const MAX_OBSTACLES: usize = 1024;
@@ -68,6 +70,14 @@ pub struct Scenario {
     /// The wind (absent: still air): uniform or a gridded horizontal field (see [`WindSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wind: Option<WindSpec>,
+    /// A mission's stops between `start` and `goal`, visited in order (positions in the
+    /// scenario's frame; at most [`MAX_WAYPOINTS`]). Empty: one leg, start to goal.
+    #[serde(
+        default,
+        deserialize_with = "null_is_default",
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub waypoints: Vec<Vec<f64>>,
 }
 
 fn is_local(f: &InputFrame) -> bool {
@@ -371,6 +381,7 @@ impl Scenario {
         if let Some(w) = &self.wind {
             w.validate(self.dimension(), self.speed, [&self.start, &self.goal])?;
         }
+        waypoints::check(self)?;
         self.check_extras()?;
         self.check_origin()?;
         self.solver.validate()

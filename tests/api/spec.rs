@@ -125,7 +125,8 @@ fn solver_settings_schema_matches_the_type_and_its_defaults() {
         r#"{"name":"n","start":[0,0],"goal":[1,1],"speed":1,"samples":10,
             "origin":{"lat":0,"lon":0},"metadata":{"vehicle":"v1"},
             "geofences":{"type":"FeatureCollection","features":[]},"frame":"wgs84",
-            "wind":{"velocity":[0.1,0]}}"#,
+            "wind":{"velocity":[0.1,0]},
+            "waypoints":[[0.5,0.2]]}"#,
     )
     .unwrap();
     let keys: BTreeSet<String> = serde_json::to_value(&sc)
@@ -345,6 +346,58 @@ async fn zero_obstacle_responses_match_the_schema_types() {
         for e in evs.iter().filter(|e| e.event == "progress") {
             check("Progress", &e.json());
         }
+    })
+    .await
+}
+
+/// A mission's progress events say their leg, and its result's legs and failure fields are the
+/// schema's (every key documented, every type allowed).
+#[tokio::test]
+async fn mission_progress_and_legs_match_the_schema() {
+    bounded(async {
+        let s = spec();
+        let app = spawn_real().await;
+        let id = app.submit(&scenario_text("mission")).await;
+        let job = app.wait_status(&id, &["succeeded"]).await;
+        let check = |schema: &str, v: &Value| {
+            let props = s["components"]["schemas"][schema]["properties"]
+                .as_object()
+                .unwrap();
+            for (k, x) in v.as_object().unwrap() {
+                let p = props
+                    .get(k)
+                    .unwrap_or_else(|| panic!("{schema}.{k} is not in the spec"));
+                if let Some(t) = p.get("type") {
+                    assert!(
+                        type_allows(t, x),
+                        "{schema}.{k} = {x} but the schema says {t}"
+                    );
+                }
+            }
+        };
+        let legs = job["result"]["legs"].as_array().expect("legs");
+        assert_eq!(legs.len(), 3);
+        for leg in legs {
+            check("Leg", leg);
+        }
+        check("PlanResult", &job["result"]);
+        let evs = app.events(&id, None).await.until_final().await;
+        let mut seen = vec![];
+        for e in evs.iter().filter(|e| e.event == "progress") {
+            let p = e.json();
+            check("Progress", &p);
+            seen.push(
+                p["leg"]
+                    .as_u64()
+                    .expect("a mission's progress says its leg"),
+            );
+        }
+        assert!(
+            seen.windows(2).all(|w| w[0] <= w[1]),
+            "legs in order: {seen:?}"
+        );
+        assert_eq!(seen.first(), Some(&0));
+        assert_eq!(seen.last(), Some(&2));
     })
     .await
 }

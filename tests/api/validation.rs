@@ -143,6 +143,89 @@ async fn bad_scenarios_get_422_with_the_field() {
     .await
 }
 
+/// Bad waypoints of a mission: 422 `invalid_scenario` naming the waypoint (or `waypoints`).
+#[tokio::test]
+async fn bad_waypoints_get_422_naming_the_waypoint() {
+    bounded(async {
+        let app = spawn_fake(|_| {}).await;
+        let ways = |w: Value| with(|v| v["waypoints"] = w);
+        let many: Vec<Value> = (0..=100).map(|i| json!([i + 1, 20])).collect();
+        let cases: Vec<(&str, String, &str)> = vec![
+            (
+                "inside an obstacle",
+                ways(json!([[2, 0], [3, 3], [6, 8], [5, 5.5]])),
+                "waypoints[3]",
+            ),
+            (
+                "on an obstacle",
+                ways(json!([[2, 0], [5, 4]])),
+                "waypoints[1]",
+            ),
+            (
+                "two in a row equal",
+                ways(json!([[2, 0], [2, 0]])),
+                "waypoints[1]",
+            ),
+            (
+                "start == waypoints[0]",
+                ways(json!([[0, 0], [2, 0]])),
+                "waypoints[0]",
+            ),
+            (
+                "last == goal",
+                ways(json!([[2, 0], [10, 10]])),
+                "waypoints[1]",
+            ),
+            (
+                "wrong dimension",
+                ways(json!([[2, 0], [3, 1, 1]])),
+                "waypoints[1]",
+            ),
+            ("1D", ways(json!([[2]])), "waypoints[0]"),
+            ("huge", ways(json!([[2, 0], [1e300, 0]])), "waypoints[1][0]"),
+            (
+                "overflowing",
+                ways(json!([[2, 0], [7, 0]])).replacen("[7,0]", "[1e999,0]", 1),
+                "waypoints[1][0]",
+            ),
+            (
+                "NaN as a string",
+                ways(json!([["NaN", 1]])),
+                "waypoints[0][0]",
+            ),
+            ("more than 100", ways(json!(many)), "waypoints"),
+            ("not a list", ways(json!(5)), "waypoints"),
+            (
+                "with alternatives",
+                with(|v| {
+                    v["waypoints"] = json!([[2, 0]]);
+                    v["solver"] = json!({"alternatives": true});
+                }),
+                "solver.alternatives",
+            ),
+        ];
+        let mut failures = vec![];
+        for path in ["/v1/plans", "/v1/solve"] {
+            for (what, body, field) in &cases {
+                let r = app.post_json(path, body).await;
+                let status = r.status().as_u16();
+                let e: Value = r.json().await.unwrap_or(Value::Null);
+                let got = e["error"]["field"].as_str().unwrap_or("<none>");
+                if status != 422 || e["error"]["code"] != "invalid_scenario" || got != *field {
+                    failures.push(format!("{path} {what}: {status} {e}"));
+                }
+            }
+        }
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
+        // A good mission is accepted.
+        let r = app
+            .post_json("/v1/plans", &ways(json!([[2, 0], [3, 8]])))
+            .await;
+        assert_eq!(r.status(), 202);
+    })
+    .await
+}
+
 #[tokio::test]
 async fn bad_requests_get_400_413_415() {
     bounded(async {

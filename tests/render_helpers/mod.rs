@@ -32,6 +32,7 @@ pub fn scenario_2d(origin: Option<GeoOrigin>) -> Scenario {
         geofences: None,
         frame: Default::default(),
         wind: None,
+        waypoints: Vec::new(),
     }
 }
 
@@ -91,6 +92,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         best_so_far: None,
         metadata: None,
         candidate: None,
+        legs: None,
     }
 }
 
@@ -123,6 +125,7 @@ pub fn scenario_3d(origin: Option<GeoOrigin>) -> Scenario {
         geofences: None,
         frame: Default::default(),
         wind: None,
+        waypoints: Vec::new(),
     }
 }
 
@@ -169,6 +172,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         best_so_far: None,
         metadata: None,
         candidate: None,
+        legs: None,
     }
 }
 
@@ -188,6 +192,7 @@ pub fn failed_result() -> PlanResult {
             reason: "BVP did not converge at step 7 <n=7> & k=0.01".into(),
             continuation_step: Some(7),
             obstacle: Some(1),
+            leg: None,
         }),
         lower_bound: None,
         optimality_gap: None,
@@ -197,6 +202,7 @@ pub fn failed_result() -> PlanResult {
         best_so_far: None,
         metadata: None,
         candidate: None,
+        legs: None,
     }
 }
 

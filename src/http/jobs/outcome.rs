@@ -47,6 +47,7 @@ impl Job {
                 reason: cause.reason(queued).to_string(),
                 continuation_step: None,
                 obstacle: None,
+                leg: None,
             }),
             rejected: None,
         }
@@ -66,6 +67,7 @@ impl Job {
                 reason,
                 continuation_step: None,
                 obstacle: None,
+                leg: None,
             }),
             rejected: None,
         };
@@ -103,6 +105,7 @@ impl Job {
                     reason: "the planner failed without a reason".into(),
                     continuation_step: None,
                     obstacle: None,
+                    leg: None,
                 });
                 r.failure = Some(failure.clone());
                 Outcome {
@@ -133,9 +136,9 @@ impl Job {
             .as_ref()
             .and_then(|r| r.failure.as_ref())
             .or(o.failure.as_ref());
-        let (step, obstacle) = prev
-            .map(|f| (f.continuation_step, f.obstacle))
-            .unwrap_or((None, None));
+        let (step, obstacle, leg) = prev
+            .map(|f| (f.continuation_step, f.obstacle, f.leg))
+            .unwrap_or((None, None, None));
         let (status, code, reason) = match cause {
             CancelCause::Timeout => (
                 JobStatus::Failed,
@@ -163,6 +166,7 @@ impl Job {
             },
             continuation_step: step,
             obstacle,
+            leg,
         };
         if let Some(r) = result.as_mut() {
             r.stop_short(failure.clone());

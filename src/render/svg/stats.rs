@@ -19,6 +19,9 @@ pub(super) fn stats(d: &mut Doc, scenario: &Scenario, result: &PlanResult, top: 
         format!("path length: {}", opt(result.path_length)),
         format!("speed: {}", fmt_sig(scenario.speed, 6)),
     ];
+    if let Some(legs) = &result.legs {
+        left.push(format!("legs: {} (stats summed)", legs.len()));
+    }
     if let Some(lb) = result.lower_bound {
         left.push(format!("lower bound: {}", fmt_sig(lb, 6)));
     }

@@ -206,8 +206,17 @@ fn paths(d: &mut Doc, result: &PlanResult, xa: &Axis, ya: &Axis) -> bool {
     pts.len() >= 2
 }
 
-/// The start (a circle) and the goal (a diamond centred on it).
+/// The start (a circle), a mission's waypoints (small rings) and the goal (a diamond
+/// centred on it).
 fn markers(d: &mut Doc, scenario: &Scenario, xa: &Axis, ya: &Axis) {
+    for (i, w) in scenario.waypoints.iter().enumerate() {
+        let _ = writeln!(
+            d.s,
+            r##"<circle class="waypoint" data-index="{i}" cx="{}" cy="{}" r="4.5" fill="#fff" stroke="#1d3557" stroke-width="2"/>"##,
+            px(xa.map(coord(w, 0))),
+            px(ya.map(coord(w, 1)))
+        );
+    }
     let (sx, sy) = (
         xa.map(coord(&scenario.start, 0)),
         ya.map(coord(&scenario.start, 1)),

@@ -220,6 +220,7 @@ fn progress(step: u32, t0: Instant) -> Progress {
         flight_time: 14.0 + step as f64,
         elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
         path: vec![vec![0.0, 0.0], vec![10.0, 10.0]],
+        leg: None,
     }
 }
 
@@ -258,6 +259,7 @@ pub fn fake_planner() -> PlanFn {
                         reason: "cancelled".into(),
                         continuation_step: Some(step),
                         obstacle: None,
+                        leg: None,
                     }),
                 ))
             };

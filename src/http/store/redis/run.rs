@@ -343,6 +343,7 @@ fn worker_lost(runs: u32) -> Outcome {
             reason: format!("worker lost: the replicas running the job stopped {runs} times"),
             continuation_step: None,
             obstacle: None,
+            leg: None,
         }),
         rejected: None,
     }
