@@ -1304,7 +1304,7 @@ components:
         t_start: {type: number, description: 'When the trajectory leaves `from`: the sum of the previous legs'' flight times.'}
         flight_time: {type: number}
         path_length: {type: number}
-        lower_bound: {type: number, description: The leg's exact bound, where the geometry gives one.}
+        lower_bound: {type: number, description: 'The leg''s exact bound, where the geometry gives one.'}
         candidate: {$ref: '#/components/schemas/Candidate'}
     BestSoFar:
       type: object
