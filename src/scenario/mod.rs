@@ -14,14 +14,14 @@ use crate::wgs84::{self, InputFrame};
 
 mod error;
 mod obstacle;
-mod wind;
 mod waypoints;
+mod wind;
 
 use error::check_point;
 pub use error::{ScenarioError, MAX_MAGNITUDE};
 pub use obstacle::ObstacleSpec;
-pub use wind::{WindForm, WindGrid, WindSpec, MAX_WIND_NODES};
 pub use waypoints::MAX_WAYPOINTS;
+pub use wind::{WindForm, WindGrid, WindSpec, MAX_WIND_NODES};
 
 /// Largest number of obstacles a scenario may hold.
 pub const MAX_OBSTACLES: usize = 1024;
