@@ -934,3 +934,57 @@ async fn retention_clears_the_sorted_sets_with_the_keys() {
     })
     .await
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_wrong_password_stops_the_start_with_a_clear_error() {
+    bounded(async {
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
+        assert_eq!(
+            redis
+                .cmd(&["CONFIG", "SET", "requirepass", "s3cret-0123"])
+                .as_deref(),
+            Some("+OK")
+        );
+        let port = crate::helpers::redis::free_port();
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_uavplan"))
+            .args(["serve", "--addr", &format!("127.0.0.1:{port}")])
+            .args([
+                "--store",
+                &format!("redis://:wrong@127.0.0.1:{}", redis.port),
+            ])
+            .args(["--workers", "1", "--web-dir", "/nonexistent"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break Some(s);
+            }
+            if t0.elapsed() > Duration::from_secs(10) {
+                let _ = child.kill();
+                let _ = child.wait();
+                break None;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        };
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+        assert!(
+            status.is_some_and(|s| !s.success()),
+            "still running, or exit 0: {stderr}"
+        );
+        assert!(
+            stderr.contains("refused this replica's credentials"),
+            "{stderr}"
+        );
+        assert!(
+            !stderr.contains("wrong@"),
+            "the password is not logged: {stderr}"
+        );
+    })
+    .await
+}

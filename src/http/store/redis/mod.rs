@@ -169,6 +169,25 @@ impl RedisSettings {
     }
 }
 
+/// Why Redis refuses this replica's credentials (a wrong password or user, or none where one
+/// is required), if it does: no retry mends that, so the start fails. `None` as well when
+/// Redis cannot be reached now (the replica starts and keeps reconnecting).
+async fn refused_credentials(client: &redis::Client) -> Option<String> {
+    let probe = async {
+        let mut c = client.get_multiplexed_async_connection().await?;
+        redis::cmd("PING").query_async::<String>(&mut c).await
+    };
+    let e = tokio::time::timeout(Duration::from_secs(2), probe)
+        .await
+        .ok()?
+        .err()?;
+    let refused = e.kind() == redis::ErrorKind::AuthenticationFailed
+        || matches!(e.code(), Some("NOAUTH" | "WRONGPASS"));
+    refused.then(|| {
+        format!("Redis refused this replica's credentials ({e}): check the user and password in --store")
+    })
+}
+
 /// How long a submission is retried while Redis does not answer: up to 15 s, and within the
 /// request's time limit (less the clock margin and a last round trip), at least 0.5 s.
 fn submit_window(request_timeout: Duration) -> Duration {
@@ -233,6 +252,9 @@ impl RedisStore {
     ) -> Result<Arc<Self>, StoreError> {
         let client =
             redis::Client::open(settings.url.as_str()).map_err(|e| StoreError(e.to_string()))?;
+        if let Some(why) = refused_credentials(&client).await {
+            return Err(StoreError(why));
+        }
         let store = Arc::new_cyclic(|me| Self {
             settings,
             client,
