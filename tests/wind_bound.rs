@@ -285,3 +285,48 @@ fn a_uniform_grid_bounds_like_the_uniform_wind() {
     let lb = r.lower_bound.unwrap();
     assert!((lb - 12.545904).abs() < 1e-6 * lb, "{lb}");
 }
+
+/// ex1's obstacles as vertical cylinders in 3D: level flight with no vertical wind has the
+/// planar exact time (`exact`); a climb gets a valid `relaxed` bound below the flight time.
+#[test]
+fn cylinders_in_a_wind_level_is_exact_and_a_climb_is_relaxed() {
+    let path = format!("{}/scenarios/ex1.json", env!("CARGO_MANIFEST_DIR"));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let cylinders: Vec<Value> = v["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            let mut o = o.clone();
+            o["type"] = json!("cylinder");
+            o
+        })
+        .collect();
+    for (goal, kind) in [
+        ([10.0, 10.0, 0.0], LowerBoundKind::Exact),
+        ([10.0, 10.0, 2.0], LowerBoundKind::Relaxed),
+    ] {
+        let sc = json!({"start": [0.0, 0.0, 0.0], "goal": goal, "speed": 1.0,
+            "obstacles": cylinders, "wind": {"velocity": [0.3, 0.0, 0.0]},
+            "solver": {"strategy": "global"}});
+        let sc = Scenario::from_json(&sc.to_string()).unwrap();
+        let r = planner::plan(&sc, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+        assert_eq!(r.lower_bound_kind, Some(kind), "goal {goal:?}");
+        let lb = r.lower_bound.unwrap();
+        if kind == LowerBoundKind::Exact {
+            assert!((lb - 12.545904).abs() < 1e-6 * lb, "{lb}");
+        }
+        assert_eq!(
+            r.status,
+            PlanStatus::Succeeded,
+            "goal {goal:?}: {:?}",
+            r.failure
+        );
+        let tf = r.flight_time.unwrap();
+        println!("cylinders, goal {goal:?}: bound {lb:.7} ({kind:?}), global {tf:.7}");
+        assert!(
+            tf >= lb * (1.0 - 1e-7),
+            "goal {goal:?}: {tf} below the bound {lb}"
+        );
+    }
+}
