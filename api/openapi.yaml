@@ -1227,8 +1227,12 @@ components:
       properties:
         t: {type: number}
         position: {type: array, items: {type: number}, description: 'In the request''s frame: local units, or [lon, lat(, alt_m)] with frame wgs84.'}
-        yaw: {type: number}
-        pitch: {type: number}
+        yaw: {type: number, description: 'Direction of the air velocity, rad counterclockwise from +x (east): the heading the autopilot flies; in still air also the ground course.'}
+        pitch: {type: number, description: 'Pitch of the air velocity, rad (3D only).'}
+        heading: {type: number, description: 'With a wind: the heading (air-relative direction, equal to yaw), rad counterclockwise from +x (east).'}
+        course: {type: number, description: 'With a wind: the course over the ground (direction of air velocity plus wind), rad counterclockwise from +x (east).'}
+        ground_speed: {type: number, description: 'With a wind: the speed over the ground, scenario units per time unit.'}
+        wind: {type: array, items: {type: number}, description: 'With a wind: the wind velocity at this point, scenario units per time unit.'}
         local_position: {type: array, items: {type: number}, description: 'With frame wgs84: the position in the local east-north-up frame at the origin, metres.'}
     ObstacleReport:
       type: object
@@ -1306,6 +1310,7 @@ components:
         path_length: {type: number}
         lower_bound: {type: number, description: 'The leg''s exact bound, where the geometry gives one.'}
         candidate: {$ref: '#/components/schemas/Candidate'}
+        left_wind_grid: {type: boolean, description: 'With a gridded wind: whether the trajectory leaves the grid (where the wind is held at the nearest boundary value), on a dense resampling.'}
     BestSoFar:
       type: object
       description: |

@@ -19,6 +19,7 @@ pub const BUNDLED: &[(&str, &str)] = bundled![
     "ex3",
     "ex4",
     "ex1-metres",
+    "ex1-wind",
     "mixed-3d",
     "centred-obstacle",
     "no-obstacles",

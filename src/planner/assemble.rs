@@ -104,6 +104,11 @@ pub(super) fn assemble(
     let worst = certify(model, sol, &mut result.obstacles);
     result.flight_time = Some(model.frame.time_to_world(tf));
     result.path_length = Some(dense_length(model, sol));
+    result.left_wind_grid = model.wind.as_ref().filter(|w| !w.is_uniform()).map(|w| {
+        dense_positions(model, sol, DENSE_CHECK_POINTS)
+            .iter()
+            .any(|p| w.outside(p))
+    });
     if tf <= 0.0 {
         result.failure = Some(Failure {
             code: FailureCode::MirrorSolution,
@@ -126,7 +131,7 @@ pub(super) fn assemble(
         });
         return result;
     }
-    result.trajectory = trajectory_of(model, sol, scenario.sample_count());
+    result.trajectory = trajectory_of(model, sol, scenario.sample_count(), scenario.wind.is_some());
     result.status = PlanStatus::Succeeded;
     result
 }
@@ -214,13 +219,14 @@ pub(super) fn alternatives_of(
     model: &Model,
     candidates: &[Candidate],
     m: usize,
+    windy: bool,
 ) -> Vec<Alternative> {
     candidates
         .iter()
         .filter_map(|c| {
             let sol = c.outcome.solution.as_ref()?;
             let tf = Model::tf(sol);
-            let trajectory = trajectory_of(model, sol, m);
+            let trajectory = trajectory_of(model, sol, m, windy);
             Some(Alternative {
                 flight_time: model.frame.time_to_world(tf),
                 path_length: polyline_length(&trajectory),
@@ -231,8 +237,14 @@ pub(super) fn alternatives_of(
         .collect()
 }
 
-/// `m` samples uniform in time of a solution, in scenario units, with the controls.
-pub(super) fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<TrajectoryPoint> {
+/// `m` samples uniform in time of a solution, in scenario units, with the controls (and,
+/// `windy`, the heading, course, ground speed and wind).
+pub(super) fn trajectory_of(
+    model: &Model,
+    sol: &Solution,
+    m: usize,
+    windy: bool,
+) -> Vec<TrajectoryPoint> {
     let l = model.layout();
     let tf = Model::tf(sol);
     let mut y = vec![0.0; sol.n];
@@ -241,15 +253,40 @@ pub(super) fn trajectory_of(model: &Model, sol: &Solution, m: usize) -> Vec<Traj
             let s = j as f64 / (m - 1) as f64;
             sol.eval(s, &mut y);
             let (yaw, pitch) = controls(l.dim, l.costate(&y));
-            TrajectoryPoint {
+            let mut p = TrajectoryPoint {
                 t: model.frame.time_to_world(s * tf),
                 position: model.frame.to_world(l.pos(&y)),
                 yaw,
                 pitch,
+                heading: None,
+                course: None,
+                ground_speed: None,
+                wind: None,
                 local_position: None,
+            };
+            if windy {
+                add_wind(model, &y, &mut p);
             }
+            p
         })
         .collect()
+}
+
+/// A sample's heading (= yaw), course, ground speed and wind (scenario units).
+fn add_wind(model: &Model, y: &[f64], p: &mut TrajectoryPoint) {
+    let l = model.layout();
+    let (d, v) = (l.dim, model.frame.speed);
+    let w = model
+        .wind
+        .as_ref()
+        .map_or([0.0; 3], |w| w.velocity(l.pos(y)));
+    let lam = l.costate(y);
+    let ln = lam.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let ground: Vec<f64> = (0..d).map(|a| v * (-lam[a] / ln + w[a])).collect();
+    p.heading = Some(p.yaw);
+    p.course = Some(ground[1].atan2(ground[0]));
+    p.ground_speed = Some(ground.iter().map(|g| g * g).sum::<f64>().sqrt());
+    p.wind = Some((0..d).map(|a| v * w[a]).collect());
 }
 
 fn failure_of(f: &continuation::Failure) -> Failure {

@@ -132,7 +132,8 @@ fn join(
     let legs = legs_of(as_given, &solved);
     let mut trajectory = Vec::with_capacity(intervals.iter().sum::<usize>() + 1);
     for (k, (s, &n)) in solved.iter().zip(&intervals).enumerate() {
-        let mut points = trajectory_of(&s.path.model, &s.path.solution, n + 1);
+        let windy = scenario.wind.is_some();
+        let mut points = trajectory_of(&s.path.model, &s.path.solution, n + 1, windy);
         if k + 1 < solved.len() {
             points.pop(); // the next leg's first sample is this stop
         }

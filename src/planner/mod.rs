@@ -147,7 +147,8 @@ fn solve(
     }
     if settings.alternatives && result.status == PlanStatus::Succeeded {
         let samples = scenario.sample_count();
-        result.alternatives = Some(alternatives_of(&model, &run.alternatives, samples));
+        let windy = scenario.wind.is_some();
+        result.alternatives = Some(alternatives_of(&model, &run.alternatives, samples, windy));
     }
     if cancel.load(Ordering::Relaxed) {
         mark_cancelled(&mut result);

@@ -28,11 +28,27 @@ pub struct TrajectoryPoint {
     pub t: f64,
     /// Position, in the scenario's length unit.
     pub position: Vec<f64>,
-    /// Yaw θ (rad, in [-π, π]) from the costates: `(cos θ, sin θ) = −(λ1, λ2)/|(λ1, λ2)|`.
+    /// Yaw θ (rad, in [-π, π]) from the costates: `(cos θ, sin θ) = −(λ1, λ2)/|(λ1, λ2)|`, the
+    /// direction of the air velocity (the heading the autopilot flies); in still air it is also
+    /// the ground course.
     pub yaw: f64,
-    /// Pitch γ (rad, 3D only).
+    /// Pitch γ (rad, 3D only), of the air velocity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pitch: Option<f64>,
+    /// With a `wind`: the heading (rad, counterclockwise from +x/east), the direction of the air
+    /// velocity, equal to `yaw`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// With a `wind`: the course over the ground (rad, counterclockwise from +x/east), the
+    /// direction of air velocity + wind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub course: Option<f64>,
+    /// With a `wind`: the speed over the ground (scenario units per time unit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_speed: Option<f64>,
+    /// With a `wind`: the wind velocity at this point (scenario units per time unit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<Vec<f64>>,
     /// With `"frame": "wgs84"` (then `position` is `[lon, lat(, alt)]`): the position in the
     /// local east-north-up frame at the origin, metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -219,6 +235,10 @@ pub struct PlanResult {
     /// With `waypoints`: the mission's legs in order (on a failure, those solved before it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legs: Option<Vec<Leg>>,
+    /// With a gridded `wind`: whether the trajectory leaves the grid (where the wind is held at
+    /// the nearest boundary value), on its dense resampling.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_wind_grid: Option<bool>,
 }
 
 /// The best feasible route of a search that was stopped early: certified clear of every
@@ -259,6 +279,7 @@ impl PlanResult {
             metadata: None,
             candidate: None,
             legs: None,
+            left_wind_grid: None,
         }
     }
 

@@ -50,6 +50,10 @@ pub fn result_2d(samples: usize) -> PlanResult {
                 position: vec![x, y],
                 yaw: dy.atan2(1.0),
                 pitch: None,
+                heading: None,
+                course: None,
+                ground_speed: None,
+                wind: None,
                 local_position: None,
             }
         })
@@ -93,6 +97,7 @@ pub fn result_2d(samples: usize) -> PlanResult {
         metadata: None,
         candidate: None,
         legs: None,
+        left_wind_grid: None,
     }
 }
 
@@ -142,6 +147,10 @@ pub fn result_3d(samples: usize) -> PlanResult {
                 position: vec![6.0 * s, 6.0 * s, z],
                 yaw: std::f64::consts::FRAC_PI_4,
                 pitch: Some(dz.atan2(6.0 * 2f64.sqrt())),
+                heading: None,
+                course: None,
+                ground_speed: None,
+                wind: None,
                 local_position: None,
             }
         })
@@ -173,6 +182,7 @@ pub fn result_3d(samples: usize) -> PlanResult {
         metadata: None,
         candidate: None,
         legs: None,
+        left_wind_grid: None,
     }
 }
 
@@ -203,6 +213,7 @@ pub fn failed_result() -> PlanResult {
         metadata: None,
         candidate: None,
         legs: None,
+        left_wind_grid: None,
     }
 }
 
