@@ -63,15 +63,24 @@ fn num(v: f64) -> String {
 
 /// The trajectory as CSV: header `t,x,y,yaw` (2D) or `t,x,y,z,yaw,pitch` (3D), one row per
 /// sample, `\n` line endings, numbers in shortest round-trip form (a missing or non-finite value
-/// is an empty field).
+/// is an empty field). With a wind the columns `heading,course,ground_speed,wind_x,wind_y`
+/// (`,wind_z` in 3D) follow.
 pub fn csv(result: &PlanResult) -> String {
     let three = dimension(result) == 3;
+    let windy = result.trajectory.iter().any(|p| p.heading.is_some());
     let mut out = String::with_capacity(64 * (result.trajectory.len() + 1));
     out.push_str(if three {
-        "t,x,y,z,yaw,pitch\n"
+        "t,x,y,z,yaw,pitch"
     } else {
-        "t,x,y,yaw\n"
+        "t,x,y,yaw"
     });
+    if windy {
+        out.push_str(",heading,course,ground_speed,wind_x,wind_y");
+        if three {
+            out.push_str(",wind_z");
+        }
+    }
+    out.push('\n');
     let get = |p: &[f64], i: usize| p.get(i).copied().unwrap_or(f64::NAN);
     for p in &result.trajectory {
         let mut row = vec![num(p.t), num(get(p.local(), 0)), num(get(p.local(), 1))];
@@ -81,6 +90,15 @@ pub fn csv(result: &PlanResult) -> String {
         row.push(num(p.yaw));
         if three {
             row.push(p.pitch.map(num).unwrap_or_default());
+        }
+        if windy {
+            for v in [p.heading, p.course, p.ground_speed] {
+                row.push(v.map(num).unwrap_or_default());
+            }
+            let w = p.wind.as_deref().unwrap_or(&[]);
+            for i in 0..2 + three as usize {
+                row.push(w.get(i).copied().map(num).unwrap_or_default());
+            }
         }
         out.push_str(&row.join(","));
         out.push('\n');
@@ -118,7 +136,8 @@ fn status_str(s: PlanStatus) -> &'static str {
 
 /// The plan as an RFC 7946 FeatureCollection: one `LineString` feature for the trajectory
 /// (`properties`: `kind = "trajectory"`, `flight_time`, `strategy`, `status`, `path_length`,
-/// `name`, `failure`, `frame`; geometry `null` when fewer than 2 samples exist) and one
+/// `name`, `failure`, `frame`, with a wind `ground_speed` per vertex; geometry `null` when fewer
+/// than 2 samples exist) and one
 /// `Polygon` feature per obstacle, in input order (`properties`: `kind = "obstacle"`, `index`,
 /// `type`, `center`, `semi_axes`, `rotation`, the solver's `N`, `k`, `clearance` when reported;
 /// ellipsoids add `z_min`/`z_max` (local) and, with an origin, `alt_min`/`alt_max`
@@ -204,6 +223,10 @@ fn trajectory_feature(
     }
     if let Some(lb) = result.lower_bound {
         props.insert("lower_bound".into(), json!(lb));
+    }
+    if result.trajectory.iter().any(|p| p.ground_speed.is_some()) {
+        let gs: Vec<Option<f64>> = result.trajectory.iter().map(|p| p.ground_speed).collect();
+        props.insert("ground_speed".into(), json!(gs));
     }
     props.insert("frame".into(), json!(frame));
     json!({"type": "Feature", "geometry": geometry, "properties": props})
