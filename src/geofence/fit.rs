@@ -6,6 +6,17 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 const TOLERANCE: f64 = 1e-7;
 /// Iteration cap (the algorithm converges linearly; this is far beyond practical needs).
 const MAX_ITERATIONS: usize = 20_000;
+/// Point sets up to this size are fitted whole; larger ones through a core set.
+const WHOLE_UP_TO: usize = 256;
+/// The core set starts with this many points spread along the input.
+const CORE_START: usize = 64;
+/// Each round adds at most this many of the points left outside, the worst first.
+const CORE_ADD: usize = 16;
+/// Rounds of the core set at most (it stops as soon as no point is left outside).
+const CORE_ROUNDS: usize = 24;
+/// A point counts as outside the core set's ellipse beyond this level (the final scaling
+/// takes in the rest exactly).
+const CORE_SLACK: f64 = 1e-6;
 
 /// An ellipse `(p − c)ᵀ A (p − c) ≤ 1` given by centre, semi-axes and the counterclockwise
 /// rotation of its first axis (the model's convention).
@@ -57,22 +68,11 @@ pub fn enclosing_ellipse(points: &[[f64; 2]]) -> Option<Ellipse> {
         .iter()
         .map(|p| Vector2::new((p[0] - mean[0]) / scale, (p[1] - mean[1]) / scale))
         .collect();
-    let u = khachiyan(&local)?;
-    let center = local
-        .iter()
-        .zip(&u)
-        .fold(Vector2::zeros(), |c, (p, w)| c + p * *w);
-    let mut cov = Matrix2::zeros();
-    for (p, w) in local.iter().zip(&u) {
-        cov += (p * p.transpose()) * *w;
-    }
-    cov -= center * center.transpose();
-    // Collinear points (in units of the cloud's size): no ellipse of positive area.
-    let det = cov.determinant();
-    if det.is_nan() || det <= 1e-14 {
-        return None;
-    }
-    let mut a = (cov * 2.0).try_inverse()?;
+    let (center, mut a) = if local.len() <= WHOLE_UP_TO {
+        shape(&local, &khachiyan(&local)?)?
+    } else {
+        core_set_shape(&local)?
+    };
     // Exact containment: scale so that the farthest point is on the boundary.
     let worst = local
         .iter()
@@ -108,6 +108,52 @@ pub fn enclosing_ellipse(points: &[[f64; 2]]) -> Option<Ellipse> {
         ],
         rotation,
     })
+}
+
+/// The ellipse `(p − c)ᵀ A (p − c) ≤ 1` of Khachiyan's weights `u` on `points`: `(c, A)`;
+/// `None` for collinear points (in units of the cloud's size: no ellipse of positive area).
+fn shape(points: &[Vector2<f64>], u: &[f64]) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+    let center = points
+        .iter()
+        .zip(u)
+        .fold(Vector2::zeros(), |c, (p, w)| c + p * *w);
+    let mut cov = Matrix2::zeros();
+    for (p, w) in points.iter().zip(u) {
+        cov += (p * p.transpose()) * *w;
+    }
+    cov -= center * center.transpose();
+    let det = cov.determinant();
+    if det.is_nan() || det <= 1e-14 {
+        return None;
+    }
+    Some((center, (cov * 2.0).try_inverse()?))
+}
+
+/// [`shape`] of a large point set through a core set: Khachiyan on a subset, grown by the
+/// points left outside its ellipse until none is (then the subset's minimum ellipse contains
+/// every point, so it is the whole set's). Its cost is that of a few hundred points, whatever
+/// the size of the set (a 20 000-vertex polygon, or long densified edges).
+fn core_set_shape(points: &[Vector2<f64>]) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+    let step = points.len().div_ceil(CORE_START);
+    let mut core: Vec<usize> = (0..points.len()).step_by(step).collect();
+    let mut fit = None;
+    for _ in 0..CORE_ROUNDS {
+        let sub: Vec<Vector2<f64>> = core.iter().map(|&i| points[i]).collect();
+        let (c, a) = shape(&sub, &khachiyan(&sub)?)?;
+        fit = Some((c, a));
+        let mut outside: Vec<(f64, usize)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (((p - c).transpose() * a * (p - c))[0], i))
+            .filter(|&(level, _)| level.is_nan() || level > 1.0 + CORE_SLACK)
+            .collect();
+        if outside.is_empty() {
+            break;
+        }
+        outside.sort_by(|x, y| y.0.total_cmp(&x.0));
+        core.extend(outside.iter().take(CORE_ADD).map(|&(_, i)| i));
+    }
+    fit
 }
 
 /// Khachiyan's weights `u` (summing to 1) of the minimum-volume enclosing ellipse.
@@ -189,5 +235,25 @@ mod tests {
         let e = enclosing_ellipse(&pts).unwrap();
         assert!(pts.iter().all(|p| e.level(*p) <= 1.0));
         assert!(enclosing_ellipse(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]).is_none());
+    }
+
+    /// A large set goes through the core set: the same minimum ellipse as a whole fit of its
+    /// extreme points, every point inside.
+    #[test]
+    fn a_large_set_is_fitted_through_its_core_set() {
+        // 20 000 points on a rotated 3 × 1 ellipse, plus its 4 extreme points again.
+        let (c, s) = (0.4f64.cos(), 0.4f64.sin());
+        let pts: Vec<[f64; 2]> = (0..20_000)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 20_000.0;
+                let (x, y) = (3.0 * t.cos(), t.sin());
+                [10.0 + c * x - s * y, 20.0 + s * x + c * y]
+            })
+            .collect();
+        let e = enclosing_ellipse(&pts).unwrap();
+        assert!(pts.iter().all(|p| e.level(*p) <= 1.0));
+        assert!((e.semi_axes[0] - 3.0).abs() < 1e-3, "{e:?}");
+        assert!((e.semi_axes[1] - 1.0).abs() < 1e-3, "{e:?}");
+        assert!((e.center[0] - 10.0).abs() < 1e-3 && (e.center[1] - 20.0).abs() < 1e-3);
     }
 }

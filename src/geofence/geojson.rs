@@ -6,6 +6,11 @@ use serde::{Deserialize, Serialize};
 use super::Shape;
 use crate::scenario::ScenarioError;
 
+/// Most positions of one polygon (all its rings).
+pub const MAX_POLYGON_VERTICES: usize = 25_000;
+/// Most positions of a whole collection.
+pub const MAX_VERTICES: usize = 100_000;
+
 /// A GeoJSON FeatureCollection of keep-out areas.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FeatureCollection {
@@ -59,7 +64,15 @@ impl FeatureCollection {
                 format!("must be \"FeatureCollection\", got {:?}", self.kind),
             ));
         }
+        let mut total = 0;
         for (i, f) in self.features.iter().enumerate() {
+            total += f.vertices();
+            if total > MAX_VERTICES {
+                return Err(ScenarioError::new(
+                    format!("geofences.features[{i}].geometry.coordinates"),
+                    format!("the collection has more than {MAX_VERTICES} positions"),
+                ));
+            }
             f.shapes(i)?;
         }
         Ok(())
@@ -111,6 +124,16 @@ impl Feature {
         }
     }
 
+    /// The number of positions of its geometry.
+    fn vertices(&self) -> usize {
+        let rings = |p: &Vec<Vec<Vec<f64>>>| p.iter().map(Vec::len).sum::<usize>();
+        match &self.geometry {
+            Geometry::Point { .. } => 1,
+            Geometry::Polygon { coordinates } => rings(coordinates),
+            Geometry::MultiPolygon { coordinates } => coordinates.iter().map(rings).sum(),
+        }
+    }
+
     /// `properties[key]`: `None` when absent, `Some(None)` when not a number.
     fn number(&self, key: &str) -> Option<Option<f64>> {
         let v = self.properties.as_ref()?.get(key)?;
@@ -125,6 +148,13 @@ fn position(p: &[f64], field: &str) -> Result<[f64; 2], ScenarioError> {
 
 fn polygon(rings: &[Vec<Vec<f64>>], field: &str, buffer: f64) -> Result<Shape, ScenarioError> {
     use geo::Validation;
+    let n: usize = rings.iter().map(Vec::len).sum();
+    if n > MAX_POLYGON_VERTICES {
+        return Err(ScenarioError::new(
+            field,
+            format!("a polygon has at most {MAX_POLYGON_VERTICES} positions, got {n}"),
+        ));
+    }
     let mut parsed = Vec::with_capacity(rings.len());
     for (r, ring) in rings.iter().enumerate() {
         let f = format!("{field}[{r}]");

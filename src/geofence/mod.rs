@@ -24,13 +24,18 @@ use serde::{Deserialize, Serialize};
 use crate::geodesy::{geodetic_to_enu, Geodetic};
 use crate::scenario::GeoOrigin;
 use crate::scenario::{ObstacleSpec, ScenarioError};
-pub use geojson::{Feature, FeatureCollection, Geometry};
+pub use geojson::{Feature, FeatureCollection, Geometry, MAX_POLYGON_VERTICES, MAX_VERTICES};
 
 /// Largest distance (m) of a geofence vertex from the origin: beyond it the local tangent
 /// frame's distortion is no longer negligible against metre-scale obstacles.
 pub const MAX_DISTANCE_M: f64 = 100_000.0;
 /// Edges are split into pieces of at most this length (m) before projection.
 const DENSIFY_M: f64 = 50.0;
+/// Longest outline (m) of one polygon (its outer ring, before buffers): at most 40 000
+/// densified points per polygon.
+pub const MAX_PERIMETER_M: f64 = 2_000_000.0;
+/// Longest outline (m) of all the polygons of a collection together.
+pub const MAX_TOTAL_PERIMETER_M: f64 = 10_000_000.0;
 /// Sides of the polygon circumscribing each vertex's buffer disk.
 const BUFFER_SIDES: usize = 32;
 
@@ -62,9 +67,20 @@ pub fn obstacles(
 ) -> Result<(Vec<ObstacleSpec>, Vec<FittedGeofence>), ScenarioError> {
     let mut specs = Vec::new();
     let mut reports = Vec::new();
+    let mut outline = 0.0;
     for (i, feature) in fences.features.iter().enumerate() {
         for (part, shape) in feature.shapes(i)?.into_iter().enumerate() {
             let field = format!("geofences.features[{i}]");
+            outline += shape.perimeter(origin, &field)?;
+            if outline > MAX_TOTAL_PERIMETER_M {
+                return Err(ScenarioError::new(
+                    field,
+                    format!(
+                        "the polygons' outlines are longer than {MAX_TOTAL_PERIMETER_M} m in \
+                         total"
+                    ),
+                ));
+            }
             let (ellipse, area) = shape.fit(origin, &field)?;
             let obstacle = first_index + specs.len();
             specs.push(spec_of(&ellipse, dim));
@@ -136,6 +152,26 @@ pub(crate) enum Shape {
 }
 
 impl Shape {
+    /// The length (m) of a ring's outline in the local frame (0 for a circle); an error
+    /// beyond [`MAX_PERIMETER_M`].
+    fn perimeter(&self, origin: &GeoOrigin, field: &str) -> Result<f64, ScenarioError> {
+        let Shape::Ring(ring, _) = self else {
+            return Ok(0.0);
+        };
+        let local: Vec<[f64; 2]> = ring.iter().map(|p| enu(origin, *p)).collect();
+        let l: f64 = local
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        if l.is_nan() || l > MAX_PERIMETER_M {
+            return Err(ScenarioError::new(
+                field,
+                format!("the polygon's outline is longer than {MAX_PERIMETER_M} m"),
+            ));
+        }
+        Ok(l)
+    }
+
     /// The fitted ellipse (local metres) and the shape's own area (m²).
     fn fit(&self, origin: &GeoOrigin, field: &str) -> Result<(fit::Ellipse, f64), ScenarioError> {
         let far = |p: [f64; 2]| {

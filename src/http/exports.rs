@@ -17,6 +17,7 @@ use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 
 use super::auth::Caller;
+use super::blocking::run;
 use super::error::ApiError;
 use super::jobs::{Job, JobStatus};
 use super::AppState;
@@ -130,7 +131,11 @@ pub async fn plot_svg(
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
     let (_, _, drawable) = finished(&job)?;
-    let svg = render::svg::plot(&drawn(&job.scenario), &drawable);
+    let j = job.clone();
+    let svg = run(&st, move || {
+        render::svg::plot(&drawn(&j.scenario), &drawable)
+    })
+    .await?;
     Ok(file_response(&job, svg, "image/svg+xml", "svg", true))
 }
 
@@ -142,7 +147,7 @@ pub async fn trajectory_csv(
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
     let r = succeeded(&job)?;
-    let csv = render::export::csv(&r);
+    let csv = run(&st, move || render::export::csv(&r)).await?;
     Ok(file_response(
         &job,
         csv,
@@ -160,8 +165,12 @@ pub async fn trajectory_geojson(
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
     let r = succeeded(&job)?;
-    let v = render::export::geojson(&drawn(&job.scenario), &r);
-    let body = serde_json::to_string(&v).map_err(|e| ApiError::Internal(e.to_string()))?;
+    let j = job.clone();
+    let body = run(&st, move || {
+        serde_json::to_string(&render::export::geojson(&drawn(&j.scenario), &r))
+    })
+    .await?
+    .map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok(file_response(
         &job,
         body,
@@ -209,13 +218,19 @@ pub async fn mission_plan(
         )));
     }
     let r = succeeded(&job)?;
-    let plan = render::export::qgc_plan(&drawn(&job.scenario), &r, n).map_err(|mut e| {
+    let j = job.clone();
+    let plan = run(&st, move || {
+        render::export::qgc_plan(&drawn(&j.scenario), &r, n)
+    })
+    .await?
+    .map_err(|mut e| {
         if e.field == "waypoint_count" {
             e.field = "waypoints".into();
         }
         ApiError::ExportUnavailable(e)
     })?;
-    let body =
-        serde_json::to_string_pretty(&plan).map_err(|e| ApiError::Internal(e.to_string()))?;
+    let body = run(&st, move || serde_json::to_string_pretty(&plan))
+        .await?
+        .map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok(file_response(&job, body, "application/json", "plan", false))
 }

@@ -8,6 +8,7 @@
 //! Routes are listed once, in [`ROUTES`]; the router is built from that table and
 //! `api/openapi.yaml` is checked against it by the tests.
 pub mod auth;
+pub mod blocking;
 pub mod config;
 pub mod error;
 pub mod events;

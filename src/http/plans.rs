@@ -24,9 +24,10 @@ use crate::scenario::{Scenario, ScenarioError};
 pub const MAX_IDEMPOTENCY_KEY: usize = 255;
 
 /// Check content type, size, JSON syntax, schema and validity, in that order
-/// (415, 413, 400, 422, 422). Returns the scenario.
+/// (415, 413, 400, 422, 422). Returns the scenario. CPU-heavy for a large scenario (geofence
+/// fitting): called off the runtime ([`super::blocking::run`]).
 pub(crate) fn parse_scenario(
-    st: &AppState,
+    body_limit: usize,
     headers: &HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Scenario, ApiError> {
@@ -40,7 +41,7 @@ pub(crate) fn parse_scenario(
     }
     let body = body.map_err(|e| {
         if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::PayloadTooLarge(st.config.body_limit)
+            ApiError::PayloadTooLarge(body_limit)
         } else {
             ApiError::MalformedJson(format!("cannot read the body: {e}"))
         }
@@ -89,7 +90,9 @@ impl axum::extract::FromRequest<AppState> for ScenarioRequest {
         let headers = req.headers().clone();
         let body = read_body(st, req).await?;
         let (body, callback) = super::webhooks::split_callback(body);
-        let scenario = parse_scenario(st, &headers, body)?;
+        let limit = st.config.body_limit;
+        let scenario =
+            super::blocking::run(st, move || parse_scenario(limit, &headers, body)).await??;
         Ok(Self { scenario, callback })
     }
 }

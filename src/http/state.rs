@@ -53,6 +53,8 @@ pub struct AppState {
     pub webhooks: Arc<webhooks::Webhooks>,
     /// The permits of the requests in flight (`--max-in-flight`), shared by the limited routes.
     pub in_flight: Arc<tokio::sync::Semaphore>,
+    /// The slots of CPU-heavy request work off the runtime ([`super::blocking`]).
+    pub cpu_work: Arc<tokio::sync::Semaphore>,
 }
 
 impl AppState {
@@ -106,6 +108,7 @@ impl AppState {
     ) -> Self {
         Self {
             in_flight: Arc::new(tokio::sync::Semaphore::new(config.max_in_flight)),
+            cpu_work: super::blocking::slots(),
             config: Arc::new(config),
             pool,
             store,

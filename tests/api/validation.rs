@@ -502,3 +502,79 @@ async fn bad_winds_get_422_with_the_field() {
     })
     .await
 }
+
+/// A scenario with one geofence: a polygon of `n` vertices on a circle of `r_m` metres round
+/// a point 2 km north of the origin (the leg passes south of it).
+fn geofence_scenario(n: usize, r_m: f64) -> String {
+    let (lat0, lon0) = (52.37f64, 4.90f64);
+    let mut ring: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / n as f64;
+            let (e, north) = (r_m * t.cos(), 2000.0 + r_m * t.sin());
+            [
+                lon0 + e / (111_320.0 * lat0.to_radians().cos()),
+                lat0 + north / 110_540.0,
+            ]
+        })
+        .collect();
+    ring.push(ring[0]);
+    json!({"start": [-3000, 0], "goal": [3000, 10], "speed": 10,
+           "origin": {"lat": lat0, "lon": lon0, "alt": 0},
+           "geofences": {"type": "FeatureCollection", "features": [
+               {"type": "Feature", "properties": {},
+                "geometry": {"type": "Polygon", "coordinates": [ring]}}]}})
+    .to_string()
+}
+
+/// Geofence sizes are bounded up front: a polygon of more than MAX_POLYGON_VERTICES positions
+/// is a 422 naming it.
+#[tokio::test]
+async fn a_polygon_with_too_many_vertices_is_refused_naming_it() {
+    bounded(async {
+        let app = spawn_fake(|a| a.body_limit = 4 << 20).await;
+        let n = uavplan::geofence::MAX_POLYGON_VERTICES + 1;
+        let r = app
+            .post_json("/v1/plans", &geofence_scenario(n, 500.0))
+            .await;
+        assert_eq!(r.status(), 422);
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(
+            v["error"]["field"], "geofences.features[0].geometry.coordinates",
+            "{v}"
+        );
+    })
+    .await;
+}
+
+/// Four 20 000-vertex geofence requests in flight do not stall the service: `/healthz`
+/// answers within a generous bound meanwhile (the p99 is in docs/benchmarks.md), and each
+/// request is accepted with its geofence fitted.
+#[tokio::test]
+async fn large_geofences_do_not_stall_the_probes() {
+    bounded(async {
+        let app = std::sync::Arc::new(spawn_fake(|a| a.body_limit = 4 << 20).await);
+        let body = std::sync::Arc::new(geofence_scenario(20_000, 500.0));
+        let posts: Vec<_> = (0..4)
+            .map(|_| {
+                let (app, body) = (app.clone(), body.clone());
+                tokio::spawn(async move { app.post_json("/v1/plans", &body).await.status() })
+            })
+            .collect();
+        let mut worst = std::time::Duration::ZERO;
+        let mut probes = 0;
+        while !posts.iter().all(|p| p.is_finished()) || probes < 5 {
+            let t = std::time::Instant::now();
+            let r = app.client.get(app.at("/healthz")).send().await.unwrap();
+            assert_eq!(r.status(), 200);
+            worst = worst.max(t.elapsed());
+            probes += 1;
+            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        }
+        for p in posts {
+            assert_eq!(p.await.unwrap(), 202);
+        }
+        eprintln!("/healthz: worst {worst:?} over {probes} probes");
+        assert!(worst < std::time::Duration::from_secs(1), "{worst:?}");
+    })
+    .await;
+}
