@@ -170,14 +170,49 @@ fn ex1_in_uniform_winds_is_flyable_and_never_beats_the_exact_optimum() {
                 "{what}: t = {t} beats the exact optimum"
             );
             if strategy == Strategy::Global {
-                // Measured: 3.2e-4 … 4.0e-4 over the optimum, as in still air (the penalty floor).
-                assert!(t <= exact * (1.0 + 1e-3), "{what}: t = {t}, exact {exact}");
+                // At the default k_floor 1e-5 the penalty Σ k_i/g_i keeps the path ≈ 4e-3 off
+                // the obstacles: measured 3.2e-4 … 4.0e-4 over the optimum, as in still air
+                // (3.5e-4). 5e-4 is that bias with a margin; the 1e-5 needs a smaller
+                // k_floor (next test).
+                assert!(t <= exact * (1.0 + 5e-4), "{what}: t = {t}, exact {exact}");
             }
             check_resimulation(&sc, &r, &|_| w, &what);
             let p = &r.trajectory[r.trajectory.len() / 2];
             assert_eq!(p.heading, Some(p.yaw), "{what}: heading is yaw");
             assert_eq!(p.wind.as_deref(), Some(&w[..]), "{what}: wind at a point");
         }
+    }
+}
+
+/// With `solver.k_floor` 1e-9 (a user setting; the default is 1e-5) the penalty's bias falls
+/// below the 1e-5: `global` matches the ex1 table to 1e-5 relative in every wind (the gap
+/// shrinks like √k_floor: measured 3.0e-6 … 3.7e-6 here, docs/benchmarks.md), every k reaches
+/// the floor, the clearance stays certified and the headings still fly the route.
+#[test]
+fn ex1_in_uniform_winds_matches_the_exact_table_to_1e_5_with_a_low_k_floor() {
+    let base = load("ex1");
+    for (w, exact) in EX1_TABLE {
+        let mut sc = base.clone();
+        sc.wind = uniform(w);
+        sc.samples = Some(2001);
+        sc.solver.k_floor = 1e-9;
+        let r = solve(&sc, Strategy::Global);
+        let what = format!("ex1 wind {w:?} global k_floor 1e-9");
+        assert_succeeded(&r, &what);
+        let t = r.flight_time.unwrap();
+        eprintln!(
+            "{what}: t = {t:.7}, exact {exact}, gap {:+.3e}, {} BVP solves",
+            t / exact - 1.0,
+            r.stats.bvp_solves
+        );
+        assert!(
+            (t / exact - 1.0).abs() <= 1e-5,
+            "{what}: t = {t}, exact {exact}"
+        );
+        for (i, o) in r.obstacles.iter().enumerate() {
+            assert!(o.k <= 1e-9 * (1.0 + 1e-9), "{what}: k of {i} is {}", o.k);
+        }
+        check_resimulation(&sc, &r, &|_| w, &what);
     }
 }
 
