@@ -2,122 +2,24 @@
 //! ellipses, half at unit scale and half on 4 km legs at 15 m/s, each in a uniform wind of
 //! 10–70 % of the airspeed and in a smooth gridded field (shear, jet or vortex, peaks up to
 //! 70 %): the gap to the exact optimum (uniform wind), the share solved, and the cost against
-//! the same field in still air (best of 3 wall times, one thread).
+//! the same field in still air (best of 3 wall times, one thread); in the gridded field,
+//! `global` against an independent direct transcription of the same problem
+//! (`tests/wind_helpers/direct.rs`: midpoint collocation, 100 intervals, the same wind
+//! interpolant, started from straight and bent lines).
 //!
-//! `cargo bench --bench wind`
+//! `cargo bench --bench wind` (`-- grid`: the gridded fields only)
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use serde_json::{json, Value};
+
+#[path = "../tests/wind_helpers/direct.rs"]
+mod direct;
+#[path = "../tests/wind_helpers/fields.rs"]
+mod fields;
+use fields::{field, grid};
 use uavplan::planner::{self, LowerBoundKind, PlanResult, PlanStatus};
 use uavplan::scenario::Scenario;
-
-/// splitmix64, so the fields are the same on every run.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
-
-/// One field: the still-air scenario JSON, its scale (length unit) and speed, its uniform wind.
-struct Field {
-    base: Value,
-    scale: f64,
-    speed: f64,
-    wind: [f64; 2],
-    fraction: f64,
-}
-
-/// Field `i`: 2–10 ellipses near the line from (0, 0) to (10, 0) (times 400 m at 15 m/s for
-/// odd `i`), a uniform wind of 10–70 % of V in a random direction.
-fn field(i: u64) -> Field {
-    let mut rng = Rng(0x0077_1000 + i);
-    let count = 2 + (i % 9) as usize;
-    let (scale, speed) = if i.is_multiple_of(2) {
-        (1.0, 1.0)
-    } else {
-        (400.0, 15.0)
-    };
-    let g = |c: &[f64], p: [f64; 2], ax: &[f64], rot: f64| {
-        let (s, co) = rot.sin_cos();
-        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-        let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
-        (u / ax[0]).powi(2) + (v / ax[1]).powi(2) - 1.0
-    };
-    let mut obstacles = Vec::new();
-    while obstacles.len() < count {
-        let c = [rng.range(1.5, 8.5), rng.range(-1.5, 1.5)];
-        let ax = [rng.range(0.3, 1.2), rng.range(0.2, 0.9)];
-        let rot = rng.range(-3.2, 3.2);
-        if g(&c, [0.0, 0.0], &ax, rot) > 0.2 && g(&c, [10.0, 0.0], &ax, rot) > 0.2 {
-            obstacles.push(json!({
-                "type": "ellipse",
-                "center": [c[0] * scale, c[1] * scale],
-                "semi_axes": [ax[0] * scale, ax[1] * scale],
-                "rotation": rot,
-            }));
-        }
-    }
-    let fraction = 0.1 + 0.6 * (i as f64 / 23.0);
-    let dir = rng.range(-3.2, 3.2);
-    Field {
-        base: json!({
-            "name": format!("wind-{i}"),
-            "start": [0.0, 0.0], "goal": [10.0 * scale, 0.0], "speed": speed,
-            "obstacles": obstacles,
-            "solver": {"strategy": "global"},
-        }),
-        scale,
-        speed,
-        wind: [fraction * speed * dir.cos(), fraction * speed * dir.sin()],
-        fraction,
-    }
-}
-
-/// A smooth gridded field over `[−3, 13] × [−6, 6]` (times the scale), spacing 0.5: a shear
-/// (`i % 3 = 0`), a jet (1) or a vortex (2), peak `0.7 V`.
-fn grid(f: &Field, i: u64) -> Value {
-    let (nx, ny, h) = (33, 25, 0.5);
-    let peak = 0.7 * f.speed;
-    let (mut u, mut v) = (Vec::new(), Vec::new());
-    for j in 0..ny {
-        let (mut ur, mut vr) = (Vec::new(), Vec::new());
-        for k in 0..nx {
-            let (x, y) = (-3.0 + k as f64 * h, -6.0 + j as f64 * h);
-            let (a, b) = match i % 3 {
-                0 => (peak * y / 6.0, 0.0),
-                1 => (
-                    peak * (-(y - 0.5) * (y - 0.5) / 4.0).exp(),
-                    0.2 * peak * (x / 3.0).sin(),
-                ),
-                _ => {
-                    let (dx, dy) = (x - 5.0, y - 1.5);
-                    let r2 = dx * dx + dy * dy;
-                    // r·exp(−r²/8) peaks at r = 2 with 2/√e ≈ 1.2131
-                    let s = peak / 1.2131 * (-r2 / 8.0).exp();
-                    (-s * dy, s * dx)
-                }
-            };
-            ur.push(a);
-            vr.push(b);
-        }
-        u.push(ur);
-        v.push(vr);
-    }
-    json!({"grid": {
-        "origin": [-3.0 * f.scale, -6.0 * f.scale],
-        "spacing": [h * f.scale, h * f.scale],
-        "u": u, "v": v,
-    }})
-}
 
 /// The best of 3 plans of `sc` (the result of the last).
 fn timed(sc: &Scenario) -> (PlanResult, f64) {
@@ -148,7 +50,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     println!(
-        "{:>3} {:>3} {:>6} {:>5} | {:>9} {:>9} {:>7} | {:>8} {:>8} {:>8} | {:>8} {:>7}",
+        "{:>3} {:>3} {:>6} {:>5} | {:>9} {:>9} {:>7} | {:>8} {:>8} {:>8} | {:>8} {:>7} {:>9} {:>9}",
         "i",
         "n",
         "scale",
@@ -160,8 +62,12 @@ fn main() {
         "wind ms",
         "grid ms",
         "grid gap",
-        "grid"
+        "grid",
+        "vs direct",
+        "direct ms"
     );
+    let grid_only = std::env::args().any(|a| a == "grid");
+    let (mut vs_direct, mut at_or_below) = (Vec::new(), 0);
     let (mut gaps, mut solved, mut r_uni, mut r_grid) = (Vec::new(), 0, Vec::new(), Vec::new());
     let (mut grid_solved, mut exact_kind) = (0, 0);
     let n = 24u64;
@@ -170,10 +76,20 @@ fn main() {
         let (still, t_still) = timed(&scenario(&f.base));
         let mut windy = f.base.clone();
         windy["wind"] = json!({"velocity": f.wind});
-        let (r, t_wind) = timed(&scenario(&windy));
+        let (r, t_wind) = if grid_only {
+            (still.clone(), f64::NAN)
+        } else {
+            timed(&scenario(&windy))
+        };
         let mut gridded = f.base.clone();
         gridded["wind"] = grid(&f, i);
-        let (rg, t_grid) = timed(&scenario(&gridded));
+        let gridded = scenario(&gridded);
+        let (rg, t_grid) = timed(&gridded);
+        let (vs, t_direct) = against_direct(&gridded, &rg);
+        if vs <= 1e-3 {
+            at_or_below += 1;
+        }
+        vs_direct.push(vs);
         let ok = r.status == PlanStatus::Succeeded;
         let gap = r.optimality_gap.unwrap_or(f64::NAN);
         if ok {
@@ -191,7 +107,7 @@ fn main() {
             r_grid.push(t_grid / t_still);
         }
         println!(
-            "{i:>3} {:>3} {:>6} {:>5.2} | {:>9.4} {:>9.4} {:>7.4} | {t_still:>8.1} {t_wind:>8.1} {t_grid:>8.1} | {:>7.3}% {:>7}",
+            "{i:>3} {:>3} {:>6} {:>5.2} | {:>9.4} {:>9.4} {:>7.4} | {t_still:>8.1} {t_wind:>8.1} {t_grid:>8.1} | {:>7.3}% {:>7} {:>8.4}% {t_direct:>9.1}",
             f.base["obstacles"].as_array().unwrap().len(),
             f.scale,
             f.fraction,
@@ -200,6 +116,7 @@ fn main() {
             gap * 100.0,
             rg.optimality_gap.unwrap_or(f64::NAN) * 100.0,
             format!("{:?}", rg.status).to_lowercase(),
+            vs * 100.0,
         );
     }
     let worst = gaps.iter().copied().fold(0.0, f64::max);
@@ -215,4 +132,31 @@ fn main() {
         median(r_grid.clone()),
         r_grid.iter().copied().fold(0.0, f64::max),
     );
+    println!(
+        "grid against the direct transcription: global <= direct (1 + 1e-3) in {at_or_below}/{n}, global/direct - 1 median {:.4}% worst {:.4}%",
+        median(vs_direct.clone()) * 100.0,
+        vs_direct.iter().copied().fold(f64::NEG_INFINITY, f64::max) * 100.0,
+    );
+}
+
+/// `global`'s flight time over the direct transcription's, minus 1 (infinite when `global`
+/// failed, NaN when the direct method found nothing), and the direct solve's wall time (ms).
+fn against_direct(sc: &Scenario, r: &PlanResult) -> (f64, f64) {
+    let problem = direct::Problem::of(sc);
+    let t0 = Instant::now();
+    let d = direct::solve(&problem, 100);
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let Some(d) = d else {
+        return (f64::NAN, ms);
+    };
+    let flown = direct::resimulate(&problem, &d, 8);
+    assert!(
+        flown.drift < 1e-3,
+        "{:?}: the direct headings drift {flown:?}",
+        sc.name
+    );
+    match (r.status, r.flight_time) {
+        (PlanStatus::Succeeded, Some(t)) => (t / problem.frame.time_to_world(d.tf) - 1.0, ms),
+        _ => (f64::INFINITY, ms),
+    }
 }

@@ -3,6 +3,7 @@
 //! visibility graph over sampled boundaries, each edge timed by solving the wind triangle).
 
 mod geometry_helpers;
+mod wind_helpers;
 
 use geometry_helpers::*;
 use serde_json::{json, Value};
@@ -327,6 +328,49 @@ fn cylinders_in_a_wind_level_is_exact_and_a_climb_is_relaxed() {
         assert!(
             tf >= lb * (1.0 - 1e-7),
             "goal {goal:?}: {tf} below the bound {lb}"
+        );
+    }
+}
+
+/// In smooth gridded fields (a shear, a jet and a vortex of peak 0.7 V, the benchmark's first
+/// three), `global` is at or below an independent direct transcription of the same problem
+/// (midpoint collocation, 100 intervals, the library's wind interpolant, started from straight
+/// and bent lines, never from `global`), whose headings, flown by RK4, reach the goal clear of
+/// the obstacles (up to the corners that the transcription cuts between its points, which
+/// makes its time, if anything, optimistic).
+#[test]
+fn global_in_a_grid_is_at_or_below_a_direct_transcription() {
+    use wind_helpers::{direct, fields};
+    for i in 0..3 {
+        let f = fields::field(i);
+        let mut v = f.base.clone();
+        v["wind"] = fields::grid(&f, i);
+        let sc = Scenario::from_json(&v.to_string()).unwrap();
+        let problem = direct::Problem::of(&sc);
+        let d = direct::solve(&problem, 100).expect("the direct transcription converges");
+        assert!(d.min_g >= -1e-9, "field {i}: direct min g {}", d.min_g);
+        let flown = direct::resimulate(&problem, &d, 8);
+        eprintln!("field {i}: {flown:?}");
+        assert!(
+            flown.drift < 1e-3,
+            "field {i}: the direct headings drift {flown:?}"
+        );
+        assert!(
+            flown.miss < 1e-3,
+            "field {i}: the direct headings miss {flown:?}"
+        );
+        // Between nodes and midpoints the route may cut a corner by O(h²) (in g: a few 1e-3).
+        assert!(
+            flown.min_g > -1e-2,
+            "field {i}: the direct path enters {flown:?}"
+        );
+        let r = planner::plan(&sc, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+        assert_eq!(r.status, PlanStatus::Succeeded, "field {i}");
+        let (t, direct) = (r.flight_time.unwrap(), problem.frame.time_to_world(d.tf));
+        eprintln!("field {i}: global {t:.6}, direct {direct:.6}");
+        assert!(
+            t <= direct * (1.0 + 1e-3),
+            "field {i}: global {t} > direct {direct}"
         );
     }
 }
