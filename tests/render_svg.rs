@@ -282,3 +282,151 @@ fn svg_caps_the_view_for_huge_obstacles() {
         .count();
     assert_eq!(n, 3);
 }
+
+/// Tail and tip (pixels) of a `wind-arrow` path `M tail L tip M … L … L …`.
+fn arrow_ends(e: &Element) -> ((f64, f64), (f64, f64)) {
+    let pts: Vec<(f64, f64)> = e
+        .attr("d")
+        .unwrap()
+        .split_whitespace()
+        .map(|t| {
+            let (x, y) = t[1..].split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect();
+    (pts[0], pts[1])
+}
+
+fn wind_arrows(root: &Element) -> Vec<&Element> {
+    let layer = root.find_id("wind").expect("a wind layer");
+    let mut all = Vec::new();
+    layer.walk(&mut all);
+    all.into_iter()
+        .filter(|e| e.name == "path" && e.has_class("wind-arrow"))
+        .collect()
+}
+
+fn with_wind(mut sc: uavplan::scenario::Scenario, json: &str) -> uavplan::scenario::Scenario {
+    sc.wind = Some(serde_json::from_str(json).unwrap());
+    sc
+}
+
+#[test]
+fn svg_without_wind_has_no_wind_layer_and_zero_wind_is_still_air() {
+    let res = result_2d(40);
+    let still = plot(&scenario_2d(None), &res);
+    assert!(!still.contains("wind"), "no wind elements without a wind");
+    let zero = with_wind(scenario_2d(None), r#"{"velocity": [0, 0]}"#);
+    assert_eq!(plot(&zero, &res), still);
+}
+
+#[test]
+fn svg_ex1_wind_draws_a_bounded_lattice_of_east_pointing_arrows() {
+    let text = std::fs::read_to_string("scenarios/ex1-wind.json").unwrap();
+    let sc: uavplan::scenario::Scenario = serde_json::from_str(&text).unwrap();
+    sc.validate().unwrap();
+    let res = uavplan::planner::PlanResult::unsolved(&sc);
+    let svg = plot(&sc, &res);
+    let root = parse_xml(&svg).expect("well-formed XML");
+    assert_eq!(svg, plot(&sc, &res));
+    let arrows = wind_arrows(&root);
+    // A uniform wind: an arrow at every lattice point, no more.
+    assert!((64..=196).contains(&arrows.len()), "{}", arrows.len());
+    let mut lens = Vec::new();
+    for a in &arrows {
+        // From 270° (west) at 4.5 with V = 15: towards +x, 0.3 V.
+        assert!(
+            (num(a, "data-wx") - 0.3).abs() < 1e-9,
+            "{:?}",
+            a.attr("data-wx")
+        );
+        assert!(num(a, "data-wy").abs() < 1e-9);
+        let (tail, tip) = arrow_ends(a);
+        assert!(tip.0 - tail.0 > 5.0, "points east: {tail:?} → {tip:?}");
+        assert!((tip.1 - tail.1).abs() < 0.011);
+        lens.push(tip.0 - tail.0);
+    }
+    assert!(
+        lens.iter().all(|l| (l - lens[0]).abs() < 0.02),
+        "same arrow everywhere"
+    );
+    // Under the route: the wind layer comes before the obstacles in document order.
+    assert!(svg.find(r#"id="wind""#).unwrap() < svg.find(r#"class="obstacle"#).unwrap());
+    let scale = root.find_id("wind-scale").unwrap().deep_text();
+    assert!(scale.contains("wind 4.50 (30.0 % of V)"), "{scale}");
+}
+
+#[test]
+fn svg_wind_follows_the_sign_of_the_wind_and_the_units() {
+    let res = result_2d(30);
+    // From the north (0°): blows towards −y, so on screen (y down) the tip is below the tail.
+    let sc = with_wind(
+        scenario_2d(Some(uavplan::scenario::GeoOrigin {
+            lat: 45.0,
+            lon: 7.0,
+            alt: 0.0,
+        })),
+        r#"{"speed": 1, "from_deg": 0}"#,
+    );
+    let root = parse_xml(&plot(&sc, &res)).unwrap();
+    for a in wind_arrows(&root) {
+        let (tail, tip) = arrow_ends(a);
+        assert!(tip.1 - tail.1 > 3.0 && (tip.0 - tail.0).abs() < 0.011);
+    }
+    let scale = root.find_id("wind-scale").unwrap().deep_text();
+    assert!(scale.contains("wind 1.00 m/s (50.0 % of V)"), "{scale}");
+}
+
+#[test]
+fn svg_grid_wind_is_sampled_from_the_interpolant_and_not_drawn_outside() {
+    // u = 0.2 (x − 5) on x ∈ [−1, 11], y ∈ [−2, 2]: linear, which the interpolant reproduces.
+    let u: Vec<Vec<f64>> = (0..5)
+        .map(|_| (0..13).map(|i| 0.2 * (i as f64 - 1.0 - 5.0)).collect())
+        .collect();
+    let v = vec![vec![0.0; 13]; 5];
+    let grid = serde_json::json!({"grid": {"origin": [-1.0, -2.0], "spacing": [1.0, 1.0], "u": u, "v": v}});
+    let sc = with_wind(scenario_2d(None), &grid.to_string());
+    sc.validate().unwrap();
+    let svg = plot(&sc, &result_2d(30));
+    let root = parse_xml(&svg).unwrap();
+    let rect = root
+        .all()
+        .into_iter()
+        .find(|e| e.has_class("wind-grid"))
+        .unwrap();
+    let (rx, ry) = (num(rect, "x"), num(rect, "y"));
+    let (rw, rh) = (num(rect, "width"), num(rect, "height"));
+    // The plot's x pixel of data x, from start (0, 0) and goal (10, 0).
+    let start = root.find_id("start").unwrap();
+    let goal = root.find_id("goal").unwrap();
+    let (sx, gx) = (num(start, "cx"), num(goal, "x") + 6.0);
+    let data_x = |p: f64| (p - sx) / (gx - sx) * 10.0;
+    assert!((data_x(rx) + 1.0).abs() < 0.01 && (data_x(rx + rw) - 11.0).abs() < 0.01);
+    let arrows = wind_arrows(&root);
+    assert!(!arrows.is_empty() && arrows.len() < 144, "{}", arrows.len());
+    let (mut east, mut west) = (0, 0);
+    for a in &arrows {
+        let (tail, tip) = arrow_ends(a);
+        let (mx, my) = ((tail.0 + tip.0) / 2.0, (tail.1 + tip.1) / 2.0);
+        assert!(
+            mx >= rx && mx <= rx + rw && my >= ry && my <= ry + rh,
+            "inside the grid"
+        );
+        // Fractions of V = 2: 0.1 (x − 5).
+        let expect = 0.1 * (data_x(mx) - 5.0);
+        assert!((num(a, "data-wx") - expect).abs() < 2e-3, "{expect}");
+        if tip.0 > tail.0 {
+            east += 1;
+            assert!(data_x(mx) > 5.0);
+        } else {
+            west += 1;
+            assert!(data_x(mx) < 5.0);
+        }
+    }
+    assert!(east > 0 && west > 0);
+    let scale = root.find_id("wind-scale").unwrap().deep_text();
+    assert!(
+        scale.contains("60.0 % of V") && scale.contains("grid"),
+        "{scale}"
+    );
+}

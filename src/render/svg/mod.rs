@@ -16,13 +16,17 @@
 //! `<polyline id="trajectory">`; the markers are `<circle id="start">` and `<rect id="goal">`
 //! (its centre is the goal); the panels are `<g id="panel-top">`, `<g id="panel-profile">`
 //! (3D), `<g id="panel-angles">`, `<g id="panel-stats">`; the flight time is in
-//! `<tspan id="plot-flight-time">`.
+//! `<tspan id="plot-flight-time">`. With a wind, the top view's lowest data layer is
+//! `<g id="wind">` (under the obstacles and the route): one `<path class="wind-arrow">` per
+//! lattice point, a grid's outline `<rect class="wind-grid">`, and the scale in
+//! `<text id="wind-scale">` (see `wind.rs`); without one the figure has no wind elements.
 mod angles;
 mod axes;
 mod doc;
 mod profile;
 mod stats;
 mod top;
+mod wind;
 
 use std::fmt::Write;
 

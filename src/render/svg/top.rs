@@ -1,10 +1,12 @@
-//! The top view (xy plane, one scale for both axes): obstacles as their true rotated
-//! ellipses, alternatives, the trajectory, start and goal, and a legend.
+//! The top view (xy plane, one scale for both axes): the wind's arrows (when there is a wind),
+//! obstacles as their true rotated ellipses, alternatives, the trajectory, start and goal, and
+//! a legend.
 use std::fmt::Write;
 
 use super::super::{fmt_fixed, xy_ellipse};
 use super::axes::{padded, Axis};
 use super::doc::{px, Doc};
+use super::wind::Quiver;
 use super::{coord, length_unit, TOP_L, TOP_S, TOP_T};
 use crate::planner::PlanResult;
 use crate::scenario::Scenario;
@@ -65,6 +67,10 @@ pub(super) fn top_view(d: &mut Doc, scenario: &Scenario, result: &PlanResult, th
             "Trajectory (xy)"
         },
     );
+    let mut quiver = Quiver::of(scenario);
+    if let Some(q) = quiver.as_mut() {
+        q.layer(d, &xa, &ya);
+    }
     obstacles(d, scenario, &xa, &ya);
     let drawn = paths(d, result, &xa, &ya);
     markers(d, scenario, &xa, &ya);
@@ -79,6 +85,9 @@ pub(super) fn top_view(d: &mut Doc, scenario: &Scenario, result: &PlanResult, th
         );
     }
     legend(d, three_d);
+    if let Some(q) = &quiver {
+        q.legend(d, scenario, three_d);
+    }
     d.s.push_str("</g>\n");
 }
 
