@@ -17,6 +17,13 @@
 //!    `circle.geofence` per Point, one dashed `ellipse.fitted` per fitted shape (as many as the
 //!    job's `result.geofences`), each polygon's vertices inside its fitted ellipse (so both were
 //!    drawn in the same local frame), and the final path. Screenshot: `tests/artifacts/e2e-city.png`.
+//! 4. The same scenario in `"frame": "wgs84"`: the same drawing in the same local metres.
+//! 5. A uniform wind set in the viewer's wind controls (ex1, 0.3 from 270°): the scenario JSON
+//!    gains `{"speed": 0.3, "from_deg": 270}`, the top view 144 arrows pointing east; the plan
+//!    succeeds in that wind (its points carry it, the course line and the heading − course row
+//!    are shown, the flight time is the API's, below still air's, not below the exact optimum),
+//!    the service's `plot.svg` of that job has its wind layer, and "Still air" removes the wind
+//!    and the arrows. Screenshot: `tests/artifacts/e2e-wind.png`.
 //!
 //! Chromium: `$UAVPLAN_CHROMIUM`, else `chromium`, `chromium-browser`, `google-chrome` on the
 //! PATH. Without one the test fails when `CI` is set (`.ci/run` installs Debian's `chromium`),
@@ -524,13 +531,78 @@ fn drive(exe: PathBuf, real_url: String, fake_url: String) -> Result<Value, Stri
         ));
     }
     wgs84["top"] = cdp.eval(TOP_VIEW_GEOFENCES);
+
+    // 5. A uniform wind set in the viewer's controls: ex1, 0.3 from 270° (towards +x).
+    let wind = set_wind_and_plan(&mut cdp, &real_url).map_err(|e| report(&mut cdp, &browser, e))?;
     cdp.close_browser();
     drop(cdp);
     drop(browser);
     Ok(
-        json!({"ex1": ex1, "running": running, "cancelled": cancelled, "city": city, "wgs84": wgs84}),
+        json!({"ex1": ex1, "running": running, "cancelled": cancelled, "city": city, "wgs84": wgs84, "wind": wind}),
     )
 }
+
+/// Step 5: open ex1 (no wind: no arrows), set a wind of 0.3 from 270° in the controls (the
+/// JSON gains it, the top view its arrows), plan it, then press "Still air" (wind and arrows
+/// gone). Screenshot: `tests/artifacts/e2e-wind.png`.
+fn set_wind_and_plan(cdp: &mut Cdp, real_url: &str) -> Result<Value, String> {
+    cdp.call(
+        "Page.navigate",
+        json!({"url": format!("{real_url}/?scenario=ex1&strategy=sequential")}),
+    );
+    cdp.wait_for(
+        &format!(
+            "(() => {{ const s = document.getElementById('scenario-select'); return location.origin === {} && s && !s.disabled && document.getElementById('scenario-json').value ? 'ready' : 'loading'; }})()",
+            json!(real_url)
+        ),
+        &["ready"],
+        Duration::from_secs(20),
+    )?;
+    let still = cdp.eval(WIND_VIEW);
+    cdp.eval(
+        "const s = document.getElementById('wind-speed'); s.value = '0.3'; document.getElementById('wind-from').value = '270'; s.dispatchEvent(new Event('change')); true",
+    );
+    let set = cdp.eval(WIND_VIEW);
+    cdp.eval("document.getElementById('submit').click(); true");
+    let state = cdp.wait_for(
+        "document.body.dataset.state === 'running' || document.body.dataset.state === 'submitting' ? 'busy' : document.body.dataset.state",
+        &["done", "error"],
+        PAGE_TIMEOUT,
+    )?;
+    std::thread::sleep(Duration::from_millis(300));
+    cdp.screenshot(&artifacts().join("e2e-wind.png"));
+    let mut done = cdp.snapshot();
+    if state != "done" {
+        return Err(format!("ex1 in a wind ended {state}: {done}"));
+    }
+    done["view"] = cdp.eval(WIND_VIEW);
+    cdp.eval("document.getElementById('wind-still').click(); true");
+    let removed = cdp.eval(WIND_VIEW);
+    Ok(json!({"still": still, "set": set, "done": done, "removed": removed}))
+}
+
+/// What the viewer shows of the wind: the scenario JSON's `wind`, the top view's arrows (count,
+/// and the first one's tail and tip in pixels), the legend, the result's course line and rows.
+const WIND_VIEW: &str = r#"(() => {
+    const t = (id) => { const e = document.getElementById(id); return e ? e.textContent.trim() : null; };
+    let sc = null;
+    try { sc = JSON.parse(document.getElementById('scenario-json').value); } catch (_) {}
+    const arrows = Array.from(document.querySelectorAll('#plot-top .layer-wind path.wind-arrow'));
+    const ends = arrows.length ? arrows[0].getAttribute('d').split(/[ML\s]+/).filter(Boolean).map((p) => p.split(',').map(Number)) : null;
+    const rows = {};
+    document.querySelectorAll('#stats-table tr').forEach((tr) => { rows[tr.querySelector('th').textContent] = tr.querySelector('td').textContent; });
+    return {
+        wind: sc ? (sc.wind === undefined ? null : sc.wind) : 'unparsed',
+        arrows: arrows.length,
+        tail: ends ? ends[0] : null,
+        tip: ends ? ends[1] : null,
+        scale: t('wind-scale'),
+        summary: t('wind-summary'),
+        course_lines: document.querySelectorAll('#plot-angles polyline.course').length,
+        crab: rows['heading − course (largest)'] === undefined ? null : rows['heading − course (largest)'],
+        speed_input: document.getElementById('wind-speed').value,
+    };
+})()"#;
 
 /// What the top view shows of geofences: counts, dashes, and how many polygon vertices fall
 /// outside the fitted ellipse of the same feature and part (undoing the ellipse's rotation).
@@ -746,4 +818,61 @@ async fn browser_plans_ex1_and_cancels_a_job() {
         );
         assert!((a - b).abs() < 0.5, "path start {wt} vs {top}");
     }
+
+    // The wind set in the viewer: in the submitted scenario, drawn, planned, then removed.
+    check_wind_step(&out["wind"], &real, &out["ex1"]).await;
+}
+
+async fn check_wind_step(w: &Value, real: &TestApp, ex1: &Value) {
+    let (still, set, done, removed) = (&w["still"], &w["set"], &w["done"], &w["removed"]);
+    assert_eq!(still["wind"], Value::Null, "ex1 has no wind: {still}");
+    assert_eq!(still["arrows"], 0, "{still}");
+    assert_eq!(set["wind"], json!({"speed": 0.3, "from_deg": 270}), "{set}");
+    // A uniform wind: one arrow per lattice point (12 × 12), pointing +x (east) on screen.
+    assert_eq!(set["arrows"], 144, "{set}");
+    assert_eq!(set["scale"], "wind 0.3 from 270° (30 % of V)", "{set}");
+    let view = &done["view"];
+    assert_eq!(done["outcome"], "succeeded", "{done}");
+    assert_eq!(view["arrows"], 144, "{view}");
+    let (tail, tip) = (&view["tail"], &view["tip"]);
+    let dx = tip[0].as_f64().unwrap() - tail[0].as_f64().unwrap();
+    let dy = tip[1].as_f64().unwrap() - tail[1].as_f64().unwrap();
+    assert!(dx > 5.0 && dy.abs() < 0.02, "arrow {tail} → {tip}");
+    assert!(view["course_lines"].as_u64().unwrap() >= 1, "{view}");
+    assert!(view["crab"].is_string(), "heading vs course shown: {view}");
+    assert!(view["summary"].as_str().unwrap().contains("wind"), "{view}");
+    // The job: planned in that wind (points carry it), its flight time shown, faster than still
+    // air with this tail wind, never faster than the exact optimum 12.545904.
+    let id = job_of(done);
+    let job = real.get_job(&id).await;
+    let r = &job["result"];
+    assert_eq!(r["status"], "succeeded", "{job}");
+    let p = &r["trajectory"][0];
+    let wind = p["wind"].as_array().expect("points carry the wind");
+    assert!((wind[0].as_f64().unwrap() - 0.3).abs() < 1e-12, "{p}");
+    assert!(wind[1].as_f64().unwrap().abs() < 1e-12, "{p}");
+    assert!(p["course"].is_number() && p["heading"].is_number(), "{p}");
+    let t = r["flight_time"].as_f64().unwrap();
+    let shown: f64 = done["flight_time"].as_str().unwrap().parse().unwrap();
+    assert!((shown - t).abs() <= 1e-9 * t, "shown {shown} vs API {t}");
+    let still_air: f64 = ex1["flight_time"].as_str().unwrap().parse().unwrap();
+    assert!(
+        t >= 12.545904 * (1.0 - 1e-6) && t < still_air,
+        "{t} vs still air {still_air}"
+    );
+    // The service's SVG of that job draws the same wind.
+    let svg = real
+        .client
+        .get(real.at(&format!("/v1/plans/{id}/plot.svg")))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(svg.contains(r#"<g id="wind""#) && svg.contains("wind-arrow"));
+    // "Still air": the wind leaves the JSON and the arrows the view.
+    assert_eq!(removed["wind"], Value::Null, "{removed}");
+    assert_eq!(removed["arrows"], 0, "{removed}");
+    assert_eq!(removed["speed_input"], "", "{removed}");
 }

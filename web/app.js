@@ -54,6 +54,12 @@
     angles: $("plot-angles"),
     profile: $("plot-profile"),
     statsBody: document.querySelector("#stats-table tbody"),
+    windSpeed: $("wind-speed"),
+    windFrom: $("wind-from"),
+    windStill: $("wind-still"),
+    windNote: $("wind-note"),
+    windSpeedUnit: $("wind-speed-unit"),
+    windSummary: $("wind-summary"),
   };
 
   const state = {
@@ -356,7 +362,8 @@
       ylabel: "y [" + u + "]",
     });
     // Layers in drawing order.
-    ["geofences", "full", "obstacles", "fitted", "alternatives", "path", "markers"].forEach((n) => state.view.layer(n));
+    ["wind", "geofences", "full", "obstacles", "fitted", "alternatives", "path", "markers"].forEach((n) => state.view.layer(n));
+    drawWind(sc, L);
     drawGeofences(L);
     drawFitted(L, state.fitted);
     if (L.fences.length) {
@@ -387,6 +394,183 @@
     if (out) {
       state.extra = (state.extra || []).concat(points);
       setupTopView(state.scenario, state.extra);
+    }
+  }
+
+  // ------------------------------------------------------------------ wind
+
+  /** Arrows per side of the top view in a uniform wind; a grid's nodes are thinned to about this. */
+  const WIND_LATTICE = 12;
+
+  /** The scenario's horizontal wind: null (none, or zero: still air), {uniform: [wx, wy]} or {grid}. */
+  function windOf(sc) {
+    const w = sc && sc.wind;
+    if (!w || typeof w !== "object") return null;
+    if (w.grid && typeof w.grid === "object") return { grid: w.grid };
+    let v = null;
+    if (Array.isArray(w.velocity)) v = [Number(w.velocity[0]) || 0, Number(w.velocity[1]) || 0];
+    else if (isFinite(w.speed) && isFinite(w.from_deg)) {
+      const r = (w.from_deg * Math.PI) / 180;
+      v = [-w.speed * Math.sin(r), -w.speed * Math.cos(r)];
+    }
+    return v && (v[0] || v[1]) ? { uniform: v } : null;
+  }
+
+  /** The direction a wind [wx, wy] blows from, degrees clockwise from north, in [0, 360). */
+  function fromDeg(v) {
+    const d = (Math.atan2(-v[0], -v[1]) * 180) / Math.PI;
+    return (d + 360) % 360;
+  }
+
+  /** A wind speed in the scenario's units, for text. */
+  function windSpeedText(sc, s) {
+    return fmt(s, 3) + (geographic(sc) ? " m/s" : "");
+  }
+
+  /**
+   * What the top view draws of the wind: arrows {x, y, wx, wy} (local units), the lattice cell,
+   * the largest horizontal wind, and a grid's outline. A uniform wind: the same arrow on a
+   * WIND_LATTICE² lattice over the view. A grid: arrows at its nodes, as given (no
+   * interpolation; every stride-th node so that about WIND_LATTICE fit per side), each node
+   * placed at its exact local position (wgs84 grids: lon/lat → east-north-up).
+   */
+  function windArrows(sc, L, v) {
+    const w = windOf(sc);
+    if (!w) return null;
+    const ext = v.xlim[1] - v.xlim[0], n = WIND_LATTICE;
+    if (w.uniform) {
+      const arrows = [];
+      for (let j = 0; j < n; j++) {
+        for (let i = 0; i < n; i++) {
+          const x = v.xlim[0] + ((i + 0.5) * ext) / n, y = v.ylim[0] + ((j + 0.5) * (v.ylim[1] - v.ylim[0])) / n;
+          arrows.push({ x, y, wx: w.uniform[0], wy: w.uniform[1] });
+        }
+      }
+      return { arrows, cell: ext / n, largest: Math.hypot(w.uniform[0], w.uniform[1]), outline: null };
+    }
+    const g = w.grid;
+    const u = g.u, vv = g.v, o = g.origin, h = g.spacing;
+    if (!Array.isArray(u) || !Array.isArray(vv) || !u.length || !Array.isArray(u[0]) || !Array.isArray(o) || !Array.isArray(h)) return null;
+    const ny = u.length, nx = u[0].length;
+    const geo = sc.frame === "wgs84" && L.origin;
+    const at = (i, j) => {
+      const p = [o[0] + i * h[0], o[1] + j * h[1]];
+      return geo ? enu(L.origin, p[0], p[1], L.origin.alt).slice(0, 2) : p;
+    };
+    const stride = Math.max(1, Math.ceil(Math.max(nx, ny) / n));
+    const arrows = [];
+    let largest = 0;
+    for (let j = 0; j < ny; j++) {
+      for (let i = 0; i < nx; i++) {
+        const wx = Number((u[j] || [])[i]), wy = Number((vv[j] || [])[i]);
+        if (!isFinite(wx) || !isFinite(wy)) continue;
+        largest = Math.max(largest, Math.hypot(wx, wy));
+        if (i % stride || j % stride) continue;
+        const p = at(i, j);
+        arrows.push({ x: p[0], y: p[1], wx, wy });
+      }
+    }
+    const p00 = at(0, 0), p10 = at(Math.min(stride, nx - 1), 0), p01 = at(0, Math.min(stride, ny - 1));
+    const step = Math.min(Math.hypot(p10[0] - p00[0], p10[1] - p00[1]), Math.hypot(p01[0] - p00[0], p01[1] - p00[1]));
+    const cell = Math.min(step > 0 ? step : ext / n, ext / 6);
+    const outline = [at(0, 0), at(nx - 1, 0), at(nx - 1, ny - 1), at(0, ny - 1)];
+    return { arrows, cell, largest, outline };
+  }
+
+  /** An arrow from tail to tip (pixels) as an SVG path: the shaft and an open head. */
+  function arrowPath(tail, tip) {
+    const dx = tip[0] - tail[0], dy = tip[1] - tail[1], len = Math.hypot(dx, dy);
+    const head = Math.max(2, Math.min(7, 0.35 * len)), ux = dx / len, uy = dy / len;
+    const bx = tip[0] - head * ux, by = tip[1] - head * uy, nx = -uy * head * 0.5, ny = ux * head * 0.5;
+    const p = (x, y) => x.toFixed(2) + "," + y.toFixed(2);
+    return "M" + p(tail[0], tail[1]) + " L" + p(tip[0], tip[1]) + " M" + p(bx + nx, by + ny) + " L" + p(tip[0], tip[1]) + " L" + p(bx - nx, by - ny);
+  }
+
+  /**
+   * The wind layer of the top view (under everything else): one path.wind-arrow per arrow,
+   * centred on its point, the longest 0.8 of a cell; a grid's outline dashed; a legend with the
+   * reference arrow (the largest wind) in the scenario's units and as a percentage of `speed`.
+   */
+  function drawWind(sc, L) {
+    const v = state.view, layer = v.layer("wind");
+    clear(layer);
+    const q = windArrows(sc, L, v);
+    // The legend gets its own line under the axis label (the view grows by it).
+    ui.top.setAttribute("viewBox", q && q.largest > 0 ? "0 0 600 578" : "0 0 600 560");
+    if (!q || !(q.largest > 0)) return;
+    if (q.outline) el("polygon", { class: "wind-grid", points: pointsAttr(q.outline.map((p) => [v.x(p[0]), v.y(p[1])])) }, layer);
+    const k = (0.8 * q.cell) / q.largest;
+    for (const a of q.arrows) {
+      const hx = 0.5 * k * a.wx, hy = 0.5 * k * a.wy;
+      const tail = [v.x(a.x - hx), v.y(a.y - hy)], tip = [v.x(a.x + hx), v.y(a.y + hy)];
+      if (Math.hypot(tip[0] - tail[0], tip[1] - tail[1]) < 0.5) continue;
+      el("path", { class: "wind-arrow", "data-wx": a.wx, "data-wy": a.wy, d: arrowPath(tail, tip) }, layer);
+    }
+    const lg = el("g", { class: "legend", id: "wind-legend" }, ui.top);
+    const len = Math.min(60, 0.8 * q.cell * v.sx);
+    el("path", { class: "wind-arrow", d: arrowPath([72, 568], [72 + len, 568]) }, lg);
+    const pct = isFinite(sc.speed) && sc.speed > 0 ? " (" + fmt((100 * q.largest) / sc.speed, 3) + " % of V)" : "";
+    const what = q.outline
+      ? "grid wind, largest " + windSpeedText(sc, q.largest) + pct + ", at its nodes"
+      : "wind " + windSpeedText(sc, q.largest) + " from " + fmt(fromDeg(windOf(sc).uniform), 3) + "°" + pct;
+    el("text", { class: "ticklabel", id: "wind-scale", x: 78 + len, y: 572 }, lg, what);
+  }
+
+  /** The wind controls from a scenario: its uniform wind's speed and direction, or empty. */
+  function syncWindControls(sc) {
+    const w = windOf(sc);
+    ui.windSpeedUnit.textContent = sc && geographic(sc) ? "[m/s]" : "[length units per time unit]";
+    ui.windNote.hidden = true;
+    const round = (x) => String(Number(x.toPrecision(10)));
+    if (w && w.uniform) {
+      ui.windSpeed.value = round(Math.hypot(w.uniform[0], w.uniform[1]));
+      ui.windFrom.value = round(fromDeg(w.uniform));
+    } else {
+      ui.windSpeed.value = "";
+    }
+    const vz = sc && sc.wind && Array.isArray(sc.wind.velocity) ? Number(sc.wind.velocity[2]) || 0 : 0;
+    if ((w && w.grid) || vz) {
+      ui.windNote.hidden = false;
+      ui.windNote.textContent = w && w.grid
+        ? "The scenario has a gridded wind (drawn at its nodes); a speed here replaces it with a uniform wind."
+        : "The scenario's wind has a vertical component; a change here replaces it with a horizontal wind.";
+    }
+  }
+
+  /** Write the controls' uniform wind into the scenario JSON (`still`: remove it) and redraw. */
+  function applyWind(still) {
+    let sc;
+    try {
+      sc = JSON.parse(ui.json.value);
+    } catch (e) {
+      sc = null;
+    }
+    ui.windNote.hidden = false;
+    if (!sc || typeof sc !== "object" || Array.isArray(sc)) {
+      ui.windNote.textContent = "The scenario JSON does not parse: fix it first (the wind was not applied).";
+      return;
+    }
+    if (still) ui.windSpeed.value = "";
+    const text = ui.windSpeed.value.trim(), s = Number(text), d = Number(ui.windFrom.value.trim() || "0");
+    if (text === "") {
+      delete sc.wind;
+      ui.windNote.textContent = "Still air: the scenario has no wind.";
+    } else if (!isFinite(s) || s < 0 || !isFinite(d)) {
+      ui.windNote.textContent = "The wind speed must be a number ≥ 0 and the direction a number of degrees.";
+      return;
+    } else {
+      sc.wind = { speed: s, from_deg: d };
+      ui.windNote.textContent = "wind: " + JSON.stringify(sc.wind) + " (it must be slower than speed " + sc.speed + ")";
+    }
+    ui.json.value = prettyJson(sc);
+    state.scenario = sc;
+    state.extra = [];
+    state.fitted = null;
+    try {
+      setupTopView(sc);
+      renderObstacleTable(sc, null);
+    } catch (_) {
+      clear(ui.top);
     }
   }
 
@@ -580,12 +764,28 @@
     for (const s of segs) if (s.length > 1) el("polyline", { class: "yaw", points: pointsAttr(s) }, layer);
     const pitch = tr.filter((p) => typeof p.pitch === "number").map((p) => [ax.x(p.t), ax.y(p.pitch)]);
     if (pitch.length > 1) el("polyline", { class: "pitch", points: pointsAttr(pitch) }, layer);
+    // With a wind: the course over the ground (dashed) against the heading (= yaw).
+    const course = tr.filter((p) => typeof p.course === "number");
+    let cseg = [];
+    const csegs = [cseg];
+    course.forEach((p, i) => {
+      if (i > 0 && Math.abs(p.course - course[i - 1].course) > Math.PI) {
+        cseg = [];
+        csegs.push(cseg);
+      }
+      cseg.push([ax.x(p.t), ax.y(p.course)]);
+    });
+    for (const s of csegs) if (s.length > 1) el("polyline", { class: "course", points: pointsAttr(s) }, layer);
     const lg = el("g", { class: "legend" }, ui.angles);
     el("line", { class: "yaw", x1: 80, y1: 290, x2: 104, y2: 290 }, lg);
-    el("text", { class: "ticklabel", x: 110, y: 294 }, lg, "yaw θ");
+    el("text", { class: "ticklabel", x: 110, y: 294 }, lg, course.length ? "heading = yaw θ" : "yaw θ");
     if (pitch.length > 1) {
-      el("line", { class: "pitch", x1: 170, y1: 290, x2: 194, y2: 290 }, lg);
-      el("text", { class: "ticklabel", x: 200, y: 294 }, lg, "pitch γ");
+      el("line", { class: "pitch", x1: 210, y1: 290, x2: 234, y2: 290 }, lg);
+      el("text", { class: "ticklabel", x: 240, y: 294 }, lg, "pitch γ");
+    }
+    if (course.length > 1) {
+      el("line", { class: "course", x1: 310, y1: 290, x2: 334, y2: 290 }, lg);
+      el("text", { class: "ticklabel", x: 340, y: 294 }, lg, "course (ground track)");
     }
   }
 
@@ -650,6 +850,12 @@
       ["BVP solves", st.bvp_solves],
       ["wall time (ms)", fmt(st.wall_time_ms, 6)],
     ];
+    const tr = r.trajectory || [];
+    const crab = tr.filter((p) => typeof p.course === "number" && typeof p.heading === "number")
+      .map((p) => Math.abs(Math.atan2(Math.sin(p.heading - p.course), Math.cos(p.heading - p.course))));
+    if (crab.length) rows.push(["heading − course (largest)", fmt((Math.max(...crab) * 180) / Math.PI, 4) + "°"]);
+    const gs = tr.map((p) => p.ground_speed).filter((g) => typeof g === "number");
+    if (gs.length) rows.push(["ground speed (min – max)", fmt(Math.min(...gs), 4) + " – " + fmt(Math.max(...gs), 4)]);
     if (typeof r.lower_bound === "number") rows.push(["lower bound", fmt(r.lower_bound, 6)]);
     if (typeof r.optimality_gap === "number") rows.push(["optimality gap", fmt(r.optimality_gap * 100, 4) + " %"]);
     (r.obstacles || []).forEach((o, i) => rows.push(["clearance obstacle " + i, fmt(o.clearance, 4)]));
@@ -674,6 +880,10 @@
     ui.results.classList.toggle("dim-3", sc.start.length === 3);
     ui.flightTime.textContent = formatFlightTime(r.flight_time);
     ui.flightTimeUnit.textContent = typeof r.flight_time === "number" ? timeUnit(sc) : "";
+    const w = windOf(sc);
+    ui.windSummary.textContent = !w ? "in still air"
+      : w.uniform ? "over the ground, in a wind of " + windSpeedText(sc, Math.hypot(w.uniform[0], w.uniform[1])) + " from " + fmt(fromDeg(w.uniform), 3) + "°"
+      : "over the ground, in the scenario's gridded wind";
     const tr = r.trajectory || [];
     ensureInView(tr.map(localPos));
     drawObstacles(state.local, null, false);
@@ -972,6 +1182,7 @@
       state.scenario = sc;
       state.extra = [];
       state.fitted = null;
+      syncWindControls(sc);
       setupTopView(sc);
       renderObstacleTable(sc, null);
     } catch (_) {
@@ -1029,13 +1240,23 @@
   ui.submit.addEventListener("click", submit);
   ui.download.addEventListener("click", downloadResult);
   ui.cancel.addEventListener("click", cancelJob);
+  ui.windSpeed.addEventListener("change", () => applyWind(false));
+  ui.windFrom.addEventListener("change", () => { if (ui.windSpeed.value.trim() !== "") applyWind(false); });
+  ui.windStill.addEventListener("click", () => applyWind(true));
+  ui.json.addEventListener("change", () => {
+    try {
+      syncWindControls(JSON.parse(ui.json.value));
+    } catch (_) {
+      /* the submit names the error */
+    }
+  });
   ui.json.addEventListener("keydown", (e) => {
     if (e.key === "Enter" && (e.ctrlKey || e.metaKey)) submit();
   });
   window.addEventListener("beforeunload", closeStream);
 
   // Test hooks (pure helpers only).
-  window.uavplan = { formatFlightTime, apiErrorText };
+  window.uavplan = { formatFlightTime, apiErrorText, windOf, fromDeg };
 
   setState("idle");
   loadScenarios();
