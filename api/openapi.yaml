@@ -1012,7 +1012,10 @@ components:
         The wind; absent or null is still air. Exactly one form: `velocity`, `speed` with
         `from_deg`, or `grid` (else 422 on `wind`). Velocities are in scenario units per time
         unit (frame wgs84: east/north(/up) m/s). The wind must be slower than `speed` everywhere:
-        uniformly, and on every grid node (else 422 naming the value).
+        uniformly, on every grid node (else 422 naming the value), and between the nodes: the
+        interpolant can exceed the node speeds, so each cell is bounded (its Bernstein control
+        vectors, split until proven below) and a grid whose interpolant reaches `speed` is a 422
+        on `wind.grid` saying the speed found and where.
       properties:
         velocity:
           type: array

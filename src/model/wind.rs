@@ -14,6 +14,9 @@ use std::sync::Arc;
 
 use super::frame::Frame;
 
+mod peak;
+pub use peak::SpeedExcess;
+
 /// A wind field in the internal frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum WindField {

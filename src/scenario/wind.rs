@@ -86,15 +86,7 @@ impl WindSpec {
             WindForm::Uniform(w) => Some(WindField::uniform(w, frame)),
             WindForm::Grid(g) => {
                 let (u, v): (Vec<f64>, Vec<f64>) = (g.u.concat(), g.v.concat());
-                let input = GridInput {
-                    origin: [g.origin[0], g.origin[1]],
-                    spacing: [g.spacing[0], g.spacing[1]],
-                    nx: g.u[0].len(),
-                    ny: g.u.len(),
-                    u: &u,
-                    v: &v,
-                };
-                Some(WindField::grid(&input, frame))
+                Some(WindField::grid(&g.input(&u, &v), frame))
             }
         }
     }
@@ -236,6 +228,7 @@ impl WindGrid {
                 below_airspeed(&format!("wind.grid.u[{j}][{i}]"), a.hypot(*b), airspeed)?;
             }
         }
+        self.check_interpolant(airspeed)?;
         let ny = self.u.len();
         for (name, p) in [("start", ends[0]), ("goal", ends[1])] {
             let inside = (0..2).all(|a| {
@@ -250,6 +243,62 @@ impl WindGrid {
             }
         }
         Ok(())
+    }
+
+    /// The model's grid input over the flattened components `u`, `v` (a validated shape).
+    fn input<'a>(&self, u: &'a [f64], v: &'a [f64]) -> GridInput<'a> {
+        GridInput {
+            origin: [self.origin[0], self.origin[1]],
+            spacing: [self.spacing[0], self.spacing[1]],
+            nx: self.u[0].len(),
+            ny: self.u.len(),
+            u,
+            v,
+        }
+    }
+
+    /// Not only the nodes but the interpolant between them slower than the airspeed, by a
+    /// proven bound per cell ([`crate::model::wind::GridField::speed_excess`]; the frame is irrelevant: the
+    /// interpolant's values do not change under scaling).
+    fn check_interpolant(&self, airspeed: f64) -> Result<(), ScenarioError> {
+        let (u, v) = (self.u.concat(), self.v.concat());
+        let unit = Frame {
+            origin: [0.0; 3],
+            length: 1.0,
+            speed: 1.0,
+            dim: 2,
+        };
+        let excess = match WindField::grid(&self.input(&u, &v), &unit) {
+            WindField::Grid(g) => g.speed_excess(airspeed * (1.0 - 1e-12)),
+            // A grid input always gives a grid.
+            WindField::Uniform(_) => None,
+        };
+        let Some(e) = excess else {
+            return Ok(());
+        };
+        let ([i, j], [x, y]) = (e.cell, e.position);
+        let place = format!(
+            "at [{x}, {y}] (scenario units; wgs84: metres east/north of the origin), in the cell \
+             between nodes [{j}][{i}] and [{}][{}]",
+            j + 1,
+            i + 1
+        );
+        let what = if e.attained {
+            format!("the interpolated wind reaches {} {place}", e.speed)
+        } else {
+            format!(
+                "the interpolated wind may reach {} (a proven bound that could not be \
+                 narrowed) {place}",
+                e.speed
+            )
+        };
+        Err(ScenarioError::new(
+            "wind.grid",
+            format!(
+                "{what}, not below the airspeed {airspeed}: the nodes are slower, but the bicubic \
+                 interpolant overshoots between them; smooth the field or refine the grid"
+            ),
+        ))
     }
 
     /// `u` and `v`: at least 2 rows of the same length ≥ 2, the same shape, at most

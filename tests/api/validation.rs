@@ -388,7 +388,7 @@ async fn bad_winds_get_422_with_the_field() {
                 v["wind"] = json!({ "grid": g });
             })
         };
-        let cases: Vec<(&str, String, &str)> = vec![
+        let mut cases: Vec<(&str, String, &str)> = vec![
             (
                 "as fast as V",
                 with(|v| v["wind"] = json!({"velocity": [0.6, 0.8]})),
@@ -476,6 +476,14 @@ async fn bad_winds_get_422_with_the_field() {
                 "wind.grid",
             ),
         ];
+        // Every node below V = 1, but the step 0, 0.95, 0.95, 0 along x makes the Catmull–Rom
+        // interpolant bulge to 1.06875 between x = 3 and x = 7.
+        let step = [0.0, 0.95, 0.95, 0.0];
+        let bulge = with(|v| {
+            v["wind"] = json!({"grid": {"origin": [-1, -1], "spacing": [4, 12],
+                                        "u": [step, step], "v": [[0, 0, 0, 0], [0, 0, 0, 0]]}})
+        });
+        cases.push(("interpolant overshoots V", bulge.clone(), "wind.grid"));
         let mut failures = vec![];
         for (what, body, field) in &cases {
             let r = app.post_json("/v1/plans", body).await;
@@ -487,6 +495,25 @@ async fn bad_winds_get_422_with_the_field() {
             }
         }
         assert!(failures.is_empty(), "{}", failures.join("\n"));
+        // The overshoot's 422 says the speed found and where.
+        let e: Value = app
+            .post_json("/v1/plans", &bulge)
+            .await
+            .json()
+            .await
+            .unwrap();
+        let message = e["error"]["message"].as_str().unwrap_or_default();
+        let speed: f64 = message
+            .split("reaches ")
+            .nth(1)
+            .and_then(|m| m.split(' ').next())
+            .and_then(|m| m.parse().ok())
+            .unwrap_or_else(|| panic!("no speed in {message}"));
+        assert!((1.0..=1.06875 + 1e-9).contains(&speed), "{message}");
+        assert!(
+            message.contains("between nodes [0][1] and [1][2]"),
+            "{message}"
+        );
         // Well-formed winds are accepted as jobs.
         for ok in [
             json!({"velocity": [0.3, 0]}),
@@ -499,6 +526,20 @@ async fn bad_winds_get_422_with_the_field() {
         }
         let r = app.post_json("/v1/plans", &grid(&|_| {})).await;
         assert_eq!(r.status().as_u16(), 202, "grid");
+        // A smooth jet up to 0.9 V on a fine grid is proven below V between its nodes too.
+        let jet: Vec<Vec<f64>> = (0..25)
+            .map(|j| {
+                let y = -1.0 + 0.5 * f64::from(j) - 5.0;
+                vec![0.9 * (-y * y / 4.0).exp(); 25]
+            })
+            .collect();
+        let calm = vec![vec![0.0; 25]; 25];
+        let body = with(|v| {
+            v["wind"] = json!({"grid": {"origin": [-1, -1], "spacing": [0.5, 0.5],
+                                        "u": jet, "v": calm}})
+        });
+        let r = app.post_json("/v1/plans", &body).await;
+        assert_eq!(r.status().as_u16(), 202, "jet");
     })
     .await
 }
