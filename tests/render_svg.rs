@@ -430,3 +430,27 @@ fn svg_grid_wind_is_sampled_from_the_interpolant_and_not_drawn_outside() {
         "{scale}"
     );
 }
+
+#[test]
+fn svg_3d_wind_draws_the_horizontal_component() {
+    // V = 1: [0.2, −0.1, 0.05] draws (0.2, −0.1) at every lattice point; the scale says so.
+    let sc = with_wind(scenario_3d(None), r#"{"velocity": [0.2, -0.1, 0.05]}"#);
+    sc.validate().unwrap();
+    let root = parse_xml(&plot(&sc, &result_3d(40))).unwrap();
+    let arrows = wind_arrows(&root);
+    assert_eq!(arrows.len(), 144);
+    for a in &arrows {
+        let (tail, tip) = arrow_ends(a);
+        // East and south: right and down on screen, twice as far right as down.
+        let (dx, dy) = (tip.0 - tail.0, tip.1 - tail.1);
+        assert!(
+            dx > 0.0 && dy > 0.0 && (dx / dy - 2.0).abs() < 0.01,
+            "{dx} {dy}"
+        );
+    }
+    let scale = root.find_id("wind-scale").unwrap().deep_text();
+    assert!(
+        scale.contains("(22.4 % of V)") && scale.contains("horizontal"),
+        "{scale}"
+    );
+}
