@@ -7,7 +7,7 @@
 //! (`tests/wind_helpers/direct.rs`: midpoint collocation, 100 intervals, the same wind
 //! interpolant, started from straight and bent lines).
 //!
-//! `cargo bench --bench wind` (`-- grid`: the gridded fields only)
+//! `cargo bench --bench wind` (`-- grid`: the gridded fields only; `nodirect`: without the direct transcription)
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -67,6 +67,7 @@ fn main() {
         "direct ms"
     );
     let grid_only = std::env::args().any(|a| a == "grid");
+    let no_direct = std::env::args().any(|a| a == "nodirect");
     let (mut vs_direct, mut at_or_below) = (Vec::new(), 0);
     let (mut gaps, mut solved, mut r_uni, mut r_grid) = (Vec::new(), 0, Vec::new(), Vec::new());
     let (mut grid_solved, mut exact_kind) = (0, 0);
@@ -85,7 +86,11 @@ fn main() {
         gridded["wind"] = grid(&f, i);
         let gridded = scenario(&gridded);
         let (rg, t_grid) = timed(&gridded);
-        let (vs, t_direct) = against_direct(&gridded, &rg);
+        let (vs, t_direct) = if no_direct {
+            (f64::NAN, f64::NAN)
+        } else {
+            against_direct(&gridded, &rg)
+        };
         if vs <= 1e-3 {
             at_or_below += 1;
         }

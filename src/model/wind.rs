@@ -103,7 +103,7 @@ impl WindField {
     pub fn velocity(&self, p: &[f64]) -> [f64; 3] {
         match self {
             Self::Uniform(w) => *w,
-            Self::Grid(g) => g.eval(p).0.w,
+            Self::Grid(g) => g.eval(p, 0).0.w,
         }
     }
 
@@ -114,7 +114,7 @@ impl WindField {
                 w: *w,
                 jac: [[0.0; 3]; 3],
             },
-            Self::Grid(g) => g.eval(p).0,
+            Self::Grid(g) => g.eval(p, 1).0,
         }
     }
 
@@ -122,7 +122,7 @@ impl WindField {
     pub fn sample2(&self, p: &[f64]) -> (WindSample, [[[f64; 3]; 3]; 3]) {
         match self {
             Self::Uniform(_) => (self.sample(p), [[[0.0; 3]; 3]; 3]),
-            Self::Grid(g) => g.eval(p),
+            Self::Grid(g) => g.eval(p, 2),
         }
     }
 
@@ -201,6 +201,12 @@ fn hermite(t: f64) -> [[f64; 4]; 3] {
     ]
 }
 
+/// `a · b` of two 4-vectors.
+#[inline(always)]
+fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
 /// A coordinate's cell index, local parameter in `[0, 1]` and whether it was clamped.
 fn locate(x: f64, x0: f64, h: f64, n: usize) -> (usize, f64, bool) {
     let s = (x - x0) / h;
@@ -220,8 +226,11 @@ impl GridField {
         })
     }
 
-    /// The interpolant, its Jacobian and second derivatives at `p` (clamped onto the grid).
-    fn eval(&self, p: &[f64]) -> (WindSample, [[[f64; 3]; 3]; 3]) {
+    /// The interpolant at `p` (clamped onto the grid) and its derivatives up to `order`
+    /// (0: the value; 1: and the Jacobian; 2: and the second derivatives; those not asked
+    /// for are 0). In tensor form: the 4 × 4 Hermite data of the cell `C`, first contracted
+    /// with the y basis, then with the x basis.
+    fn eval(&self, p: &[f64], order: usize) -> (WindSample, [[[f64; 3]; 3]; 3]) {
         let [hx, hy] = self.spacing;
         let (i, t, cx) = locate(p[0], self.origin[0], hx, self.nx);
         let (j, s, cy) = locate(p[1], self.origin[1], hy, self.ny);
@@ -234,34 +243,41 @@ impl GridField {
         ];
         let mut out = WindSample::default();
         let mut hess = [[[0.0; 3]; 3]; 3];
+        // Clamped axes: the field is constant across the boundary there.
+        let (mx, my) = (if cx { 0.0 } else { 1.0 }, if cy { 0.0 } else { 1.0 });
         for (c, nd) in self.nodes.iter().enumerate() {
-            // d[dx][dy]: ∂^(dx+dy) w_c / ∂t^dx ∂s^dy.
-            let mut d = [[0.0; 3]; 3];
+            // cell[m][n]: the coefficient of x basis m and y basis n (value at 0, slope at 0,
+            // value at 1, slope at 1, slopes scaled to the cell).
+            let mut cell = [[0.0; 4]; 4];
             for (k, &node) in corners.iter().enumerate() {
                 let (ki, kj) = (2 * (k % 2), 2 * (k / 2));
-                for (ox, oy) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                    let coef = match (ox, oy) {
-                        (0, 0) => nd.f[node],
-                        (1, 0) => hx * nd.fx[node],
-                        (0, 1) => hy * nd.fy[node],
-                        _ => hx * hy * nd.fxy[node],
-                    };
-                    for (ax, row) in d.iter_mut().enumerate() {
-                        for (ay, v) in row.iter_mut().enumerate().take(3 - ax) {
-                            *v += coef * bx[ax][ki + ox] * by[ay][kj + oy];
-                        }
-                    }
-                }
+                cell[ki][kj] = nd.f[node];
+                cell[ki + 1][kj] = hx * nd.fx[node];
+                cell[ki][kj + 1] = hy * nd.fy[node];
+                cell[ki + 1][kj + 1] = hx * hy * nd.fxy[node];
             }
-            // Clamped axes: the field is constant across the boundary there.
-            let (mx, my) = (if cx { 0.0 } else { 1.0 }, if cy { 0.0 } else { 1.0 });
-            out.w[c] = d[0][0];
-            out.jac[c][0] = mx * d[1][0] / hx;
-            out.jac[c][1] = my * d[0][1] / hy;
-            hess[c][0][0] = mx * d[2][0] / (hx * hx);
-            hess[c][0][1] = mx * my * d[1][1] / (hx * hy);
-            hess[c][1][0] = hess[c][0][1];
-            hess[c][1][1] = my * d[0][2] / (hy * hy);
+            // row[ay][m] = Σ_n cell[m][n] by[ay][n]; d[ax][ay] = Σ_m bx[ax][m] row[ay][m].
+            let mut row = [[0.0; 4]; 3];
+            for (r, b) in row.iter_mut().zip(&by).take(order + 1) {
+                *r = [
+                    dot4(&cell[0], b),
+                    dot4(&cell[1], b),
+                    dot4(&cell[2], b),
+                    dot4(&cell[3], b),
+                ];
+            }
+            let d = |ax: usize, ay: usize| dot4(&bx[ax], &row[ay]);
+            out.w[c] = d(0, 0);
+            if order >= 1 {
+                out.jac[c][0] = mx * d(1, 0) / hx;
+                out.jac[c][1] = my * d(0, 1) / hy;
+            }
+            if order >= 2 {
+                hess[c][0][0] = mx * d(2, 0) / (hx * hx);
+                hess[c][0][1] = mx * my * d(1, 1) / (hx * hy);
+                hess[c][1][0] = hess[c][0][1];
+                hess[c][1][1] = my * d(0, 2) / (hy * hy);
+            }
         }
         (out, hess)
     }
@@ -402,6 +418,25 @@ mod tests {
         let far = w.velocity(&[3.0, 0.1, 0.0]);
         assert!((far[0] - edge[0]).abs() < 1e-12 && (far[1] - edge[1]).abs() < 1e-12);
         assert!(w.outside(&[3.0, 0.1, 0.0]) && !w.outside(&[0.5, 0.1, 0.0]));
+    }
+
+    /// The cheaper evaluations (the value; the value and the Jacobian) are exactly the parts of
+    /// the full one, inside cells, on cell edges and outside the grid.
+    #[test]
+    fn lower_orders_are_the_parts_of_the_full_evaluation() {
+        let w = smooth_grid();
+        for (x, y) in [
+            (0.13, 0.07),
+            (0.5, -0.1),
+            (-0.4, 0.2),
+            (0.91, 0.33),
+            (2.0, 0.1),
+        ] {
+            let p = [x, y, 0.0];
+            let (full, _) = w.sample2(&p);
+            assert_eq!(w.sample(&p), full, "{x},{y}");
+            assert_eq!(w.velocity(&p), full.w, "{x},{y}");
+        }
     }
 
     #[test]

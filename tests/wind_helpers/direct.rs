@@ -405,7 +405,7 @@ fn solve_from(problem: &Problem, n: usize, mut z: Vec<f64>) -> Option<DirectSolu
         n,
         mu: vec![vec![0.0; p]; 2 * n],
         rho: 10.0,
-        c: 0.5 * n as f64 / t0,
+        c: 2.0 * n as f64 / t0,
     };
     let (mut last_viol, mut last_tf) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..40 {
@@ -462,9 +462,11 @@ fn finish(problem: &Problem, n: usize, z: &[f64]) -> Option<DirectSolution> {
     })
 }
 
-/// The best feasible direct solution with `n` intervals over the starting routes (the
-/// straight line, arcs bowed to either side by 10, 25 and 45 % of the distance, and S-bends
-/// of ±20 %), or `None` if none converges.
+/// The best direct solution with `n` intervals over the starting routes (the straight line,
+/// arcs bowed to either side by 10, 25 and 45 % of the distance, and S-bends of ±20 %) that
+/// converges to a feasible point and whose headings, flown by RK4, stay on its nodes (within
+/// 1e-4 of the distance) and clear of the obstacles but for shallow corners (`g > −1e-2`);
+/// `None` if none does.
 pub fn solve(problem: &Problem, n: usize) -> Option<DirectSolution> {
     let (s, g) = (problem.start, problem.goal);
     let d = [g[0] - s[0], g[1] - s[1]];
@@ -489,7 +491,10 @@ pub fn solve(problem: &Problem, n: usize) -> Option<DirectSolution> {
                     ]
                 })
                 .collect();
-            solve_from(problem, n, z)
+            solve_from(problem, n, z).filter(|sol| {
+                let f = resimulate(problem, sol, 8);
+                f.drift < 1e-4 && f.min_g > -1e-2
+            })
         })
         .min_by(|a, b| a.tf.total_cmp(&b.tf))
 }
