@@ -64,47 +64,50 @@ fn assert_succeeded(r: &PlanResult, what: &str) {
     }
 }
 
-/// Fly the result's headings (linear in time between samples, unwrapped) at airspeed `v` in
-/// the wind `w(x)` by RK4, `sub` steps per sample interval; the path (every sub-step).
+/// Fly the result's headings (and in 3D pitches; linear in time between samples, unwrapped)
+/// at airspeed `v` in the wind `w(x)` by RK4, `sub` steps per sample interval; the path (every
+/// sub-step; z = 0 in 2D).
 fn resimulate(
     r: &PlanResult,
     v: f64,
-    w: &dyn Fn([f64; 2]) -> [f64; 2],
+    w: &dyn Fn([f64; 3]) -> [f64; 3],
     sub: usize,
-) -> Vec<[f64; 2]> {
+) -> Vec<[f64; 3]> {
     let t = &r.trajectory;
     let mut headings: Vec<f64> = t.iter().map(|p| p.heading.expect("heading")).collect();
     for k in 1..headings.len() {
         let d = headings[k] - headings[k - 1];
         headings[k] -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;
     }
-    let heading_at = |time: f64| {
+    let pitches: Vec<f64> = t.iter().map(|p| p.pitch.unwrap_or(0.0)).collect();
+    let angles_at = |time: f64| {
         let k = t.partition_point(|p| p.t <= time).clamp(1, t.len() - 1);
         let (a, b) = (&t[k - 1], &t[k]);
         let s = ((time - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
-        headings[k - 1] + s * (headings[k] - headings[k - 1])
+        let lerp = |x: &[f64]| x[k - 1] + s * (x[k] - x[k - 1]);
+        (lerp(&headings), lerp(&pitches))
     };
-    let f = |time: f64, x: [f64; 2]| {
-        let (h, wx) = (heading_at(time), w(x));
-        [v * h.cos() + wx[0], v * h.sin() + wx[1]]
+    let f = |time: f64, x: [f64; 3]| {
+        let ((h, g), wx) = (angles_at(time), w(x));
+        [
+            v * g.cos() * h.cos() + wx[0],
+            v * g.cos() * h.sin() + wx[1],
+            v * g.sin() + wx[2],
+        ]
     };
-    let mut x = [t[0].position[0], t[0].position[1]];
+    let step = |x: [f64; 3], k: [f64; 3], h: f64| [0, 1, 2].map(|a| x[a] + h * k[a]);
+    let p0 = &t[0].position;
+    let mut x = [p0[0], p0[1], p0.get(2).copied().unwrap_or(0.0)];
     let mut path = vec![x];
     for k in 1..t.len() {
         let dt = (t[k].t - t[k - 1].t) / sub as f64;
         for m in 0..sub {
             let t0 = t[k - 1].t + m as f64 * dt;
             let k1 = f(t0, x);
-            let k2 = f(
-                t0 + dt / 2.0,
-                [x[0] + dt / 2.0 * k1[0], x[1] + dt / 2.0 * k1[1]],
-            );
-            let k3 = f(
-                t0 + dt / 2.0,
-                [x[0] + dt / 2.0 * k2[0], x[1] + dt / 2.0 * k2[1]],
-            );
-            let k4 = f(t0 + dt, [x[0] + dt * k3[0], x[1] + dt * k3[1]]);
-            for a in 0..2 {
+            let k2 = f(t0 + dt / 2.0, step(x, k1, dt / 2.0));
+            let k3 = f(t0 + dt / 2.0, step(x, k2, dt / 2.0));
+            let k4 = f(t0 + dt, step(x, k3, dt));
+            for a in 0..3 {
                 x[a] += dt / 6.0 * (k1[a] + 2.0 * k2[a] + 2.0 * k3[a] + k4[a]);
             }
             path.push(x);
@@ -115,23 +118,37 @@ fn resimulate(
 
 /// The re-simulated path ends within 1e-4 of the leg length at the goal, and every point of it
 /// is outside every obstacle.
-fn check_resimulation(sc: &Scenario, r: &PlanResult, w: &dyn Fn([f64; 2]) -> [f64; 2], what: &str) {
+fn check_resimulation(sc: &Scenario, r: &PlanResult, w: &dyn Fn([f64; 3]) -> [f64; 3], what: &str) {
     let path = resimulate(r, sc.speed, w, 8);
+    let d = sc.start.len();
     let end = path.last().unwrap();
-    let leg = (sc.goal[0] - sc.start[0]).hypot(sc.goal[1] - sc.start[1]);
-    let miss = (end[0] - sc.goal[0]).hypot(end[1] - sc.goal[1]);
+    let dist = |a: &[f64], b: &[f64]| {
+        (0..d)
+            .map(|k| (a[k] - b[k]) * (a[k] - b[k]))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (leg, miss) = (dist(&sc.goal, &sc.start), dist(end, &sc.goal));
     eprintln!("{what}: re-simulated miss {miss:.3e} (leg {leg})");
     assert!(
         miss <= 1e-4 * leg,
         "{what}: the headings miss the goal by {miss}"
     );
     for (i, ob) in sc.obstacles.iter().enumerate() {
-        let worst = path.iter().map(|p| ob.g(p)).fold(f64::INFINITY, f64::min);
+        let worst = path
+            .iter()
+            .map(|p| ob.g(&p[..d]))
+            .fold(f64::INFINITY, f64::min);
         assert!(
             worst >= 0.0,
             "{what}: the flown path enters obstacle {i} (g = {worst})"
         );
     }
+}
+
+/// A 2D wind as the re-simulation's 3D one.
+fn flat(w: [f64; 2]) -> [f64; 3] {
+    [w[0], w[1], 0.0]
 }
 
 /// The ex1 table of issue 22: exact minimum times in uniform winds (V = 1).
@@ -176,7 +193,7 @@ fn ex1_in_uniform_winds_is_flyable_and_never_beats_the_exact_optimum() {
                 // k_floor (next test).
                 assert!(t <= exact * (1.0 + 5e-4), "{what}: t = {t}, exact {exact}");
             }
-            check_resimulation(&sc, &r, &|_| w, &what);
+            check_resimulation(&sc, &r, &|_| flat(w), &what);
             let p = &r.trajectory[r.trajectory.len() / 2];
             assert_eq!(p.heading, Some(p.yaw), "{what}: heading is yaw");
             assert_eq!(p.wind.as_deref(), Some(&w[..]), "{what}: wind at a point");
@@ -212,7 +229,41 @@ fn ex1_in_uniform_winds_matches_the_exact_table_to_1e_5_with_a_low_k_floor() {
         for (i, o) in r.obstacles.iter().enumerate() {
             assert!(o.k <= 1e-9 * (1.0 + 1e-9), "{what}: k of {i} is {}", o.k);
         }
+        check_resimulation(&sc, &r, &|_| flat(w), &what);
+    }
+}
+
+/// 3D with ellipsoids (the paper's ex4, `global` seeded by the 3D roadmap) in a uniform wind:
+/// every strategy flies, the headings and pitches re-simulated reach the goal clear of the
+/// obstacles, and `global` is no slower than the paper's strategies.
+#[test]
+fn ex4_with_ellipsoids_in_a_uniform_wind_global_flies_and_is_fastest() {
+    let w = [0.3, -0.15, 0.0];
+    let mut sc = load("ex4");
+    sc.wind = Some(WindSpec {
+        velocity: Some(w.to_vec()),
+        speed: None,
+        from_deg: None,
+        grid: None,
+    });
+    sc.samples = Some(2001);
+    let mut paper = f64::INFINITY;
+    for strategy in [
+        Strategy::Sequential,
+        Strategy::Simultaneous,
+        Strategy::Global,
+    ] {
+        let r = solve(&sc, strategy);
+        let what = format!("ex4 wind {w:?} {}", strategy.as_str());
+        assert_succeeded(&r, &what);
+        let t = r.flight_time.unwrap();
+        eprintln!("{what}: t = {t:.7}, {} BVP solves", r.stats.bvp_solves);
         check_resimulation(&sc, &r, &|_| w, &what);
+        if strategy == Strategy::Global {
+            assert!(t <= paper, "{what}: t = {t}, the paper's best {paper}");
+        } else {
+            paper = paper.min(t);
+        }
     }
 }
 
@@ -251,7 +302,7 @@ fn zermelo_linear_shear_matches_its_closed_form() {
             "{what}: t = {t}, closed form {exact}"
         );
         assert_eq!(r.left_wind_grid, Some(false), "{what}");
-        check_resimulation(&sc, &r, &|p| [a * p[1], 0.0], &what);
+        check_resimulation(&sc, &r, &|p| [a * p[1], 0.0, 0.0], &what);
     }
 }
 

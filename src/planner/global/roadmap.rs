@@ -8,12 +8,13 @@ use crate::model::Model;
 
 use super::refine::refine_winners;
 use super::seed::{grouped, guess_along, Group};
+use super::wind::route_in_wind;
 use super::{info, outcome, tf_of, Candidate, SEED_K_FACTORS, SEED_MARGINS, SEED_POINTS};
 use crate::planner::{CandidateSource, Settings};
 
-/// A 3D roadmap route whose length exceeds the best converged candidate's flight time by more
-/// than this fraction is not solved (its class would have to be that much shorter than the
-/// route around the slightly inflated obstacles to win).
+/// A 3D roadmap route whose time (in still air its length) exceeds the best converged
+/// candidate's flight time by more than this fraction is not solved (its class would have to
+/// be that much faster than the route around the slightly inflated obstacles to win).
 const ROUTE_SLACK: f64 = 0.03;
 
 /// The model's obstacles (as the penalty sees them at full size) for the 3D roadmap, inflated
@@ -31,8 +32,9 @@ fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
 /// Every seed is solved at full size with a small budget (no mesh halving after a Newton
 /// failure, at most 20 Newton iterations): a bad seed fails slowly with the full budget and a
 /// good one converges in a few iterations. Phase 1: the routes around the obstacles inflated
-/// by the tight margin, from `k = initial_k`, shortest first, skipping those longer than
-/// [`ROUTE_SLACK`] above the best converged flight time. Phase 2 (only if phase 1 found nothing): the
+/// by the tight margin, from `k = initial_k`, shortest first, skipping those slower than
+/// [`ROUTE_SLACK`] above the best converged flight time (in a wind, each route timed and
+/// seeded through it). Phase 2 (only if phase 1 found nothing): the
 /// routes of every seed margin, grouped by [`Route3::passes`], each class from its first seed
 /// that converges to a feasible answer, at larger `k` too (nothing tried twice). Then
 /// k-refinement best first, with the planar case's pruning rule.
@@ -120,7 +122,7 @@ impl Seeder {
     }
 }
 
-/// Phase 1: the tight routes from `k = initial_k`, shortest first, skipping those longer
+/// Phase 1: the tight routes from `k = initial_k`, shortest first, skipping those slower
 /// than [`ROUTE_SLACK`] above the best converged flight time; each with its route's index.
 fn shortest_first(
     cx: &mut Context,
@@ -130,8 +132,8 @@ fn shortest_first(
     let mut solved = Vec::new();
     let mut best = f64::INFINITY;
     for (j, r) in tight.iter().enumerate() {
-        // A route this much longer than a converged candidate is not worth its solve.
-        if best < r.length * (1.0 - ROUTE_SLACK) {
+        // A route this much slower than a converged candidate is not worth its solve.
+        if best < route_time(cx.model, r) * (1.0 - ROUTE_SLACK) {
             continue;
         }
         if let Some(o) = seeder.attempt(cx, r, 1.0) {
@@ -164,10 +166,28 @@ fn first_per_class(
     solved
 }
 
-/// A BVP guess from a 3D polyline: `x` uniform in arc length, `tf` = route length
-/// ([`guess_along`]).
+/// The time to fly `route` (internal units): its length in still air, in a wind its time
+/// through it ([`route_in_wind`]).
+fn route_time(model: &Model, route: &Route3) -> f64 {
+    model
+        .wind
+        .as_ref()
+        .and_then(|w| route_in_wind(w, route))
+        .map_or(route.length, |(_, t)| t)
+}
+
+/// A BVP guess from a 3D polyline ([`guess_along`]): in still air `x` uniform in arc length and
+/// `tf` = route length; in a wind the route flown through it ([`route_in_wind`]: stations
+/// uniform in time, the costate along the heading that flies the route, `tf` its time).
 fn route_guess(model: &Model, route: &Route3, params: &Parameters) -> Guess {
     let l = model.layout();
+    if let Some((stations, tf)) = model.wind.as_ref().and_then(|w| route_in_wind(w, route)) {
+        return guess_along(model, params, tf, |j, _, y| {
+            let (p, dir) = stations[j];
+            l.pos_mut(y).copy_from_slice(&p[..l.dim]);
+            dir
+        });
+    }
     let pts = route.resample_with_directions(SEED_POINTS);
     guess_along(model, params, route.length, |j, _, y| {
         let (p, dir) = pts[j];

@@ -22,9 +22,12 @@
 //! a field, the classes of the graph weighted with the local winds (each edge's time through
 //! the field) and the still-air classes. Each seed's BVP guess is sampled equally in time
 //! through the wind, its costate along the heading that flies the seed's course there, and its
-//! `tf` the seed's time.
+//! `tf` the seed's time. The 3D roadmap routes (3D with ellipsoids) are flown through the wind
+//! the same way ([`route_in_wind`]): timed by their ground speeds, sampled equally in time, the
+//! costate along the heading that flies each piece.
 use crate::bvp::Guess;
 use crate::continuation::Parameters;
+use crate::geometry::roadmap3d::Route3;
 use crate::geometry::{self, Air, Ellipse, FieldAir, GeoPath, Interrupt, TimedPath};
 use crate::model::wind::WindField;
 use crate::model::Model;
@@ -33,6 +36,9 @@ use crate::planner::LowerBoundKind;
 use super::reach::{best_paths, within_reach};
 use super::seed::guess_along;
 use super::SEED_POINTS;
+
+/// Panels per piece of a 3D roadmap route timed through the wind ([`route_in_wind`]).
+const ROUTE_PANELS: usize = 8;
 
 /// Which classes [`classes`] is asked for.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -285,6 +291,72 @@ pub(super) fn seed_guess(
         let scale = 1.0 + u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
         u.map(|x| x / scale)
     })
+}
+
+/// A route flown through the wind: its stations (position, costate direction) and its time.
+pub(super) type FlownRoute = (Vec<([f64; 3], [f64; 3])>, f64);
+
+/// A straight panel of a route flown through the wind, at one ground speed.
+#[derive(Clone, Copy)]
+struct Panel {
+    /// Time at its start.
+    t0: f64,
+    /// Its duration.
+    dt: f64,
+    /// Its start and end points.
+    ends: [[f64; 3]; 2],
+    /// Its unit direction over the ground.
+    e: [f64; 3],
+}
+
+/// A 3D roadmap route flown through the model's wind: [`SEED_POINTS`] stations equally spaced
+/// in time, each with the direction `û / (1 + û·w)` of its costate (`û` the heading that flies
+/// the route's piece there, [`WindField::track`], so that `H = 0`), and the route's time.
+/// Each piece is timed on [`ROUTE_PANELS`] panels at their midpoints' ground speeds (exact in a
+/// uniform wind); `None` for a route of no length.
+pub(super) fn route_in_wind(
+    wind: &WindField,
+    route: &Route3,
+) -> Option<FlownRoute> {
+    let mut panels: Vec<Panel> = Vec::new();
+    let mut time = 0.0;
+    for ab in route.points.windows(2) {
+        let d = [0, 1, 2].map(|c| ab[1][c] - ab[0][c]);
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if len == 0.0 {
+            continue;
+        }
+        let e = d.map(|c| c / len);
+        let at = |f: f64| [0, 1, 2].map(|c| ab[0][c] + f * d[c]);
+        let n = ROUTE_PANELS as f64;
+        for k in 0..ROUTE_PANELS {
+            let (f0, f1) = (k as f64 / n, (k + 1) as f64 / n);
+            let (s, _) = wind.track(&at(0.5 * (f0 + f1)), &e);
+            let dt = len / n / s;
+            panels.push(Panel {
+                t0: time,
+                dt,
+                ends: [at(f0), at(f1)],
+                e,
+            });
+            time += dt;
+        }
+    }
+    let last = panels.len().checked_sub(1)?;
+    let stations = (0..SEED_POINTS)
+        .map(|j| {
+            let tau = time * j as f64 / (SEED_POINTS - 1) as f64;
+            let q = panels[panels.partition_point(|q| q.t0 + q.dt <= tau).min(last)];
+            let f = ((tau - q.t0) / q.dt).clamp(0.0, 1.0);
+            let [a, b] = q.ends;
+            let p = [0, 1, 2].map(|c| a[c] + f * (b[c] - a[c]));
+            let (_, u) = wind.track(&p, &q.e);
+            let w = wind.velocity(&p);
+            let scale = 1.0 + u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+            (p, u.map(|c| c / scale))
+        })
+        .collect();
+    Some((stations, time))
 }
 
 #[cfg(test)]
