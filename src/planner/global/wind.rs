@@ -314,10 +314,7 @@ struct Panel {
 /// the route's piece there, [`WindField::track`], so that `H = 0`), and the route's time.
 /// Each piece is timed on [`ROUTE_PANELS`] panels at their midpoints' ground speeds (exact in a
 /// uniform wind); `None` for a route of no length.
-pub(super) fn route_in_wind(
-    wind: &WindField,
-    route: &Route3,
-) -> Option<FlownRoute> {
+pub(super) fn route_in_wind(wind: &WindField, route: &Route3) -> Option<FlownRoute> {
     let mut panels: Vec<Panel> = Vec::new();
     let mut time = 0.0;
     for ab in route.points.windows(2) {
