@@ -150,6 +150,66 @@ fn ellipsoids(seed: u64) -> Scenario {
     }
 }
 
+/// Issue 25's family: a short climbing leg (3–6 units, climbing 0.1–0.3) past two tall
+/// axis-aligned ellipsoids (vertical semi-axis 2.5–5) that overlap in plan view, centred at
+/// different heights near the leg, and a third, ordinary one; start and goal clear.
+fn tall_ellipsoids(seed: u64) -> Scenario {
+    let mut rng = Rng(seed.wrapping_mul(0xD1B5_4A32_D192_ED03) ^ 0x7A11);
+    let len = rng.uniform(3.0, 6.0);
+    let goal = [len, rng.uniform(-0.5, 0.5), rng.uniform(0.1, 0.3)];
+    let mut obstacles: Vec<ObstacleSpec> = Vec::new();
+    while obstacles.len() < 3 {
+        let ob = if obstacles.len() < 2 {
+            let t = rng.uniform(0.3, 0.7);
+            let side = if obstacles.is_empty() { -1.0 } else { 1.0 };
+            let (a, b) = (rng.uniform(0.5, 1.3), rng.uniform(0.5, 1.3));
+            // Plan-view centres closer than the sum of the semi-axes across the leg: the
+            // footprints overlap.
+            let dy = side * rng.uniform(0.1, 0.45) * (a.min(b));
+            ObstacleSpec::Ellipsoid {
+                center: vec![
+                    t * goal[0] + rng.uniform(-0.3, 0.3),
+                    t * goal[1] + dy,
+                    t * goal[2] + rng.uniform(-2.0, 2.0),
+                ],
+                semi_axes: vec![a, b, rng.uniform(2.5, 5.0)],
+            }
+        } else {
+            let t = rng.uniform(0.15, 0.85);
+            ObstacleSpec::Ellipsoid {
+                center: vec![
+                    t * goal[0] + rng.uniform(-1.0, 1.0),
+                    t * goal[1] + rng.uniform(-1.5, 1.5),
+                    t * goal[2] + rng.uniform(-1.0, 1.0),
+                ],
+                semi_axes: vec![
+                    rng.uniform(0.4, 1.2),
+                    rng.uniform(0.4, 1.2),
+                    rng.uniform(0.4, 1.5),
+                ],
+            }
+        };
+        if ob.g(&[0.0, 0.0, 0.0]) > 0.3 && ob.g(&goal) > 0.3 {
+            obstacles.push(ob);
+        }
+    }
+    Scenario {
+        name: Some(format!("tall-{seed}")),
+        start: vec![0.0, 0.0, 0.0],
+        goal: goal.to_vec(),
+        speed: 1.0,
+        obstacles,
+        solver: Default::default(),
+        samples: Some(50),
+        origin: None,
+        geofences: None,
+        frame: Default::default(),
+        wind: None,
+        waypoints: Vec::new(),
+        metadata: None,
+    }
+}
+
 fn solve(sc: &Scenario, strategy: Strategy) -> PlanResult {
     let mut sc = sc.clone();
     sc.solver.strategy = strategy;
@@ -202,7 +262,8 @@ fn check_set(n: usize, d: usize, count: u64) {
 
 /// Exploration aid: `CLUTTER_N=64 CLUTTER_D=2 CLUTTER_COUNT=20 cargo test --test clutter
 /// explore -- --ignored --nocapture` (`CLUTTER_N=0`: held-out-style 3D ellipsoid scenarios;
-/// `CLUTTER_PAPER=1` also runs the paper's strategies; `CLUTTER_DUMP=dir` writes each
+/// `CLUTTER_N=1`: the tall ellipsoids of issue 25; `CLUTTER_CANDIDATES=4,8` also runs `global`
+/// with each of those candidate counts; `CLUTTER_PAPER=1` also runs the paper's strategies; `CLUTTER_DUMP=dir` writes each
 /// scenario there, e.g. for `uavplan solve` or callgrind).
 #[test]
 #[ignore]
@@ -214,7 +275,9 @@ fn explore() {
         var("CLUTTER_COUNT", 20),
     );
     for seed in 0..count {
-        let sc = if n == 0 {
+        let sc = if n == 1 {
+            tall_ellipsoids(seed)
+        } else if n == 0 {
             ellipsoids(seed)
         } else {
             field(n, d, seed)
@@ -224,6 +287,20 @@ fn explore() {
             std::fs::write(path, serde_json::to_string(&sc).unwrap()).unwrap();
         }
         let mut row = format!("{}:", sc.name.as_deref().unwrap());
+        if let Ok(list) = std::env::var("CLUTTER_CANDIDATES") {
+            for c in list.split(',') {
+                let mut sc = sc.clone();
+                sc.solver.candidates = c.parse().unwrap();
+                let t = Instant::now();
+                let r = solve(&sc, Strategy::Global);
+                let ms = t.elapsed().as_secs_f64() * 1e3;
+                row += &format!(
+                    " c{c} t = {:.6} {ms:.0} ms {} solves;",
+                    r.flight_time.unwrap_or(f64::NAN),
+                    r.stats.bvp_solves
+                );
+            }
+        }
         for strategy in [
             Strategy::Global,
             Strategy::Sequential,
@@ -286,6 +363,52 @@ fn fields_of_32_cylinders() {
 #[test]
 fn fields_of_128_cylinders() {
     check_set(128, 3, 20);
+}
+
+/// Issue 25: on the tall ellipsoids overlapping in plan view, with a short climbing leg,
+/// `global` with the default candidates is within 0.1 % of the best that any method finds
+/// (`global` with 8 and 16 candidates, each paper strategy: the independent optimum), and no
+/// slower than `global` with 8 candidates; every answer certified clear.
+#[test]
+fn tall_ellipsoids_overlapping_in_plan_view() {
+    for seed in 0..8 {
+        let sc = tall_ellipsoids(seed);
+        let name = sc.name.clone().unwrap();
+        let g = solve(&sc, Strategy::Global);
+        assert_eq!(g.status, PlanStatus::Succeeded, "{name}: {:?}", g.failure);
+        for (i, o) in g.obstacles.iter().enumerate() {
+            let c = o.clearance.expect("a success has clearances");
+            assert!(c >= 0.0, "{name}: obstacle {i} certified clearance {c}");
+        }
+        let tg = g.flight_time.unwrap();
+        let mut others = Vec::new();
+        for candidates in [8, 16] {
+            let mut wide = sc.clone();
+            wide.solver.candidates = candidates;
+            let r = solve(&wide, Strategy::Global);
+            others.push((format!("candidates {candidates}"), r));
+        }
+        for strategy in [Strategy::Sequential, Strategy::Simultaneous] {
+            others.push((strategy.as_str().to_string(), solve(&sc, strategy)));
+        }
+        let mut best = tg;
+        for (label, r) in &others {
+            if r.status == PlanStatus::Succeeded {
+                let t = r.flight_time.unwrap();
+                eprintln!("{name}: global {tg:.6}, {label} {t:.6}");
+                best = best.min(t);
+            }
+        }
+        assert!(
+            tg <= best * (1.0 + 1e-3),
+            "{name}: global {tg} > best {best}"
+        );
+        let t8 = others[0].1.flight_time.expect("candidates 8 succeeds");
+        assert!(
+            tg <= t8 * (1.0 + 1e-9),
+            "{name}: global {tg} > candidates 8 {t8}"
+        );
+    }
 }
 
 /// On every field where a paper strategy succeeds, `global` is at least as fast.

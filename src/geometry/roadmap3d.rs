@@ -277,6 +277,10 @@ pub struct RoadmapSettings {
     pub penalty: f64,
     /// Dijkstra rounds per requested route (at most). Default `5`.
     pub rounds_per_route: usize,
+    /// Whether a route that a later, shorter route of its class replaced is returned too
+    /// (after the `k` best, shortest first), so that asking for more routes never drops one
+    /// that fewer would give. Default `false`.
+    pub keep_replaced: bool,
 }
 
 impl Default for RoadmapSettings {
@@ -290,6 +294,7 @@ impl Default for RoadmapSettings {
             max_nodes: 600,
             penalty: 1.0,
             rounds_per_route: 5,
+            keep_replaced: false,
         }
     }
 }
@@ -571,6 +576,7 @@ impl<'a> Roadmap<'a> {
     fn routes(&mut self, k: usize) -> Vec<Route3> {
         let mut w = std::mem::take(&mut self.w);
         let mut out: Vec<Route3> = Vec::new();
+        let mut replaced: Vec<Route3> = Vec::new();
         let mut seen_raw: Vec<Vec<usize>> = Vec::new();
         let mut seen_sig: Vec<Vec<i8>> = Vec::new();
         for _ in 0..k * self.settings.rounds_per_route.max(1) {
@@ -594,7 +600,12 @@ impl<'a> Roadmap<'a> {
                     points: pts.iter().map(|&p| p.into()).collect(),
                 };
                 match out.iter_mut().find(|r| r.passes == route.passes) {
-                    Some(r) if route.length < r.length => *r = route,
+                    Some(r) if route.length < r.length => {
+                        let old = std::mem::replace(r, route);
+                        if self.settings.keep_replaced {
+                            replaced.push(old);
+                        }
+                    }
                     Some(_) => {}
                     None => out.push(route),
                 }
@@ -610,6 +621,9 @@ impl<'a> Roadmap<'a> {
         }
         out.sort_by(|a, b| a.length.total_cmp(&b.length));
         out.truncate(k);
+        replaced.retain(|r| out.iter().any(|o| o.passes == r.passes));
+        replaced.sort_by(|a, b| a.length.total_cmp(&b.length));
+        out.extend(replaced);
         out
     }
 

@@ -12,11 +12,6 @@ use super::wind::route_in_wind;
 use super::{info, outcome, tf_of, Candidate, SEED_K_FACTORS, SEED_MARGINS, SEED_POINTS};
 use crate::planner::{CandidateSource, Settings};
 
-/// A 3D roadmap route whose time (in still air its length) exceeds the best converged
-/// candidate's flight time by more than this fraction is not solved (its class would have to
-/// be that much faster than the route around the slightly inflated obstacles to win).
-const ROUTE_SLACK: f64 = 0.03;
-
 /// The model's obstacles (as the penalty sees them at full size) for the 3D roadmap, inflated
 /// to `g = inflate`.
 fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
@@ -32,12 +27,13 @@ fn obstacles_3d(model: &Model, inflate: f64) -> Vec<Obstacle3> {
 /// Every seed is solved at full size with a small budget (no mesh halving after a Newton
 /// failure, at most 20 Newton iterations): a bad seed fails slowly with the full budget and a
 /// good one converges in a few iterations. Phase 1: the routes around the obstacles inflated
-/// by the tight margin, from `k = initial_k`, shortest first, skipping those slower than
-/// [`ROUTE_SLACK`] above the best converged flight time (in a wind, each route timed and
-/// seeded through it). Phase 2 (only if phase 1 found nothing): the
-/// routes of every seed margin, grouped by [`Route3::passes`], each class from its first seed
-/// that converges to a feasible answer, at larger `k` too (nothing tried twice). Then
-/// k-refinement best first, with the planar case's pruning rule.
+/// by the tight margin (with the routes that shorter ones of their class replaced), from
+/// `k = initial_k`, every one of them: no route is skipped for its length, since a seed may
+/// converge to a minimum far from its own route. Phase 2, for every class whose tight route
+/// did not converge (a failed class may hold the best minimum): the routes of every seed
+/// margin, grouped by [`Route3::passes`], each class from its first seed that converges to a
+/// feasible answer, at larger `k` too (nothing tried twice). In a wind each route is seeded
+/// through it. Then k-refinement best first, with the planar case's pruning rule.
 pub(super) fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<Candidate> {
     let model = cx.model;
     if model.d != 3 || cx.cancelled() {
@@ -50,23 +46,30 @@ pub(super) fn roadmap_candidates(settings: &Settings, cx: &mut Context) -> Vec<C
             model.xf,
             &obstacles_3d(model, margin),
             settings.candidates,
-            &RoadmapSettings::default(),
+            &RoadmapSettings {
+                keep_replaced: true,
+                ..RoadmapSettings::default()
+            },
             Interrupt::new(cx.cancel),
         )
     };
     let tight = routes_of(SEED_MARGINS[0]);
     let mut solved = shortest_first(cx, &seeder, &tight);
-    if solved.is_empty() {
-        // Each class from its first seed that converges: the tight routes at larger k (they
-        // failed at `initial_k` above), then the wide routes from `initial_k`.
-        let wide = SEED_MARGINS[1..].iter().flat_map(|&m| routes_of(m));
-        let routes = tight
-            .into_iter()
-            .map(|r| (r, 1))
-            .chain(wide.map(|r| (r, 0)));
-        let classes = grouped(routes, |(r, _)| &r.passes);
-        solved = first_per_class(cx, &seeder, &classes);
-    }
+    // The classes whose tight route converged; every other class gets its phase 2 (a class
+    // that fails here may hold the best minimum whatever the others converged to).
+    let done: Vec<Vec<i8>> = solved
+        .iter()
+        .map(|(_, j)| tight[*j].passes.clone())
+        .collect();
+    // Each class from its first seed that converges: the tight routes at larger k (they
+    // failed at `initial_k` above), then the wide routes from `initial_k`.
+    let wide = SEED_MARGINS[1..].iter().flat_map(|&m| routes_of(m));
+    let routes = tight
+        .into_iter()
+        .map(|r| (r, 1))
+        .chain(wide.map(|r| (r, 0)));
+    let classes = grouped(routes, |(r, _)| &r.passes);
+    solved.extend(first_per_class(cx, &seeder, &classes, &done));
     solved.sort_by(|a, b| tf_of(&a.0).total_cmp(&tf_of(&b.0)));
     // Several seeds may converge to one local minimum: keep it once.
     solved.dedup_by(|b, a| (tf_of(&b.0) - tf_of(&a.0)).abs() <= 1e-7 * tf_of(&a.0));
@@ -122,38 +125,37 @@ impl Seeder {
     }
 }
 
-/// Phase 1: the tight routes from `k = initial_k`, shortest first, skipping those slower
-/// than [`ROUTE_SLACK`] above the best converged flight time; each with its route's index.
+/// Phase 1: every tight route from `k = initial_k`, in their order; each with its route's
+/// index. (A route's length bounds nothing about the minimum its seed converges to, so none is
+/// skipped for being longer than a converged one.)
 fn shortest_first(
     cx: &mut Context,
     seeder: &Seeder,
     tight: &[Route3],
 ) -> Vec<(continuation::Outcome, usize)> {
     let mut solved = Vec::new();
-    let mut best = f64::INFINITY;
     for (j, r) in tight.iter().enumerate() {
-        // A route this much slower than a converged candidate is not worth its solve.
-        if best < route_time(cx.model, r) * (1.0 - ROUTE_SLACK) {
-            continue;
-        }
         if let Some(o) = seeder.attempt(cx, r, 1.0) {
-            best = best.min(tf_of(&o));
             solved.push((o, j));
         }
     }
     solved
 }
 
-/// Phase 2: each class from its first seed that converges, trying the factors of
-/// [`SEED_K_FACTORS`] from the route's tag on (the factors below were tried); each with its
+/// Phase 2: each class not in `done` from its first seed that converges, trying the factors
+/// of [`SEED_K_FACTORS`] from the route's tag on (the factors below were tried); each with its
 /// class's index.
 fn first_per_class(
     cx: &mut Context,
     seeder: &Seeder,
     classes: &[Group<(Route3, usize)>],
+    done: &[Vec<i8>],
 ) -> Vec<(continuation::Outcome, usize)> {
     let mut solved = Vec::new();
-    'class: for (j, (_, routes)) in classes.iter().enumerate() {
+    'class: for (j, (passes, routes)) in classes.iter().enumerate() {
+        if done.contains(passes) {
+            continue;
+        }
         for (route, tried) in routes {
             for &factor in &SEED_K_FACTORS[*tried..] {
                 if let Some(o) = seeder.attempt(cx, route, factor) {
@@ -164,16 +166,6 @@ fn first_per_class(
         }
     }
     solved
-}
-
-/// The time to fly `route` (internal units): its length in still air, in a wind its time
-/// through it ([`route_in_wind`]).
-fn route_time(model: &Model, route: &Route3) -> f64 {
-    model
-        .wind
-        .as_ref()
-        .and_then(|w| route_in_wind(w, route))
-        .map_or(route.length, |(_, t)| t)
 }
 
 /// A BVP guess from a 3D polyline ([`guess_along`]): in still air `x` uniform in arc length and
