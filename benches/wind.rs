@@ -5,9 +5,10 @@
 //! the same field in still air (best of 3 wall times, one thread); in the gridded field,
 //! `global` against an independent direct transcription of the same problem
 //! (`tests/wind_helpers/direct.rs`: midpoint collocation, 100 intervals, the same wind
-//! interpolant, started from straight and bent lines).
+//! interpolant, started from 29 straight and bent lines).
 //!
-//! `cargo bench --bench wind` (`-- grid`: the gridded fields only; `nodirect`: without the direct transcription)
+//! `cargo bench --bench wind` (`-- grid`: the gridded fields only; `nodirect`: without the direct transcription;
+//! `grid wide`: 48 gridded fields)
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -50,7 +51,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     println!(
-        "{:>3} {:>3} {:>6} {:>5} | {:>9} {:>9} {:>7} | {:>8} {:>8} {:>8} | {:>8} {:>7} {:>9} {:>9}",
+        "{:>3} {:>3} {:>6} {:>5} | {:>9} {:>9} {:>7} | {:>8} {:>8} {:>8} | {:>8} {:>7} {:>9} {:>9} {:>12}",
         "i",
         "n",
         "scale",
@@ -64,14 +65,21 @@ fn main() {
         "grid gap",
         "grid",
         "vs direct",
-        "direct ms"
+        "direct ms",
+        "grid tf"
     );
     let grid_only = std::env::args().any(|a| a == "grid");
     let no_direct = std::env::args().any(|a| a == "nodirect");
     let (mut vs_direct, mut at_or_below) = (Vec::new(), 0);
     let (mut gaps, mut solved, mut r_uni, mut r_grid) = (Vec::new(), 0, Vec::new(), Vec::new());
     let (mut grid_solved, mut exact_kind) = (0, 0);
-    let n = 24u64;
+    // `wide`: 48 gridded fields (the 24 and 24 more of the same families), to test a change
+    // on fields it was not tuned on (the uniform winds of fields 24+ would reach V: grid only).
+    let n = if grid_only && std::env::args().any(|a| a == "wide") {
+        48u64
+    } else {
+        24u64
+    };
     for i in 0..n {
         let f = field(i);
         let (still, t_still) = timed(&scenario(&f.base));
@@ -112,7 +120,7 @@ fn main() {
             r_grid.push(t_grid / t_still);
         }
         println!(
-            "{i:>3} {:>3} {:>6} {:>5.2} | {:>9.4} {:>9.4} {:>7.4} | {t_still:>8.1} {t_wind:>8.1} {t_grid:>8.1} | {:>7.3}% {:>7} {:>8.4}% {t_direct:>9.1}",
+            "{i:>3} {:>3} {:>6} {:>5.2} | {:>9.4} {:>9.4} {:>7.4} | {t_still:>8.1} {t_wind:>8.1} {t_grid:>8.1} | {:>7.3}% {:>7} {:>8.4}% {t_direct:>9.1} {:>12.9}",
             f.base["obstacles"].as_array().unwrap().len(),
             f.scale,
             f.fraction,
@@ -122,6 +130,7 @@ fn main() {
             rg.optimality_gap.unwrap_or(f64::NAN) * 100.0,
             format!("{:?}", rg.status).to_lowercase(),
             vs * 100.0,
+            rg.flight_time.unwrap_or(f64::NAN),
         );
     }
     let worst = gaps.iter().copied().fold(0.0, f64::max);
@@ -149,7 +158,7 @@ fn main() {
 fn against_direct(sc: &Scenario, r: &PlanResult) -> (f64, f64) {
     let problem = direct::Problem::of(sc);
     let t0 = Instant::now();
-    let d = direct::solve(&problem, 100);
+    let d = direct::solve_wide(&problem, 100);
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let Some(d) = d else {
         return (f64::NAN, ms);

@@ -28,12 +28,14 @@ pub struct Ellipse {
     pub center: [f64; 2],
     pub axes: [f64; 2],
     pub rotation: f64,
+    /// `(sin, cos)` of the rotation.
+    pub sin_cos: (f64, f64),
 }
 
 impl Ellipse {
     /// `g`, its gradient and its (constant) Hessian at `p`.
     fn eval(&self, p: [f64; 2]) -> (f64, [f64; 2], [[f64; 2]; 2]) {
-        let (s, c) = self.rotation.sin_cos();
+        let (s, c) = self.sin_cos;
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
         let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
         let (ia, ib) = (
@@ -85,6 +87,7 @@ impl Problem {
                     center: two(frame.to_internal(center)),
                     axes: [semi_axes[0] / frame.length, semi_axes[1] / frame.length],
                     rotation: *rotation,
+                    sin_cos: rotation.sin_cos(),
                 },
                 other => panic!("the direct transcription is planar, not {}", other.kind()),
             })
@@ -462,22 +465,59 @@ fn finish(problem: &Problem, n: usize, z: &[f64]) -> Option<DirectSolution> {
     })
 }
 
-/// The best direct solution with `n` intervals over the starting routes (the straight line,
-/// arcs bowed to either side by 10, 25 and 45 % of the distance, and S-bends of ±20 %) that
-/// converges to a feasible point and whose headings, flown by RK4, stay on its nodes (within
-/// 1e-4 of the distance) and clear of the obstacles but for shallow corners (`g > −1e-2`);
-/// `None` if none does.
-pub fn solve(problem: &Problem, n: usize) -> Option<DirectSolution> {
-    let (s, g) = (problem.start, problem.goal);
-    let d = [g[0] - s[0], g[1] - s[1]];
-    let normal = [-d[1], d[0]];
-    let mut shapes: Vec<Box<dyn Fn(f64) -> f64>> = vec![Box::new(|_| 0.0)];
+/// A lateral offset (in units of the distance) along the straight line, `t ∈ [0, 1]`.
+type Shape = Box<dyn Fn(f64) -> f64>;
+
+/// The starting routes of [`solve`]: the straight line, arcs bowed to either side by 10, 25
+/// and 45 % of the distance, and S-bends of ±20 %.
+fn few_starts() -> Vec<Shape> {
+    let mut shapes: Vec<Shape> = vec![Box::new(|_| 0.0)];
     for a in [0.1, -0.1, 0.25, -0.25, 0.45, -0.45] {
         shapes.push(Box::new(move |t| 4.0 * a * t * (1.0 - t)));
     }
     for a in [0.2, -0.2] {
         shapes.push(Box::new(move |t| a * (std::f64::consts::TAU * t).sin()));
     }
+    shapes
+}
+
+/// The starting routes of [`solve_wide`]: those of [`solve`], arcs of ±5, 15, 35 and 60 %,
+/// S-bends of ±10 and ±35 %, and arcs of ±20 and ±40 % with their peak early or late.
+fn many_starts() -> Vec<Shape> {
+    let mut shapes = few_starts();
+    for a in [0.05, 0.15, 0.35, 0.6] {
+        for a in [a, -a] {
+            shapes.push(Box::new(move |t| 4.0 * a * t * (1.0 - t)));
+        }
+    }
+    for a in [0.1, -0.1, 0.35, -0.35] {
+        shapes.push(Box::new(move |t| a * (std::f64::consts::TAU * t).sin()));
+    }
+    for a in [0.2, -0.2, 0.4, -0.4] {
+        // 27/4 t(1 − t)² peaks at t = 1/3 with 1; mirrored, at t = 2/3
+        shapes.push(Box::new(move |t| 6.75 * a * t * (1.0 - t) * (1.0 - t)));
+        shapes.push(Box::new(move |t| 6.75 * a * t * t * (1.0 - t)));
+    }
+    shapes
+}
+
+/// The best direct solution with `n` intervals over the starting routes of [`few_starts`]
+/// that converges to a feasible point and whose headings, flown by RK4, stay on its nodes
+/// (within 1e-4 of the distance) and clear of the obstacles but for shallow corners
+/// (`g > −1e-2`); `None` if none does.
+pub fn solve(problem: &Problem, n: usize) -> Option<DirectSolution> {
+    best_of(problem, n, few_starts())
+}
+
+/// [`solve`] over the 29 starting routes of [`many_starts`] (slower, a stronger reference).
+pub fn solve_wide(problem: &Problem, n: usize) -> Option<DirectSolution> {
+    best_of(problem, n, many_starts())
+}
+
+fn best_of(problem: &Problem, n: usize, shapes: Vec<Shape>) -> Option<DirectSolution> {
+    let (s, g) = (problem.start, problem.goal);
+    let d = [g[0] - s[0], g[1] - s[1]];
+    let normal = [-d[1], d[0]];
     shapes
         .iter()
         .filter_map(|shape| {
