@@ -27,6 +27,10 @@ const PURGE_DELAY_MS: std::ffi::c_long = 10_000;
 fn tune_allocator() {
     // SAFETY: mi_option_set only stores an integer in mimalloc's option table (atomic, any time).
     unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, PURGE_DELAY_MS) }
+    // After a job with a large result, its worker hands what it freed back to the OS at once,
+    // whatever the purge delay: resident memory stays within `--keep-bytes` of the idle
+    // baseline (docs/benchmarks.md). SAFETY: mi_collect only walks mimalloc's own heaps.
+    uavplan::http::release::set(|| unsafe { libmimalloc_sys::mi_collect(true) });
 }
 use uavplan::planner::{self, PlanResult, PlanStatus, Strategy};
 use uavplan::scenario::Scenario;

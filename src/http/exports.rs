@@ -15,14 +15,16 @@ use std::sync::Arc;
 use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
+use bytes::Bytes;
 
 use super::auth::Caller;
 use super::blocking::run;
 use super::error::ApiError;
 use super::jobs::{Job, JobStatus};
 use super::AppState;
-use crate::planner::PlanResult;
+use crate::planner::{Failure, PlanResult};
 use crate::render;
+use crate::scenario::Scenario;
 
 /// Waypoints of a `.plan` when `?waypoints` is not given.
 pub const DEFAULT_WAYPOINTS: usize = 20;
@@ -42,8 +44,17 @@ fn drawn(scenario: &crate::scenario::Scenario) -> crate::scenario::Scenario {
         .unwrap_or_else(|_| scenario.clone())
 }
 
-/// The final status and result of a job (409 while it is queued or running).
-fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), ApiError> {
+/// A finished job as its exports need it: the result is kept as its bytes and parsed only
+/// in the render's blocking task (see [`Ended::result`]).
+struct Ended {
+    id: String,
+    status: JobStatus,
+    result: Option<Bytes>,
+    failure: Option<Failure>,
+}
+
+/// The final status, failure and result bytes of a job (409 while it is queued or running).
+fn finished(job: &Job) -> Result<Ended, ApiError> {
     let s = job.lock();
     if !s.status.is_final() {
         return Err(ApiError::JobNotFinished {
@@ -51,25 +62,56 @@ fn finished(job: &Job) -> Result<(JobStatus, Option<PlanResult>, PlanResult), Ap
             status: s.status.as_str(),
         });
     }
-    let result = s.result.clone();
-    // What the plot draws when the job ended without any result (a queued job cancelled, a
-    // solver panic): the scenario and the failure.
-    let drawable = result.clone().unwrap_or_else(|| PlanResult {
+    Ok(Ended {
+        id: job.id.clone(),
+        status: s.status,
+        result: s.result_bytes(),
         failure: s.failure.clone(),
-        ..PlanResult::unsolved(&job.scenario)
-    });
-    Ok((s.status, result, drawable))
+    })
 }
 
-/// The result of a succeeded job (409 otherwise).
-fn succeeded(job: &Job) -> Result<PlanResult, ApiError> {
-    let (status, result, _) = finished(job)?;
-    match result {
-        Some(r) if status == JobStatus::Succeeded && !r.trajectory.is_empty() => Ok(r),
-        _ => Err(ApiError::NoTrajectory {
-            id: job.id.clone(),
-            status: status.as_str(),
-        }),
+/// [`finished`], and a 409 unless the job succeeded.
+fn succeeded(job: &Job) -> Result<Ended, ApiError> {
+    let e = finished(job)?;
+    if e.status == JobStatus::Succeeded && e.result.is_some() {
+        Ok(e)
+    } else {
+        Err(e.no_trajectory())
+    }
+}
+
+impl Ended {
+    fn no_trajectory(&self) -> ApiError {
+        ApiError::NoTrajectory {
+            id: self.id.clone(),
+            status: self.status.as_str(),
+        }
+    }
+
+    /// The result parsed back from its bytes (CPU work: call it in a blocking task).
+    fn result(&self) -> Result<Option<PlanResult>, ApiError> {
+        self.result
+            .as_ref()
+            .map(|b| serde_json::from_slice::<PlanResult>(b))
+            .transpose()
+            .map_err(|e| ApiError::Internal(format!("job {}: kept result: {e}", self.id)))
+    }
+
+    /// What the plot draws: the result, or when the job ended without any (a queued job
+    /// cancelled, a solver panic) the scenario and the failure.
+    fn drawable(self, scenario: &Scenario) -> Result<PlanResult, ApiError> {
+        Ok(self.result()?.unwrap_or_else(|| PlanResult {
+            failure: self.failure,
+            ..PlanResult::unsolved(scenario)
+        }))
+    }
+
+    /// The trajectory's result of a job [`succeeded`] returned (409 if it is empty).
+    fn trajectory(self) -> Result<PlanResult, ApiError> {
+        match self.result()? {
+            Some(r) if !r.trajectory.is_empty() => Ok(r),
+            _ => Err(self.no_trajectory()),
+        }
     }
 }
 
@@ -130,12 +172,13 @@ pub async fn plot_svg(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
-    let (_, _, drawable) = finished(&job)?;
+    let ended = finished(&job)?;
     let j = job.clone();
     let svg = run(&st, move || {
-        render::svg::plot(&drawn(&j.scenario), &drawable)
+        let drawable = ended.drawable(&j.scenario)?;
+        Ok::<_, ApiError>(render::svg::plot(&drawn(&j.scenario), &drawable))
     })
-    .await?;
+    .await??;
     Ok(file_response(&job, svg, "image/svg+xml", "svg", true))
 }
 
@@ -146,8 +189,11 @@ pub async fn trajectory_csv(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
-    let r = succeeded(&job)?;
-    let csv = run(&st, move || render::export::csv(&r)).await?;
+    let ended = succeeded(&job)?;
+    let csv = run(&st, move || {
+        Ok::<_, ApiError>(render::export::csv(&ended.trajectory()?))
+    })
+    .await??;
     Ok(file_response(
         &job,
         csv,
@@ -164,13 +210,14 @@ pub async fn trajectory_geojson(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
-    let r = succeeded(&job)?;
+    let ended = succeeded(&job)?;
     let j = job.clone();
     let body = run(&st, move || {
+        let r = ended.trajectory()?;
         serde_json::to_string(&render::export::geojson(&drawn(&j.scenario), &r))
+            .map_err(|e| ApiError::Internal(e.to_string()))
     })
-    .await?
-    .map_err(|e| ApiError::Internal(e.to_string()))?;
+    .await??;
     Ok(file_response(
         &job,
         body,
@@ -217,18 +264,18 @@ pub async fn mission_plan(
             "a QGroundControl mission is in WGS84 coordinates: the scenario needs an origin {lat, lon, alt} to geo-reference its local east-north-up metres",
         )));
     }
-    let r = succeeded(&job)?;
+    let ended = succeeded(&job)?;
     let j = job.clone();
     let plan = run(&st, move || {
-        render::export::qgc_plan(&drawn(&j.scenario), &r, n)
+        let r = ended.trajectory()?;
+        render::export::qgc_plan(&drawn(&j.scenario), &r, n).map_err(|mut e| {
+            if e.field == "waypoint_count" {
+                e.field = "waypoints".into();
+            }
+            ApiError::ExportUnavailable(e)
+        })
     })
-    .await?
-    .map_err(|mut e| {
-        if e.field == "waypoint_count" {
-            e.field = "waypoints".into();
-        }
-        ApiError::ExportUnavailable(e)
-    })?;
+    .await??;
     let body = run(&st, move || serde_json::to_string_pretty(&plan))
         .await?
         .map_err(|e| ApiError::Internal(e.to_string()))?;

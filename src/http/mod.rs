@@ -18,6 +18,7 @@ pub mod jobs;
 pub mod metrics;
 pub mod plans;
 pub mod pool;
+pub mod release;
 pub mod scenarios;
 pub mod sched;
 pub mod serve;

@@ -499,6 +499,10 @@ fn worker(s: Arc<Shared>, index: usize) {
         let outcome = job.outcome_of(res);
         s.metrics.observe_solve(elapsed);
         finish(&s, &job, outcome, true);
+        // The job's transient copies (and any job the store evicted for it) are freed now.
+        let kept = job.lock().history_bytes;
+        drop(job);
+        super::release::after_job(kept);
         drop(_enter);
         let mut q = lock(&s.queue);
         q.running -= 1;

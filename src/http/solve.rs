@@ -86,30 +86,24 @@ pub async fn solve(
     }
     guard.armed = false;
     let s = job.lock();
-    let result = match (s.status, &s.result, &s.rejected) {
+    let result = match (s.status, s.result_bytes(), &s.rejected) {
         (_, _, Some(e)) => Err(ApiError::InvalidScenario(e.clone())),
         // Any job that ran to a result, also one cancelled at shutdown (`failed` result,
         // code `cancelled`, `best_so_far` if a route was found; X-Plan-Status `cancelled`).
-        (_, Some(_), _) => match s.result_bytes() {
-            Some(bytes) => Ok((
-                StatusCode::OK,
-                [
-                    (CONTENT_TYPE, HeaderValue::from_static("application/json")),
-                    // The result's `status`, for clients and proxies that route or count on
-                    // it without parsing a body that holds the whole trajectory.
-                    (
-                        HeaderName::from_static("x-plan-status"),
-                        HeaderValue::from_static(s.status.as_str()),
-                    ),
-                ],
-                bytes,
-            )
-                .into_response()),
-            None => Err(ApiError::Internal(format!(
-                "job {} has a result but no serialized result",
-                job.id
-            ))),
-        },
+        (_, Some(bytes), _) => Ok((
+            StatusCode::OK,
+            [
+                (CONTENT_TYPE, HeaderValue::from_static("application/json")),
+                // The result's `status`, for clients and proxies that route or count on
+                // it without parsing a body that holds the whole trajectory.
+                (
+                    HeaderName::from_static("x-plan-status"),
+                    HeaderValue::from_static(s.status.as_str()),
+                ),
+            ],
+            bytes,
+        )
+            .into_response()),
         (JobStatus::Cancelled, _, _) if s.cancel_cause == Some(CancelCause::Timeout) => {
             Err(ApiError::QueueTimeout(Duration::from_secs(5)))
         }

@@ -240,3 +240,107 @@ async fn loadgen_counts_outcomes_and_reports_latencies() {
     })
     .await
 }
+
+/// Resident memory of a process (`VmRSS` in `/proc/PID/status`), bytes; `None` without `/proc`.
+fn resident_bytes(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// `--keep-bytes` bounds what the finished jobs really hold: after many more bytes of results
+/// than it allows (12 results of 100 000 samples, ≈ 10 MB each, through 24 MiB), the
+/// process's resident memory is at most 1.3 × `--keep-bytes` above its idle baseline.
+#[tokio::test]
+async fn resident_memory_stays_within_keep_bytes() {
+    if resident_bytes(std::process::id()).is_none() {
+        eprintln!("skipped: no /proc/PID/status to read resident memory from");
+        return;
+    }
+    crate::helpers::bounded(async {
+        const KEEP: u64 = 24 << 20;
+        const JOBS: usize = 12;
+        let keep = KEEP.to_string();
+        let (guard, listening) = start_serve(
+            &[
+                "--addr",
+                "127.0.0.1:0",
+                "--workers",
+                "2",
+                "--keep-bytes",
+                &keep,
+            ],
+            &[],
+        );
+        let pid = guard.0.id();
+        let url = format!("http://{}", listening["addr"].as_str().unwrap());
+        let client = reqwest::Client::new();
+        assert_eq!(
+            client
+                .get(format!("{url}/readyz"))
+                .send()
+                .await
+                .unwrap()
+                .status(),
+            200
+        );
+        let idle = resident_bytes(pid).unwrap();
+        let body = r#"{"start":[0,0],"goal":[1000,300],"speed":10,"samples":100000}"#;
+        // Two clients, one per worker, each solving half the jobs one after the other.
+        let clients = (0..2).map(|_| {
+            let (client, url) = (client.clone(), url.clone());
+            tokio::spawn(async move {
+                let mut total = 0;
+                for _ in 0..JOBS / 2 {
+                    let r = client
+                        .post(format!("{url}/v1/solve"))
+                        .header("content-type", "application/json")
+                        .body(body)
+                        .send()
+                        .await
+                        .unwrap();
+                    assert_eq!(r.status(), 200);
+                    total += r.bytes().await.unwrap().len() as u64;
+                }
+                total
+            })
+        });
+        let mut results = 0;
+        for c in clients.collect::<Vec<_>>() {
+            results += c.await.unwrap();
+        }
+        assert!(
+            results > 4 * KEEP,
+            "the results ({results} B) exceed --keep-bytes 4×"
+        );
+        // Resident memory once the allocator has handed back what it freed (at once after a
+        // large job; whatever a purge skipped, within its 10 s purge delay): read until it is
+        // within the bound, for at most 15 s.
+        let bound = idle + KEEP * 13 / 10;
+        let t0 = Instant::now();
+        let mut rss = resident_bytes(pid).unwrap();
+        while rss > bound && t0.elapsed() < Duration::from_secs(15) {
+            tokio::time::sleep(Duration::from_millis(200)).await;
+            let _ = client.get(format!("{url}/healthz")).send().await;
+            rss = resident_bytes(pid).unwrap();
+        }
+        eprintln!(
+            "idle {} MiB, after {JOBS} jobs ({} MiB of results) {} MiB after {} ms, bound {} MiB",
+            idle >> 20,
+            results >> 20,
+            rss >> 20,
+            t0.elapsed().as_millis(),
+            bound >> 20
+        );
+        assert!(
+            rss <= bound,
+            "resident {} MiB > idle {} MiB + 1.3 × --keep-bytes {} MiB",
+            rss >> 20,
+            idle >> 20,
+            KEEP >> 20
+        );
+        drop(guard);
+    })
+    .await
+}

@@ -53,10 +53,9 @@ pub struct JobState {
     /// JSON text of the last progress report (kept even when the history is full; `None`
     /// for a `/v1/solve` job, whose progress is only counted).
     pub last_progress: Option<String>,
-    /// The planner's result, once the job has ended with one.
-    pub result: Option<PlanResult>,
-    /// Where the serialized `result` sits inside the final event's data (the result is
-    /// serialized once, by the worker; `/v1/solve` answers with that slice).
+    /// Where the job's result, once it has ended with one, sits inside the final event's data:
+    /// the result is kept only as those bytes (serialized once, by the worker, and counted in
+    /// `history_bytes`); [`JobState::result_bytes`] gives them, [`JobState::result`] parses them.
     result_span: Option<std::ops::Range<usize>>,
     /// Why the job failed or was cancelled, once it has.
     pub failure: Option<Failure>,
@@ -89,7 +88,6 @@ impl Default for JobState {
             progress_count: 0,
             progress_dropped: 0,
             last_progress: None,
-            result: None,
             result_span: None,
             failure: None,
             rejected: None,
@@ -113,6 +111,17 @@ impl JobState {
         let event = self.events.last()?;
         let (start, end) = (event.data.start + span.start, event.data.start + span.end);
         (end <= event.data.end).then(|| event.wire.slice(start..end))
+    }
+
+    /// Whether the job has ended with a result.
+    pub fn has_result(&self) -> bool {
+        self.result_span.is_some()
+    }
+
+    /// The result parsed back from its bytes (the same values: floats round-trip exactly).
+    /// `None` without a result; `Some(Err)` only if the kept bytes do not parse.
+    pub fn result(&self) -> Option<Result<PlanResult, serde_json::Error>> {
+        self.result_bytes().map(|b| serde_json::from_slice(&b))
     }
 }
 

@@ -282,7 +282,6 @@ impl Job {
             st.solve_time = f.finished_at.duration_since(s).ok();
         }
         st.result_span = f.result_span;
-        st.result = o.result;
         st.failure = o.failure;
         st.rejected = o.rejected;
         self.push(st, o.status.as_str(), f.data);

@@ -144,14 +144,19 @@ impl Job {
         }
         st.progress_dropped = v["progress_dropped"].as_u64().unwrap_or(0) as usize;
         st.failure = serde_json::from_value::<Failure>(v["failure"].clone()).ok();
-        st.result = serde_json::from_value::<PlanResult>(v["result"].clone()).ok();
+        // The result is kept as its bytes (see `JobState::result_span`), if it is one.
+        let result = v
+            .get("result")
+            .filter(|r| PlanResult::deserialize(*r).is_ok());
         if st.failure.is_none() {
-            st.failure = st.result.as_ref().and_then(|r| r.failure.clone());
+            st.failure = result
+                .and_then(|r| r.get("failure"))
+                .and_then(|f| Failure::deserialize(f).ok());
         }
         // The result is the final event's last member (see `Job::prepare_final`).
         st.result_span = data
             .find(",\"result\":")
-            .filter(|_| st.result.is_some())
+            .filter(|_| result.is_some())
             .map(|i| i + 10..data.len() - 1);
     }
 
