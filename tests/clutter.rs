@@ -365,13 +365,30 @@ fn fields_of_128_cylinders() {
     check_set(128, 3, 20);
 }
 
+/// The best flight time known for `tall_ellipsoids(seed)`: the least of `global` with 4, 8,
+/// 16 and 32 candidates, before and after issue 25's change, and both paper strategies
+/// (`explore` with `CLUTTER_N=1 CLUTTER_CANDIDATES=4,8,16,32 CLUTTER_PAPER=1`). Seed 37 has
+/// the issue's pattern (4 candidates were 1.1 % over, 8 found it).
+const TALL_BEST_KNOWN: [(u64, f64); 9] = [
+    (0, 6.501022),
+    (1, 4.798934),
+    (2, 6.526791),
+    (3, 5.425890),
+    (4, 4.961283),
+    (5, 4.776806),
+    (6, 4.151057),
+    (7, 6.177923),
+    (37, 5.619757),
+];
+
 /// Issue 25: on the tall ellipsoids overlapping in plan view, with a short climbing leg,
 /// `global` with the default candidates is within 0.1 % of the best that any method finds
-/// (`global` with 8 and 16 candidates, each paper strategy: the independent optimum), and no
-/// slower than `global` with 8 candidates; every answer certified clear.
+/// (`global` with 8 and 16 candidates, each paper strategy, and the best flight time known
+/// from a wider search, [`TALL_BEST_KNOWN`]), and no slower than `global` with 8 candidates;
+/// every answer certified clear.
 #[test]
 fn tall_ellipsoids_overlapping_in_plan_view() {
-    for seed in 0..8 {
+    for (seed, known) in TALL_BEST_KNOWN {
         let sc = tall_ellipsoids(seed);
         let name = sc.name.clone().unwrap();
         let g = solve(&sc, Strategy::Global);
@@ -391,11 +408,11 @@ fn tall_ellipsoids_overlapping_in_plan_view() {
         for strategy in [Strategy::Sequential, Strategy::Simultaneous] {
             others.push((strategy.as_str().to_string(), solve(&sc, strategy)));
         }
-        let mut best = tg;
+        let mut best = tg.min(known);
         for (label, r) in &others {
             if r.status == PlanStatus::Succeeded {
                 let t = r.flight_time.unwrap();
-                eprintln!("{name}: global {tg:.6}, {label} {t:.6}");
+                eprintln!("{name}: global {tg:.6}, {label} {t:.6}, best known {known:.6}");
                 best = best.min(t);
             }
         }
