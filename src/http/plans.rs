@@ -344,6 +344,9 @@ pub async fn list(
     })))
 }
 
+/// Results above this many bytes are rendered into a view off the async runtime.
+const INLINE_VIEW_BYTES: usize = 64 * 1024;
+
 /// `GET /v1/plans/{id}`.
 pub async fn get_one(
     State(st): State<AppState>,
@@ -351,12 +354,24 @@ pub async fn get_one(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let job = find(&st, &id, &caller).await?;
-    let view = job.view();
-    // Final: finished, and its webhook (if any) delivered or failed.
-    let finished = job.status().is_final()
-        && view["finished_at"].is_string()
-        && job.webhook.get().is_none_or(|w| w.is_final());
-    let body = serde_json::to_vec(&view).unwrap_or_default();
+    let large = job
+        .lock()
+        .result_bytes()
+        .is_some_and(|b| b.len() > INLINE_VIEW_BYTES);
+    let render = move || {
+        let view = job.view();
+        // Final: finished, and its webhook (if any) delivered or failed.
+        let finished = job.status().is_final()
+            && view["finished_at"].is_string()
+            && job.webhook.get().is_none_or(|w| w.is_final());
+        (finished, serde_json::to_vec(&view).unwrap_or_default())
+    };
+    // A large result is parsed and written on a blocking thread, not the runtime's.
+    let (finished, body) = if large {
+        super::blocking::run(&st, render).await?
+    } else {
+        render()
+    };
     let mut resp = ([(header::CONTENT_TYPE, "application/json")], body.clone()).into_response();
     let h = resp.headers_mut();
     if finished {

@@ -45,18 +45,19 @@ impl Job {
         if let Some(m) = &self.scenario.metadata {
             v["metadata"] = json!(m);
         }
-        // The result is kept as its bytes only: parsed back into the same JSON values.
-        let result = st
-            .result_bytes()
-            .and_then(|b| serde_json::from_slice::<Value>(&b).ok());
         if let Some(f) = &st.failure {
             v["failure"] = json!(f);
         }
+        let (status, bytes) = (st.status, st.result_bytes());
+        drop(st);
+        // The result is kept as its bytes only: parsed back into the same JSON values, off
+        // the job's lock (a large result takes tens of milliseconds).
+        let result = bytes.and_then(|b| serde_json::from_slice::<Value>(&b).ok());
         // A stopped search's route: beside the failure, never as `result`.
         if let Some(b) = result.as_ref().and_then(|r| r.get("best_so_far")) {
             v["best_so_far"] = b.clone();
         }
-        if st.status == JobStatus::Succeeded {
+        if status == JobStatus::Succeeded {
             v["result"] = result.unwrap_or(Value::Null);
         }
         if let Some(w) = self.webhook.get() {
