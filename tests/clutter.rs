@@ -133,21 +133,7 @@ fn ellipsoids(seed: u64) -> Scenario {
             obstacles.push(ob);
         }
     }
-    Scenario {
-        name: Some(format!("ellipsoids-{seed}")),
-        start: vec![0.0, 0.0, 0.0],
-        goal: goal.to_vec(),
-        speed: 1.0,
-        obstacles,
-        solver: Default::default(),
-        samples: Some(50),
-        origin: None,
-        geofences: None,
-        frame: Default::default(),
-        wind: None,
-        waypoints: Vec::new(),
-        metadata: None,
-    }
+    scene3(format!("ellipsoids-{seed}"), goal, obstacles)
 }
 
 /// Issue 25's family: a short climbing leg (3–6 units, climbing 0.1–0.3) past two tall
@@ -193,8 +179,13 @@ fn tall_ellipsoids(seed: u64) -> Scenario {
             obstacles.push(ob);
         }
     }
+    scene3(format!("tall-{seed}"), goal, obstacles)
+}
+
+/// A still-air 3D scenario from the origin to `goal` (50 samples, default settings).
+fn scene3(name: String, goal: [f64; 3], obstacles: Vec<ObstacleSpec>) -> Scenario {
     Scenario {
-        name: Some(format!("tall-{seed}")),
+        name: Some(name),
         start: vec![0.0, 0.0, 0.0],
         goal: goal.to_vec(),
         speed: 1.0,

@@ -727,15 +727,7 @@ async fn browser_plans_ex1_and_cancels_a_job() {
     assert_eq!(ex1["state"], "done", "{ex1}");
     assert_eq!(ex1["outcome"], "succeeded", "{ex1}");
     let id = job_of(ex1);
-    let body = real
-        .client
-        .get(real.at(&format!("/v1/plans/{id}")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let body = real.get_text(&format!("/v1/plans/{id}")).await;
     let job: Value = serde_json::from_str(&body).unwrap();
     assert_eq!(job["status"], "succeeded", "{job}");
     let api = raw_result_flight_time(&body);
@@ -861,15 +853,7 @@ async fn check_wind_step(w: &Value, real: &TestApp, ex1: &Value) {
         "{t} vs still air {still_air}"
     );
     // The service's SVG of that job draws the same wind.
-    let svg = real
-        .client
-        .get(real.at(&format!("/v1/plans/{id}/plot.svg")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let svg = real.get_text(&format!("/v1/plans/{id}/plot.svg")).await;
     assert!(svg.contains(r#"<g id="wind""#) && svg.contains("wind-arrow"));
     // "Still air": the wind leaves the JSON and the arrows the view.
     assert_eq!(removed["wind"], Value::Null, "{removed}");

@@ -236,15 +236,7 @@ async fn every_spec_route_is_served() {
                 "{m} {path}: {status} {body}"
             );
         }
-        let served = app
-            .client
-            .get(app.at("/openapi.yaml"))
-            .send()
-            .await
-            .unwrap()
-            .text()
-            .await
-            .unwrap();
+        let served = app.get_text("/openapi.yaml").await;
         assert_eq!(served, uavplan::http::health::OPENAPI_YAML);
     })
     .await

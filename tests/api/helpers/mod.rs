@@ -27,6 +27,17 @@ impl TestApp {
         format!("{}{}", self.url, path)
     }
 
+    /// GET a path and return its body as text.
+    pub async fn get_text(&self, path: &str) -> String {
+        let r = self
+            .client
+            .get(self.at(path))
+            .send()
+            .await
+            .expect("request");
+        r.text().await.expect("body")
+    }
+
     /// POST a JSON text to a path.
     pub async fn post_json(&self, path: &str, body: &str) -> reqwest::Response {
         self.client
