@@ -122,12 +122,15 @@
     ui.error.hidden = true;
   }
 
-  /** Human text of an API error body {"error": {code, message, field}} (or anything else). */
+  /** Human text of an API error body: a problem document {code, detail, field}, the legacy
+   *  {"error": {code, message, field}}, or anything else. */
   function apiErrorText(status, body) {
-    if (body && typeof body === "object" && body.error) {
-      const e = body.error;
-      let s = (e.code ? e.code + ": " : "") + (e.message || "request failed");
-      if (e.field) s += " (field: " + e.field + ")";
+    if (body && typeof body === "object" && (body.detail || body.error)) {
+      const e = body.error || {};
+      const code = body.code || e.code;
+      const field = body.field || e.field;
+      let s = (code ? code + ": " : "") + (body.detail || e.message || "request failed");
+      if (field) s += " (field: " + field + ")";
       return s;
     }
     if (typeof body === "string" && body.trim()) return "HTTP " + status + ": " + body.trim().slice(0, 500);

@@ -1,5 +1,7 @@
-//! The one error type of the API: every error response is
-//! `{"error": {"code": "...", "message": "...", "field": "..."?}}`.
+//! The one error type of the API: every error response is an RFC 9457 problem document
+//! (`application/problem+json`): `type` ([`PROBLEM_TYPE_BASE`] + code), `title`, `status`,
+//! `detail`, and the extension members `code`, `field`?, `retry_after_s`? and, deprecated, the
+//! legacy `error` object `{"code", "message", "field"?, "retry_after_s"?}` for older clients.
 use std::time::Duration;
 
 use axum::http::{header, HeaderValue, StatusCode};
@@ -7,6 +9,12 @@ use axum::response::{IntoResponse, Response};
 use serde_json::json;
 
 use crate::scenario::ScenarioError;
+
+/// The media type of every error body.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// The base of each problem's `type` URI: the error's code is appended.
+pub const PROBLEM_TYPE_BASE: &str = "https://uavplan.dev/problems/";
 
 /// An error response of the API: its status, machine-readable code, message and, for some,
 /// the offending field.
@@ -63,6 +71,9 @@ pub enum ApiError {
     /// 408: the request body did not arrive within the body read timeout.
     #[error("the request body did not arrive within {} s", .0.as_secs_f64())]
     BodyTimeout(Duration),
+    /// 406: the `Accept` header excludes JSON (the value sent).
+    #[error("this resource is served as application/json (errors as application/problem+json), which the Accept header {0:?} excludes")]
+    NotAcceptable(String),
     /// 413: body over the limit.
     #[error("the request body exceeds the limit of {0} bytes")]
     PayloadTooLarge(usize),
@@ -139,6 +150,7 @@ impl ApiError {
                 StatusCode::CONFLICT
             }
             Self::BodyTimeout(_) => StatusCode::REQUEST_TIMEOUT,
+            Self::NotAcceptable(_) => StatusCode::NOT_ACCEPTABLE,
             Self::PayloadTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             Self::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             Self::InvalidScenario(_)
@@ -174,6 +186,7 @@ impl ApiError {
             Self::InvalidParameter { .. } => "invalid_parameter",
             Self::ExportUnavailable(_) => "export_unavailable",
             Self::BodyTimeout(_) => "request_timeout",
+            Self::NotAcceptable(_) => "not_acceptable",
             Self::PayloadTooLarge(_) => "payload_too_large",
             Self::UnsupportedMediaType(_) => "unsupported_media_type",
             Self::InvalidScenario(_) => "invalid_scenario",
@@ -190,6 +203,38 @@ impl ApiError {
         }
     }
 
+    /// The problem's `title`: short, constant per code.
+    fn title(&self) -> &'static str {
+        match self {
+            Self::MalformedJson(_) => "Malformed JSON",
+            Self::BadRequest { .. } => "Bad request",
+            Self::Unauthorized(_) => "Unauthorized",
+            Self::ProtectedMode => "Protected mode",
+            Self::JobNotFound(_) => "Job not found",
+            Self::RouteNotFound(_) => "Route not found",
+            Self::JobFinished { .. } => "Job already finished",
+            Self::JobNotFinished { .. } => "Job not finished",
+            Self::NoTrajectory { .. } => "No trajectory",
+            Self::InvalidParameter { .. } => "Invalid parameter",
+            Self::ExportUnavailable(_) => "Export unavailable",
+            Self::BodyTimeout(_) => "Request timeout",
+            Self::NotAcceptable(_) => "Not acceptable",
+            Self::PayloadTooLarge(_) => "Payload too large",
+            Self::UnsupportedMediaType(_) => "Unsupported media type",
+            Self::InvalidScenario(_) => "Invalid scenario",
+            Self::IdempotencyMismatch => "Idempotency key reused",
+            Self::QueueFull(_) => "Queue full",
+            Self::TooManyStreams { .. } => "Too many streams",
+            Self::ShuttingDown => "Shutting down",
+            Self::StoreUnavailable(_) => "Store unavailable",
+            Self::QueueTimeout(_) => "Queue timeout",
+            Self::Overloaded(_) => "Overloaded",
+            Self::UnsupportedTransferEncoding(_) => "Unsupported transfer encoding",
+            Self::Internal(_) => "Internal error",
+            Self::Other { status, .. } => status.canonical_reason().unwrap_or("Error"),
+        }
+    }
+
     fn field(&self) -> Option<String> {
         match self {
             Self::InvalidScenario(e) => Some(e.field.clone()),
@@ -199,6 +244,7 @@ impl ApiError {
             Self::ExportUnavailable(e) => Some(e.field.clone()),
             Self::IdempotencyMismatch => Some("Idempotency-Key".into()),
             Self::UnsupportedTransferEncoding(_) => Some("Transfer-Encoding".into()),
+            Self::NotAcceptable(_) => Some("Accept".into()),
             _ => None,
         }
     }
@@ -260,10 +306,7 @@ fn retry_secs(d: Duration) -> u64 {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let status = self.status();
-        let mut err = json!({"code": self.code(), "message": self.message()});
-        if let Some(f) = self.field() {
-            err["field"] = json!(f);
-        }
+        let (code, message) = (self.code(), self.message());
         let retry = match &self {
             Self::QueueFull(d) | Self::QueueTimeout(d) => Some(retry_secs(*d)),
             Self::ShuttingDown | Self::TooManyStreams { .. } => Some(5),
@@ -271,10 +314,30 @@ impl IntoResponse for ApiError {
             Self::Overloaded(_) => Some(1),
             _ => None,
         };
-        if let Some(r) = retry {
-            err["retry_after_s"] = json!(r);
+        // The legacy shape, kept as an extension member (deprecated) for older clients.
+        let mut legacy = json!({"code": code, "message": message});
+        let mut problem = json!({
+            "type": format!("{PROBLEM_TYPE_BASE}{code}"),
+            "title": self.title(),
+            "status": status.as_u16(),
+            "detail": message,
+            "code": code,
+        });
+        if let Some(f) = self.field() {
+            legacy["field"] = json!(f);
+            problem["field"] = json!(f);
         }
-        let mut resp = (status, axum::Json(json!({ "error": err }))).into_response();
+        if let Some(r) = retry {
+            legacy["retry_after_s"] = json!(r);
+            problem["retry_after_s"] = json!(r);
+        }
+        problem["error"] = legacy;
+        let mut resp = (
+            status,
+            [(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON))],
+            problem.to_string(),
+        )
+            .into_response();
         if let Some(r) = retry {
             resp.headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(r));

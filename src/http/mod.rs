@@ -7,6 +7,7 @@
 //!
 //! Routes are listed once, in [`ROUTES`]; the router is built from that table and
 //! `api/openapi.yaml` is checked against it by the tests.
+pub mod accept;
 pub mod auth;
 pub mod blocking;
 pub mod config;
@@ -218,6 +219,7 @@ fn with_middleware(
     router
         .layer(axum::extract::DefaultBodyLimit::disable())
         .layer(RequestBodyLimitLayer::new(cfg.body_limit))
+        .layer(axum::middleware::from_fn(accept::negotiate))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             auth::authenticate,
@@ -348,7 +350,7 @@ fn unsupported_transfer_coding(req: &Request) -> Option<String> {
 }
 
 /// Count the request by route and status, and turn any non-JSON error response (from axum or
-/// a middleware: 404, 405, 408, 413, …) into the API's JSON error shape.
+/// a middleware: 404, 405, 408, 413, …) into the API's problem document.
 async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -> Response {
     let route = req
         .extensions()
@@ -383,7 +385,7 @@ async fn finish_response(State(st): State<AppState>, req: Request, next: Next) -
         .headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
-        .is_some_and(|v| v.starts_with("application/json"));
+        .is_some_and(|v| v.starts_with("application/json") || v.starts_with(error::PROBLEM_JSON));
     if (status.is_client_error() || status.is_server_error()) && !is_json {
         let mut new = ApiError::from_status(status).into_response();
         for h in [header::ALLOW, header::RETRY_AFTER] {

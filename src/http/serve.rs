@@ -353,13 +353,14 @@ pub struct Edge {
     task: tokio::task::JoinHandle<()>,
 }
 
-/// The body of the answer to a connection over the cap (the API's error shape).
-const OVER_CAP_BODY: &str = r#"{"error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1}}"#;
+/// The body of the answer to a connection over the cap: the API's problem document (`type`
+/// is [`super::error::PROBLEM_TYPE_BASE`] + code), with the legacy `error` member.
+const OVER_CAP_BODY: &str = r#"{"code":"too_many_connections","detail":"too many open connections; retry","error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1},"retry_after_s":1,"status":503,"title":"Too many connections","type":"https://uavplan.dev/problems/too_many_connections"}"#;
 
 /// The answer to a connection over the cap, written without parsing the request.
 fn over_cap_response() -> Vec<u8> {
     format!(
-        "HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{OVER_CAP_BODY}",
+        "HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: close\r\nContent-Type: application/problem+json\r\nContent-Length: {}\r\n\r\n{OVER_CAP_BODY}",
         OVER_CAP_BODY.len()
     )
     .into_bytes()

@@ -28,7 +28,7 @@ impl Got {
     /// An API error: (code, field).
     fn error(&self) -> (String, Option<String>) {
         assert!(
-            self.content_type.starts_with("application/json"),
+            self.content_type == "application/problem+json",
             "error content type {}",
             self.content_type
         );

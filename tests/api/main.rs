@@ -15,6 +15,7 @@ mod exports;
 mod fuzz;
 mod jobs;
 mod outcomes;
+mod problem;
 mod real;
 mod redis;
 mod spec;

@@ -89,8 +89,8 @@ fn every_ref_resolves_and_body_routes_document_their_errors() {
             for (code, r) in responses {
                 if code.starts_with('4') || code.starts_with('5') {
                     let r = resolve(&s, r);
-                    let schema = &r["content"]["application/json"]["schema"]["$ref"];
-                    assert_eq!(schema, "#/components/schemas/Error", "{m} {path} {code}");
+                    let schema = &r["content"]["application/problem+json"]["schema"]["$ref"];
+                    assert_eq!(schema, "#/components/schemas/Problem", "{m} {path} {code}");
                 }
             }
         }
@@ -148,19 +148,22 @@ fn solver_settings_schema_matches_the_type_and_its_defaults() {
 #[test]
 fn error_examples_use_documented_codes() {
     let s = spec();
-    let codes: Vec<Value> = s["components"]["schemas"]["Error"]["properties"]["error"]
-        ["properties"]["code"]["enum"]
+    let codes: Vec<Value> = s["components"]["schemas"]["Problem"]["properties"]["code"]["enum"]
         .as_array()
         .unwrap()
         .clone();
     fn walk(v: &Value, codes: &[Value], n: &mut usize) {
         match v {
             Value::Object(m) => {
-                if let Some(c) = m.get("error").and_then(|e| e.get("code")) {
-                    if c.is_string() {
-                        assert!(codes.contains(c), "undocumented error code {c}");
-                        *n += 1;
-                    }
+                // A problem document: its code documented, its type the code's URI, the
+                // legacy `error` member repeating code and detail.
+                if let (Some(c), Some(detail)) = (m.get("code"), m.get("detail")) {
+                    assert!(codes.contains(c), "undocumented error code {c}");
+                    let ty = format!("https://uavplan.dev/problems/{}", c.as_str().unwrap());
+                    assert_eq!(m["type"], ty.as_str());
+                    assert_eq!(m["error"]["code"], *c);
+                    assert_eq!(m["error"]["message"], *detail);
+                    *n += 1;
                 }
                 m.values().for_each(|x| walk(x, codes, n));
             }
