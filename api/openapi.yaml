@@ -282,7 +282,7 @@ paths:
               schema: {$ref: '#/components/schemas/Problem'}
               examples:
                 finished:
-                  value: {"type": "https://uavplan.dev/problems/job_finished", "title": "Job already finished", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 already ended (succeeded)", "code": "job_finished", "error": {"code": "job_finished", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 already ended (succeeded)"}}
+                  value: {"type": "urn:uavplan:problem:job_finished", "title": "Job already finished", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 already ended (succeeded)", "code": "job_finished", "error": {"code": "job_finished", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 already ended (succeeded)"}}
   /v1/plans/{id}/events:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -499,9 +499,9 @@ paths:
               schema: {$ref: '#/components/schemas/Problem'}
               examples:
                 waypoints:
-                  value: {"type": "https://uavplan.dev/problems/invalid_parameter", "title": "Invalid parameter", "status": 422, "detail": "must be an integer from 2 to 10000, got \"1\"", "code": "invalid_parameter", "field": "waypoints", "error": {"code": "invalid_parameter", "message": "must be an integer from 2 to 10000, got \"1\"", "field": "waypoints"}}
+                  value: {"type": "urn:uavplan:problem:invalid_parameter", "title": "Invalid parameter", "status": 422, "detail": "must be an integer from 2 to 10000, got \"1\"", "code": "invalid_parameter", "field": "waypoints", "error": {"code": "invalid_parameter", "message": "must be an integer from 2 to 10000, got \"1\"", "field": "waypoints"}}
                 origin:
-                  value: {"type": "https://uavplan.dev/problems/export_unavailable", "title": "Export unavailable", "status": 422, "detail": "a QGroundControl mission is in WGS84 coordinates: the scenario needs an origin {lat, lon, alt} to geo-reference its local east-north-up metres", "code": "export_unavailable", "field": "origin", "error": {"code": "export_unavailable", "message": "a QGroundControl mission is in WGS84 coordinates: the scenario needs an origin {lat, lon, alt} to geo-reference its local east-north-up metres", "field": "origin"}}
+                  value: {"type": "urn:uavplan:problem:export_unavailable", "title": "Export unavailable", "status": 422, "detail": "a QGroundControl mission is in WGS84 coordinates: the scenario needs an origin {lat, lon, alt} to geo-reference its local east-north-up metres", "code": "export_unavailable", "field": "origin", "error": {"code": "export_unavailable", "message": "a QGroundControl mission is in WGS84 coordinates: the scenario needs an origin {lat, lon, alt} to geo-reference its local east-north-up metres", "field": "origin"}}
   /v1/scenarios:
     get:
       tags: [plans]
@@ -784,7 +784,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             missing:
-              value: {"type": "https://uavplan.dev/problems/unauthorized", "title": "Unauthorized", "status": 401, "detail": "an API key is required: send `Authorization: Bearer <token>`", "code": "unauthorized", "error": {"code": "unauthorized", "message": "an API key is required: send `Authorization: Bearer <token>`"}}
+              value: {"type": "urn:uavplan:problem:unauthorized", "title": "Unauthorized", "status": 401, "detail": "an API key is required: send `Authorization: Bearer <token>`", "code": "unauthorized", "error": {"code": "unauthorized", "message": "an API key is required: send `Authorization: Bearer <token>`"}}
     NotAcceptable:
       description: 'The `Accept` header admits neither `application/json` nor `application/problem+json` (nor `*/*` or `application/*`); field `Accept`.'
       content:
@@ -792,7 +792,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             xml:
-              value: {"type": "https://uavplan.dev/problems/not_acceptable", "title": "Not acceptable", "status": 406, "detail": "this resource is served as application/json (errors as application/problem+json), which the Accept header \"application/xml\" excludes", "code": "not_acceptable", "field": "Accept", "error": {"code": "not_acceptable", "message": "this resource is served as application/json (errors as application/problem+json), which the Accept header \"application/xml\" excludes", "field": "Accept"}}
+              value: {"type": "urn:uavplan:problem:not_acceptable", "title": "Not acceptable", "status": 406, "detail": "this resource is served as application/json (errors as application/problem+json), which the Accept header \"application/xml\" excludes", "code": "not_acceptable", "field": "Accept", "error": {"code": "not_acceptable", "message": "this resource is served as application/json (errors as application/problem+json), which the Accept header \"application/xml\" excludes", "field": "Accept"}}
     Forbidden:
       description: Protected mode, no API keys configured and the client is not on loopback.
       content:
@@ -805,9 +805,9 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             malformed:
-              value: {"type": "https://uavplan.dev/problems/malformed_json", "title": "Malformed JSON", "status": 400, "detail": "EOF while parsing a list at line 1 column 12", "code": "malformed_json", "error": {"code": "malformed_json", "message": "EOF while parsing a list at line 1 column 12"}}
+              value: {"type": "urn:uavplan:problem:malformed_json", "title": "Malformed JSON", "status": 400, "detail": "EOF while parsing a list at line 1 column 12", "code": "malformed_json", "error": {"code": "malformed_json", "message": "EOF while parsing a list at line 1 column 12"}}
             header:
-              value: {"type": "https://uavplan.dev/problems/bad_request", "title": "Bad request", "status": 400, "detail": "must be an event id (a non-negative integer)", "code": "bad_request", "field": "Last-Event-ID", "error": {"code": "bad_request", "message": "must be an event id (a non-negative integer)", "field": "Last-Event-ID"}}
+              value: {"type": "urn:uavplan:problem:bad_request", "title": "Bad request", "status": 400, "detail": "must be an event id (a non-negative integer)", "code": "bad_request", "field": "Last-Event-ID", "error": {"code": "bad_request", "message": "must be an event id (a non-negative integer)", "field": "Last-Event-ID"}}
     UnsupportedTransferEncoding:
       description: An HTTP/1 `Transfer-Encoding` other than exactly `chunked` (such as `gzip, chunked`); send the body with `Content-Length` or `Transfer-Encoding chunked` alone. The connection is closed after it.
       content:
@@ -815,7 +815,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             gzip:
-              value: {"type": "https://uavplan.dev/problems/unsupported_transfer_encoding", "title": "Unsupported transfer encoding", "status": 501, "detail": "Transfer-Encoding \"gzip, chunked\" is not supported: send the body with Content-Length or Transfer-Encoding: chunked alone", "code": "unsupported_transfer_encoding", "field": "Transfer-Encoding", "error": {"code": "unsupported_transfer_encoding", "message": "Transfer-Encoding \"gzip, chunked\" is not supported: send the body with Content-Length or Transfer-Encoding: chunked alone", "field": "Transfer-Encoding"}}
+              value: {"type": "urn:uavplan:problem:unsupported_transfer_encoding", "title": "Unsupported transfer encoding", "status": 501, "detail": "Transfer-Encoding \"gzip, chunked\" is not supported: send the body with Content-Length or Transfer-Encoding: chunked alone", "code": "unsupported_transfer_encoding", "field": "Transfer-Encoding", "error": {"code": "unsupported_transfer_encoding", "message": "Transfer-Encoding \"gzip, chunked\" is not supported: send the body with Content-Length or Transfer-Encoding: chunked alone", "field": "Transfer-Encoding"}}
     RequestTimeout:
       description: The request took longer than the request time limit, or its body did not arrive within the body read timeout.
       content:
@@ -823,7 +823,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             timeout:
-              value: {"type": "https://uavplan.dev/problems/request_timeout", "title": "Request timeout", "status": 408, "detail": "the request took longer than the server's request time limit", "code": "request_timeout", "error": {"code": "request_timeout", "message": "the request took longer than the server's request time limit"}}
+              value: {"type": "urn:uavplan:problem:request_timeout", "title": "Request timeout", "status": 408, "detail": "the request took longer than the server's request time limit", "code": "request_timeout", "error": {"code": "request_timeout", "message": "the request took longer than the server's request time limit"}}
     PayloadTooLarge:
       description: The body exceeds the limit.
       content:
@@ -831,7 +831,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             too_large:
-              value: {"type": "https://uavplan.dev/problems/payload_too_large", "title": "Payload too large", "status": 413, "detail": "the request body exceeds the limit of 1048576 bytes", "code": "payload_too_large", "error": {"code": "payload_too_large", "message": "the request body exceeds the limit of 1048576 bytes"}}
+              value: {"type": "urn:uavplan:problem:payload_too_large", "title": "Payload too large", "status": 413, "detail": "the request body exceeds the limit of 1048576 bytes", "code": "payload_too_large", "error": {"code": "payload_too_large", "message": "the request body exceeds the limit of 1048576 bytes"}}
     UnsupportedMediaType:
       description: The body is not declared as JSON.
       content:
@@ -839,7 +839,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             text:
-              value: {"type": "https://uavplan.dev/problems/unsupported_media_type", "title": "Unsupported media type", "status": 415, "detail": "expected a JSON body (Content-Type: application/json), got text/plain", "code": "unsupported_media_type", "error": {"code": "unsupported_media_type", "message": "expected a JSON body (Content-Type: application/json), got text/plain"}}
+              value: {"type": "urn:uavplan:problem:unsupported_media_type", "title": "Unsupported media type", "status": 415, "detail": "expected a JSON body (Content-Type: application/json), got text/plain", "code": "unsupported_media_type", "error": {"code": "unsupported_media_type", "message": "expected a JSON body (Content-Type: application/json), got text/plain"}}
     InvalidScenario:
       description: The scenario is invalid (the field path and the reason), or an Idempotency-Key was reused with another body.
       content:
@@ -847,19 +847,19 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             unknown_field:
-              value: {"type": "https://uavplan.dev/problems/invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "unknown field `colour`, expected one of `name`, `start`, `goal`, `speed`, `obstacles`, `solver`, `samples`, `origin`", "code": "invalid_scenario", "field": "colour", "error": {"code": "invalid_scenario", "message": "unknown field `colour`, expected one of `name`, `start`, `goal`, `speed`, `obstacles`, `solver`, `samples`, `origin`", "field": "colour"}}
+              value: {"type": "urn:uavplan:problem:invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "unknown field `colour`, expected one of `name`, `start`, `goal`, `speed`, `obstacles`, `solver`, `samples`, `origin`", "code": "invalid_scenario", "field": "colour", "error": {"code": "invalid_scenario", "message": "unknown field `colour`, expected one of `name`, `start`, `goal`, `speed`, `obstacles`, `solver`, `samples`, `origin`", "field": "colour"}}
             speed:
-              value: {"type": "https://uavplan.dev/problems/invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "must be a finite number > 0 and ≤ 1e9, got 0", "code": "invalid_scenario", "field": "speed", "error": {"code": "invalid_scenario", "message": "must be a finite number > 0 and ≤ 1e9, got 0", "field": "speed"}}
+              value: {"type": "urn:uavplan:problem:invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "must be a finite number > 0 and ≤ 1e9, got 0", "code": "invalid_scenario", "field": "speed", "error": {"code": "invalid_scenario", "message": "must be a finite number > 0 and ≤ 1e9, got 0", "field": "speed"}}
             start_inside:
-              value: {"type": "https://uavplan.dev/problems/invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "lies inside or on obstacle 0 (ellipse)", "code": "invalid_scenario", "field": "start", "error": {"code": "invalid_scenario", "message": "lies inside or on obstacle 0 (ellipse)", "field": "start"}}
+              value: {"type": "urn:uavplan:problem:invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "lies inside or on obstacle 0 (ellipse)", "code": "invalid_scenario", "field": "start", "error": {"code": "invalid_scenario", "message": "lies inside or on obstacle 0 (ellipse)", "field": "start"}}
             dimension:
-              value: {"type": "https://uavplan.dev/problems/invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "a cylinder is a 3D obstacle but the scenario is 2D (use \"ellipse\")", "code": "invalid_scenario", "field": "obstacles[0].type", "error": {"code": "invalid_scenario", "message": "a cylinder is a 3D obstacle but the scenario is 2D (use \"ellipse\")", "field": "obstacles[0].type"}}
+              value: {"type": "urn:uavplan:problem:invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "a cylinder is a 3D obstacle but the scenario is 2D (use \"ellipse\")", "code": "invalid_scenario", "field": "obstacles[0].type", "error": {"code": "invalid_scenario", "message": "a cylinder is a 3D obstacle but the scenario is 2D (use \"ellipse\")", "field": "obstacles[0].type"}}
             solver:
-              value: {"type": "https://uavplan.dev/problems/invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "must be in [1e-10, 0.01], got 1", "code": "invalid_scenario", "field": "solver.tolerance", "error": {"code": "invalid_scenario", "message": "must be in [1e-10, 0.01], got 1", "field": "solver.tolerance"}}
+              value: {"type": "urn:uavplan:problem:invalid_scenario", "title": "Invalid scenario", "status": 422, "detail": "must be in [1e-10, 0.01], got 1", "code": "invalid_scenario", "field": "solver.tolerance", "error": {"code": "invalid_scenario", "message": "must be in [1e-10, 0.01], got 1", "field": "solver.tolerance"}}
             idempotency:
-              value: {"type": "https://uavplan.dev/problems/idempotency_key_reused", "title": "Idempotency key reused", "status": 422, "detail": "the Idempotency-Key was already used with a different request body", "code": "idempotency_key_reused", "field": "Idempotency-Key", "error": {"code": "idempotency_key_reused", "message": "the Idempotency-Key was already used with a different request body", "field": "Idempotency-Key"}}
+              value: {"type": "urn:uavplan:problem:idempotency_key_reused", "title": "Idempotency key reused", "status": 422, "detail": "the Idempotency-Key was already used with a different request body", "code": "idempotency_key_reused", "field": "Idempotency-Key", "error": {"code": "idempotency_key_reused", "message": "the Idempotency-Key was already used with a different request body", "field": "Idempotency-Key"}}
             callback_url:
-              value: {"type": "https://uavplan.dev/problems/invalid_parameter", "title": "Invalid parameter", "status": 422, "detail": "the host 10.0.0.7:80 is not an allowed webhook destination (--webhook-allow)", "code": "invalid_parameter", "field": "callback_url", "error": {"code": "invalid_parameter", "message": "the host 10.0.0.7:80 is not an allowed webhook destination (--webhook-allow)", "field": "callback_url"}}
+              value: {"type": "urn:uavplan:problem:invalid_parameter", "title": "Invalid parameter", "status": 422, "detail": "the host 10.0.0.7:80 is not an allowed webhook destination (--webhook-allow)", "code": "invalid_parameter", "field": "callback_url", "error": {"code": "invalid_parameter", "message": "the host 10.0.0.7:80 is not an allowed webhook destination (--webhook-allow)", "field": "callback_url"}}
     QueueFull:
       description: Workers and queue are full.
       headers:
@@ -869,7 +869,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             full:
-              value: {"type": "https://uavplan.dev/problems/queue_full", "title": "Queue full", "status": 429, "detail": "the job queue is full; retry later", "code": "queue_full", "retry_after_s": 3, "error": {"code": "queue_full", "message": "the job queue is full; retry later", "retry_after_s": 3}}
+              value: {"type": "urn:uavplan:problem:queue_full", "title": "Queue full", "status": 429, "detail": "the job queue is full; retry later", "code": "queue_full", "retry_after_s": 3, "error": {"code": "queue_full", "message": "the job queue is full; retry later", "retry_after_s": 3}}
     TooManyStreams:
       description: Too many event streams are open, for this job (429) or on the server (503).
       headers:
@@ -879,7 +879,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             per_job:
-              value: {"type": "https://uavplan.dev/problems/too_many_streams", "title": "Too many streams", "status": 429, "detail": "too many event streams are open for this job; retry later", "code": "too_many_streams", "retry_after_s": 5, "error": {"code": "too_many_streams", "message": "too many event streams are open for this job; retry later", "retry_after_s": 5}}
+              value: {"type": "urn:uavplan:problem:too_many_streams", "title": "Too many streams", "status": 429, "detail": "too many event streams are open for this job; retry later", "code": "too_many_streams", "retry_after_s": 5, "error": {"code": "too_many_streams", "message": "too many event streams are open for this job; retry later", "retry_after_s": 5}}
     Busy:
       description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`), or the shared job store (Redis) cannot be reached (`store_unavailable`); retry after `Retry-After`.
       headers:
@@ -889,9 +889,9 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             overloaded:
-              value: {"type": "https://uavplan.dev/problems/overloaded", "title": "Overloaded", "status": 503, "detail": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "code": "overloaded", "retry_after_s": 1, "error": {"code": "overloaded", "message": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "retry_after_s": 1}}
+              value: {"type": "urn:uavplan:problem:overloaded", "title": "Overloaded", "status": 503, "detail": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "code": "overloaded", "retry_after_s": 1, "error": {"code": "overloaded", "message": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "retry_after_s": 1}}
             store_unavailable:
-              value: {"type": "https://uavplan.dev/problems/store_unavailable", "title": "Store unavailable", "status": 503, "detail": "the job store is unavailable (not connected to Redis); retry later", "code": "store_unavailable", "retry_after_s": 2, "error": {"code": "store_unavailable", "message": "the job store is unavailable (not connected to Redis); retry later", "retry_after_s": 2}}
+              value: {"type": "urn:uavplan:problem:store_unavailable", "title": "Store unavailable", "status": 503, "detail": "the job store is unavailable (not connected to Redis); retry later", "code": "store_unavailable", "retry_after_s": 2, "error": {"code": "store_unavailable", "message": "the job store is unavailable (not connected to Redis); retry later", "retry_after_s": 2}}
     Unavailable:
       description: The server is handling as many requests at once as it may (`overloaded`, `--max-in-flight`), it is shutting down (`shutting_down`), the shared job store (Redis) cannot be reached (`store_unavailable`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
@@ -901,13 +901,13 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             overloaded:
-              value: {"type": "https://uavplan.dev/problems/overloaded", "title": "Overloaded", "status": 503, "detail": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "code": "overloaded", "retry_after_s": 1, "error": {"code": "overloaded", "message": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "retry_after_s": 1}}
+              value: {"type": "urn:uavplan:problem:overloaded", "title": "Overloaded", "status": 503, "detail": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "code": "overloaded", "retry_after_s": 1, "error": {"code": "overloaded", "message": "the server is handling its limit of 1024 requests at once (--max-in-flight); retry later", "retry_after_s": 1}}
             shutting_down:
-              value: {"type": "https://uavplan.dev/problems/shutting_down", "title": "Shutting down", "status": 503, "detail": "the server is shutting down and accepts no new jobs", "code": "shutting_down", "retry_after_s": 5, "error": {"code": "shutting_down", "message": "the server is shutting down and accepts no new jobs", "retry_after_s": 5}}
+              value: {"type": "urn:uavplan:problem:shutting_down", "title": "Shutting down", "status": 503, "detail": "the server is shutting down and accepts no new jobs", "code": "shutting_down", "retry_after_s": 5, "error": {"code": "shutting_down", "message": "the server is shutting down and accepts no new jobs", "retry_after_s": 5}}
             queue_timeout:
-              value: {"type": "https://uavplan.dev/problems/queue_timeout", "title": "Queue timeout", "status": 503, "detail": "the job waited in the queue past its time limit; retry later", "code": "queue_timeout", "retry_after_s": 5, "error": {"code": "queue_timeout", "message": "the job waited in the queue past its time limit; retry later", "retry_after_s": 5}}
+              value: {"type": "urn:uavplan:problem:queue_timeout", "title": "Queue timeout", "status": 503, "detail": "the job waited in the queue past its time limit; retry later", "code": "queue_timeout", "retry_after_s": 5, "error": {"code": "queue_timeout", "message": "the job waited in the queue past its time limit; retry later", "retry_after_s": 5}}
             store_unavailable:
-              value: {"type": "https://uavplan.dev/problems/store_unavailable", "title": "Store unavailable", "status": 503, "detail": "the job store is unavailable (not connected to Redis); retry later", "code": "store_unavailable", "retry_after_s": 2, "error": {"code": "store_unavailable", "message": "the job store is unavailable (not connected to Redis); retry later", "retry_after_s": 2}}
+              value: {"type": "urn:uavplan:problem:store_unavailable", "title": "Store unavailable", "status": 503, "detail": "the job store is unavailable (not connected to Redis); retry later", "code": "store_unavailable", "retry_after_s": 2, "error": {"code": "store_unavailable", "message": "the job store is unavailable (not connected to Redis); retry later", "retry_after_s": 2}}
     ShuttingDown:
       description: The server is shutting down (`shutting_down`), the shared job store (Redis) cannot be reached (`store_unavailable`), or, for `/v1/solve`, the job waited in the queue past its time limit (`queue_timeout`).
       headers:
@@ -917,11 +917,11 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             shutting_down:
-              value: {"type": "https://uavplan.dev/problems/shutting_down", "title": "Shutting down", "status": 503, "detail": "the server is shutting down and accepts no new jobs", "code": "shutting_down", "retry_after_s": 5, "error": {"code": "shutting_down", "message": "the server is shutting down and accepts no new jobs", "retry_after_s": 5}}
+              value: {"type": "urn:uavplan:problem:shutting_down", "title": "Shutting down", "status": 503, "detail": "the server is shutting down and accepts no new jobs", "code": "shutting_down", "retry_after_s": 5, "error": {"code": "shutting_down", "message": "the server is shutting down and accepts no new jobs", "retry_after_s": 5}}
             queue_timeout:
-              value: {"type": "https://uavplan.dev/problems/queue_timeout", "title": "Queue timeout", "status": 503, "detail": "the job waited in the queue past its time limit; retry later", "code": "queue_timeout", "retry_after_s": 5, "error": {"code": "queue_timeout", "message": "the job waited in the queue past its time limit; retry later", "retry_after_s": 5}}
+              value: {"type": "urn:uavplan:problem:queue_timeout", "title": "Queue timeout", "status": 503, "detail": "the job waited in the queue past its time limit; retry later", "code": "queue_timeout", "retry_after_s": 5, "error": {"code": "queue_timeout", "message": "the job waited in the queue past its time limit; retry later", "retry_after_s": 5}}
             store_unavailable:
-              value: {"type": "https://uavplan.dev/problems/store_unavailable", "title": "Store unavailable", "status": 503, "detail": "the job store is unavailable (not connected to Redis); retry later", "code": "store_unavailable", "retry_after_s": 2, "error": {"code": "store_unavailable", "message": "the job store is unavailable (not connected to Redis); retry later", "retry_after_s": 2}}
+              value: {"type": "urn:uavplan:problem:store_unavailable", "title": "Store unavailable", "status": 503, "detail": "the job store is unavailable (not connected to Redis); retry later", "code": "store_unavailable", "retry_after_s": 2, "error": {"code": "store_unavailable", "message": "the job store is unavailable (not connected to Redis); retry later", "retry_after_s": 2}}
     JobNotFound:
       description: No such job (unknown, or evicted from the job store).
       content:
@@ -929,7 +929,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             not_found:
-              value: {"type": "https://uavplan.dev/problems/job_not_found", "title": "Job not found", "status": 404, "detail": "no job with id nope (unknown, or evicted from the job store)", "code": "job_not_found", "error": {"code": "job_not_found", "message": "no job with id nope (unknown, or evicted from the job store)"}}
+              value: {"type": "urn:uavplan:problem:job_not_found", "title": "Job not found", "status": 404, "detail": "no job with id nope (unknown, or evicted from the job store)", "code": "job_not_found", "error": {"code": "job_not_found", "message": "no job with id nope (unknown, or evicted from the job store)"}}
     JobNotFinished:
       description: The job is still queued or running; its exports exist once it has finished.
       content:
@@ -937,7 +937,7 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             running:
-              value: {"type": "https://uavplan.dev/problems/job_not_finished", "title": "Job not finished", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished", "code": "job_not_finished", "error": {"code": "job_not_finished", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished"}}
+              value: {"type": "urn:uavplan:problem:job_not_finished", "title": "Job not finished", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished", "code": "job_not_finished", "error": {"code": "job_not_finished", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished"}}
     NoTrajectory:
       description: The job is still queued or running (`job_not_finished`), or it ended failed or cancelled, without a trajectory to export (`no_trajectory`).
       content:
@@ -945,9 +945,9 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             running:
-              value: {"type": "https://uavplan.dev/problems/job_not_finished", "title": "Job not finished", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished", "code": "job_not_finished", "error": {"code": "job_not_finished", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished"}}
+              value: {"type": "urn:uavplan:problem:job_not_finished", "title": "Job not finished", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished", "code": "job_not_finished", "error": {"code": "job_not_finished", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 is running: its exports exist once it has finished"}}
             failed:
-              value: {"type": "https://uavplan.dev/problems/no_trajectory", "title": "No trajectory", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 ended failed: only a succeeded job has a trajectory to export", "code": "no_trajectory", "error": {"code": "no_trajectory", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 ended failed: only a succeeded job has a trajectory to export"}}
+              value: {"type": "urn:uavplan:problem:no_trajectory", "title": "No trajectory", "status": 409, "detail": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 ended failed: only a succeeded job has a trajectory to export", "code": "no_trajectory", "error": {"code": "no_trajectory", "message": "job 6f1c2d0e9b8a4f3e8d7c6b5a49382716 ended failed: only a succeeded job has a trajectory to export"}}
     Internal:
       description: The solver crashed (the job failed with code `internal`).
       content:
@@ -955,14 +955,14 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
           examples:
             internal:
-              value: {"type": "https://uavplan.dev/problems/internal", "title": "Internal error", "status": 500, "detail": "internal error: job 6f1c… ended failed without a result: internal error: the solver panicked: …", "code": "internal", "error": {"code": "internal", "message": "internal error: job 6f1c… ended failed without a result: internal error: the solver panicked: …"}}
+              value: {"type": "urn:uavplan:problem:internal", "title": "Internal error", "status": 500, "detail": "internal error: job 6f1c… ended failed without a result: internal error: the solver panicked: …", "code": "internal", "error": {"code": "internal", "message": "internal error: job 6f1c… ended failed without a result: internal error: the solver panicked: …"}}
   schemas:
     Problem:
       type: object
       description: 'An RFC 9457 problem document, served as `application/problem+json`. `code`, `field` and `retry_after_s` are extension members; `error` repeats them in the shape used before problem documents (deprecated: read `detail` and `code` instead; it will be removed in a later version).'
       required: [type, title, status, detail, code]
       properties:
-        type: {type: string, format: uri, description: '`https://uavplan.dev/problems/` followed by `code`: stable per code. An identifier; it is not meant to be fetched.'}
+        type: {type: string, format: uri, description: '`urn:uavplan:problem:` followed by `code`: stable per code. An identifier; it is not meant to be fetched.'}
         title: {type: string, description: 'Short summary, constant per code.'}
         status: {type: integer, minimum: 400, maximum: 599, description: The HTTP status of the response.}
         detail: {type: string, description: 'What went wrong, for this occurrence.'}

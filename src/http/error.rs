@@ -14,7 +14,7 @@ use crate::scenario::ScenarioError;
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
 /// The base of each problem's `type` URI: the error's code is appended.
-pub const PROBLEM_TYPE_BASE: &str = "https://uavplan.dev/problems/";
+pub const PROBLEM_TYPE_BASE: &str = "urn:uavplan:problem:";
 
 /// An error response of the API: its status, machine-readable code, message and, for some,
 /// the offending field.

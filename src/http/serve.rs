@@ -355,7 +355,7 @@ pub struct Edge {
 
 /// The body of the answer to a connection over the cap: the API's problem document (`type`
 /// is [`super::error::PROBLEM_TYPE_BASE`] + code), with the legacy `error` member.
-const OVER_CAP_BODY: &str = r#"{"code":"too_many_connections","detail":"too many open connections; retry","error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1},"retry_after_s":1,"status":503,"title":"Too many connections","type":"https://uavplan.dev/problems/too_many_connections"}"#;
+const OVER_CAP_BODY: &str = r#"{"code":"too_many_connections","detail":"too many open connections; retry","error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1},"retry_after_s":1,"status":503,"title":"Too many connections","type":"urn:uavplan:problem:too_many_connections"}"#;
 
 /// The answer to a connection over the cap, written without parsing the request.
 fn over_cap_response() -> Vec<u8> {

@@ -455,7 +455,7 @@ fn assert_over_cap_answer(bytes: &[u8], what: &str) {
     let (head, body) = text
         .split_once("\r\n\r\n")
         .unwrap_or_else(|| panic!("{what}: no complete answer: {text:?}"));
-    let expected_body = r#"{"code":"too_many_connections","detail":"too many open connections; retry","error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1},"retry_after_s":1,"status":503,"title":"Too many connections","type":"https://uavplan.dev/problems/too_many_connections"}"#;
+    let expected_body = r#"{"code":"too_many_connections","detail":"too many open connections; retry","error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1},"retry_after_s":1,"status":503,"title":"Too many connections","type":"urn:uavplan:problem:too_many_connections"}"#;
     let expected = format!(
         "HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: close\r\nContent-Type: application/problem+json\r\nContent-Length: {}\r\n\r\n{expected_body}",
         expected_body.len()

@@ -22,7 +22,7 @@ async fn a_422_is_a_problem_document_with_the_legacy_error() {
         let (status, ct, v) = parts(app.post_json("/v1/plans", body).await).await;
         assert_eq!(status, 422, "{v}");
         assert_eq!(ct, "application/problem+json");
-        assert_eq!(v["type"], "https://uavplan.dev/problems/invalid_scenario");
+        assert_eq!(v["type"], "urn:uavplan:problem:invalid_scenario");
         assert_eq!(v["title"], "Invalid scenario");
         assert_eq!(v["status"], 422);
         assert!(v["detail"].as_str().unwrap().contains("> 0"), "{v}");
@@ -102,7 +102,7 @@ async fn errors_from_outside_the_handlers_are_problems() {
         assert_eq!((status, ct.as_str()), (405, "application/problem+json"));
         assert_eq!(v["status"], 405);
         assert_eq!(v["title"], "Method Not Allowed");
-        assert_eq!(v["type"], "https://uavplan.dev/problems/method_not_allowed");
+        assert_eq!(v["type"], "urn:uavplan:problem:method_not_allowed");
         let r = app.client.get(app.at("/v2/nothing")).send().await.unwrap();
         let (status, ct, v) = parts(r).await;
         assert_eq!((status, ct.as_str()), (404, "application/problem+json"));

@@ -159,7 +159,7 @@ fn error_examples_use_documented_codes() {
                 // legacy `error` member repeating code and detail.
                 if let (Some(c), Some(detail)) = (m.get("code"), m.get("detail")) {
                     assert!(codes.contains(c), "undocumented error code {c}");
-                    let ty = format!("https://uavplan.dev/problems/{}", c.as_str().unwrap());
+                    let ty = format!("urn:uavplan:problem:{}", c.as_str().unwrap());
                     assert_eq!(m["type"], ty.as_str());
                     assert_eq!(m["error"]["code"], *c);
                     assert_eq!(m["error"]["message"], *detail);
