@@ -10,52 +10,11 @@ use uavplan::geometry::{best_paths_by_homotopy, shortest_path, Ellipse};
 /// Samples per ellipse of the brute force.
 const N: usize = 360;
 
-/// Brute force: vertices of the circumscribed `N`-gon of each ellipse (radius
-/// `(1 + 1e-9)/cos(π/N)` in its unit coordinates, so consecutive vertices see each other
-/// and every polygon edge is outside the ellipse) plus start and goal; all mutually visible
-/// pairs (segment with `g > 0` strictly for every ellipse) are edges; dense Dijkstra with
-/// lazy visibility. Its length is that of a feasible path, hence ≥ the exact optimum, and
-/// exceeds it by O((2π/N)²).
+/// Brute force ([`brute_force_graph`]) with each edge weighted by its length.
 fn brute_force(start: [f64; 2], goal: [f64; 2], obs: &[Ellipse]) -> f64 {
-    let rho = (1.0 + 1e-9) / (PI / N as f64).cos();
-    let mut pts = vec![start, goal];
-    for e in obs {
-        for k in 0..N {
-            let p = e.point_scaled(k as f64 * TAU / N as f64, rho);
-            if obs.iter().all(|o| o.g(p) > 0.0) {
-                pts.push(p);
-            }
-        }
-    }
-    let free = |p: [f64; 2], q: [f64; 2]| obs.iter().all(|e| e.segment_min_g(p, q) > 0.0);
-    let n = pts.len();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut done = vec![false; n];
-    dist[0] = 0.0;
-    loop {
-        let mut v = usize::MAX;
-        let mut best = f64::INFINITY;
-        for i in 0..n {
-            if !done[i] && dist[i] < best {
-                best = dist[i];
-                v = i;
-            }
-        }
-        if v == usize::MAX || v == 1 {
-            break;
-        }
-        done[v] = true;
-        for i in 0..n {
-            if done[i] {
-                continue;
-            }
-            let d = (pts[i][0] - pts[v][0]).hypot(pts[i][1] - pts[v][1]);
-            if best + d < dist[i] && free(pts[v], pts[i]) {
-                dist[i] = best + d;
-            }
-        }
-    }
-    dist[1]
+    brute_force_graph((start, goal), obs, N, |p, q| {
+        (q[0] - p[0]).hypot(q[1] - p[1])
+    })
 }
 
 fn scene(seed: u64, size: f64) -> ([f64; 2], [f64; 2], Vec<Ellipse>) {

@@ -7,7 +7,7 @@ mod wind_helpers;
 
 use geometry_helpers::*;
 use serde_json::{json, Value};
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 use uavplan::geometry::{self, shortest_path, Air, Ellipse, FieldAir, Interrupt, TimedPath};
 use uavplan::planner::{self, LowerBoundKind, PlanStatus};
@@ -77,49 +77,11 @@ fn no_wind_is_the_shortest_path_over_the_speed() {
 /// Samples per ellipse of the brute force.
 const N: usize = 360;
 
-/// Brute force: vertices of each ellipse's circumscribed `N`-gon (just outside, so that
-/// consecutive vertices see each other), start and goal; every mutually visible ordered pair
-/// is an edge timed by [`triangle_time`]; dense Dijkstra. Its time is that of a feasible
-/// path, hence ≥ the exact optimum, and exceeds it by O((2π/N)²).
+/// Brute force ([`brute_force_graph`]) with each edge timed by [`triangle_time`] in the wind.
 fn brute_force(start: [f64; 2], goal: [f64; 2], obs: &[Ellipse], w: [f64; 2]) -> f64 {
-    let rho = (1.0 + 1e-9) / (PI / N as f64).cos();
-    let mut pts = vec![start, goal];
-    for e in obs {
-        for k in 0..N {
-            let p = e.point_scaled(k as f64 * TAU / N as f64, rho);
-            if obs.iter().all(|o| o.g(p) > 0.0) {
-                pts.push(p);
-            }
-        }
-    }
-    let free = |p: [f64; 2], q: [f64; 2]| obs.iter().all(|e| e.segment_min_g(p, q) > 0.0);
-    let n = pts.len();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut done = vec![false; n];
-    dist[0] = 0.0;
-    loop {
-        let (mut v, mut best) = (usize::MAX, f64::INFINITY);
-        for i in 0..n {
-            if !done[i] && dist[i] < best {
-                (v, best) = (i, dist[i]);
-            }
-        }
-        if v == usize::MAX || v == 1 {
-            break;
-        }
-        done[v] = true;
-        for i in 0..n {
-            if done[i] {
-                continue;
-            }
-            let d = [pts[i][0] - pts[v][0], pts[i][1] - pts[v][1]];
-            let t = best + triangle_time(d, w, 1.0);
-            if t < dist[i] && free(pts[v], pts[i]) {
-                dist[i] = t;
-            }
-        }
-    }
-    dist[1]
+    brute_force_graph((start, goal), obs, N, |p, q| {
+        triangle_time([q[0] - p[0], q[1] - p[1]], w, 1.0)
+    })
 }
 
 /// A seeded scene of 2–5 rotated (possibly overlapping) ellipses and a wind of 10–70 % of V.

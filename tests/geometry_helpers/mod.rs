@@ -89,3 +89,49 @@ pub fn check_path(path: &GeoPath, start: [f64; 2], goal: [f64; 2], obstacles: &[
     let ps = uavplan::geometry::polyline_sides(start, goal, obstacles, &path.points);
     assert_eq!(ps, path.sides, "edge-wise and polyline signatures differ");
 }
+
+/// Brute force over a visibility graph: vertices of each ellipse's circumscribed `n`-gon (just
+/// outside, so that consecutive vertices see each other), start and goal; every mutually visible
+/// pair (segment with `g > 0` for every ellipse) is an edge of weight `cost(from, to)`; dense
+/// Dijkstra with lazy visibility. Its cost is that of a feasible path, hence ≥ the exact
+/// optimum, and exceeds it by O((2π/n)²). Infinite when the goal is not reached.
+pub fn brute_force_graph(
+    (start, goal): ([f64; 2], [f64; 2]),
+    obs: &[Ellipse],
+    n: usize,
+    cost: impl Fn([f64; 2], [f64; 2]) -> f64,
+) -> f64 {
+    let rho = (1.0 + 1e-9) / (PI / n as f64).cos();
+    let mut pts = vec![start, goal];
+    for e in obs {
+        for k in 0..n {
+            let p = e.point_scaled(k as f64 * std::f64::consts::TAU / n as f64, rho);
+            if obs.iter().all(|o| o.g(p) > 0.0) {
+                pts.push(p);
+            }
+        }
+    }
+    let free = |p: [f64; 2], q: [f64; 2]| obs.iter().all(|e| e.segment_min_g(p, q) > 0.0);
+    let mut dist = vec![f64::INFINITY; pts.len()];
+    let mut done = vec![false; pts.len()];
+    dist[0] = 0.0;
+    loop {
+        let (mut v, mut best) = (usize::MAX, f64::INFINITY);
+        for i in 0..pts.len() {
+            if !done[i] && dist[i] < best {
+                (v, best) = (i, dist[i]);
+            }
+        }
+        if v == usize::MAX || v == 1 {
+            break;
+        }
+        done[v] = true;
+        for i in 0..pts.len() {
+            let t = best + cost(pts[v], pts[i]);
+            if !done[i] && t < dist[i] && free(pts[v], pts[i]) {
+                dist[i] = t;
+            }
+        }
+    }
+    dist[1]
+}
