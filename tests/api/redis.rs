@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::helpers::redis::{submit_to, RedisServer, Replica};
+use crate::helpers::redis::{log_lines, submit_to, warnings, RedisServer, Replica};
 use crate::helpers::*;
 use serde_json::Value;
 use uavplan::http::ServeArgs;
@@ -476,7 +476,8 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         println!("running after {:?}", t0.elapsed());
         // Killed before the second replica starts: the run on A cannot finish first.
         a.kill();
-        let b = Replica::start(&redis.url(), &["--lease-timeout", "1"]);
+        let log = redis.dir().join("b.log");
+        let b = Replica::start_logged(&redis.url(), &["--lease-timeout", "1"], &log);
         let v = wait_at(
             &b.url,
             &id,
@@ -505,6 +506,19 @@ async fn a_killed_replicas_job_is_run_by_another_with_one_final_event() {
         // The rerun says so.
         let attempts = started_attempts(&b.url, &id).await;
         assert_eq!(attempts.last(), Some(&2), "{attempts:?}");
+        // And its replica logs it at WARN, with the reason and the replica it follows.
+        let reruns = warnings(&log, "running the job again");
+        assert_eq!(reruns.len(), 1, "{:?}", log_lines(&log));
+        assert_eq!(reruns[0]["job_id"], id.as_str());
+        assert_eq!(reruns[0]["attempt"], 2);
+        assert!(
+            reruns[0]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("without a final status")),
+            "{}",
+            reruns[0]
+        );
+        assert_ne!(reruns[0]["previous_replica"], "");
     })
     .await
 }
@@ -925,6 +939,75 @@ async fn the_queue_limit_is_the_sum_over_the_live_replicas() {
     .await
 }
 
+/// Quick jobs on two replicas with a 1 s lease: renewals every third of a second, sent for
+/// every run the replica holds at that moment, while its runs end every few milliseconds. A
+/// renewal that reaches Redis after its run's final status is no lost lease: no WARN.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn renewals_racing_the_final_status_warn_of_no_lost_lease() {
+    crate::helpers::logs::capture();
+    bounded(async {
+        let Some(redis) = RedisServer::start(false) else {
+            return;
+        };
+        let url = redis.url();
+        let replica = || {
+            let url = url.clone();
+            move |s: &mut ServeArgs| {
+                on(&url)(s);
+                s.workers = Some(2);
+                s.lease_timeout = 1.0;
+            }
+        };
+        let r = [spawn_fake(replica()).await, spawn_fake(replica()).await];
+        // 8 clients, half on each replica, each submitting and waiting in turn.
+        let clients = (0..8).map(|c| {
+            let app = &r[c % 2];
+            async move {
+                let mut ids = Vec::new();
+                let t0 = Instant::now();
+                while t0.elapsed() < Duration::from_secs(4) {
+                    let id = app.submit(&fake("fast")).await;
+                    app.wait_status(&id, &["succeeded"]).await;
+                    ids.push(id);
+                }
+                ids
+            }
+        });
+        let ids = futures_util::future::join_all(clients).await.concat();
+        println!("{} jobs", ids.len());
+        // Renewals of the last runs are answered within a tick.
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let ours = |prefix: &str| -> Vec<String> {
+            crate::helpers::logs::lines_starting(prefix)
+                .into_iter()
+                .filter_map(|l| l.field("job_id").filter(|j| ids.contains(j)))
+                .collect()
+        };
+        assert_eq!(
+            ours("lease lost"),
+            Vec::<String>::new(),
+            "of {} jobs",
+            ids.len()
+        );
+        assert_eq!(
+            ours("the job ended on another replica"),
+            Vec::<String>::new()
+        );
+        assert_eq!(ours("final status not written"), Vec::<String>::new());
+    })
+    .await
+}
+
+/// Entries of the `finished` and anonymous owner sorted sets whose job hash is gone.
+const STALE_ENTRIES: &str = "local n = 0
+for _, m in ipairs(redis.call('ZRANGE', '{uavplan}:finished', 0, -1)) do
+  if redis.call('EXISTS', '{uavplan}:job:' .. string.match(m, '^[^|]+')) == 0 then n = n + 1 end
+end
+for _, id in ipairs(redis.call('ZRANGE', '{uavplan}:owner:-', 0, -1)) do
+  if redis.call('EXISTS', '{uavplan}:job:' .. id) == 0 then n = n + 1 end
+end
+return n";
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn retention_clears_the_sorted_sets_with_the_keys() {
     bounded(async {
@@ -942,19 +1025,21 @@ async fn retention_clears_the_sorted_sets_with_the_keys() {
             a.wait_status(&id, &["succeeded"]).await;
         }
         assert_eq!(redis.int(&["ZCARD", "{uavplan}:owner:-"]), 5);
-        // Keys expire after 1 s; the sweep runs every third of the lease (2 s).
+        // Jobs are kept 1 s; the sweep runs every third of the lease (2 s). At no time does a
+        // sorted set name a job whose hash is gone (read in one script: atomically).
         let t0 = Instant::now();
         while redis.int(&["ZCARD", "{uavplan}:finished"])
             + redis.int(&["ZCARD", "{uavplan}:owner:-"])
             > 0
         {
+            assert_eq!(redis.int(&["EVAL", STALE_ENTRIES, "0"]), 0, "stale entries");
             assert!(
                 t0.elapsed() < Duration::from_secs(10),
                 "finished: {}, owner: {}",
                 redis.int(&["ZCARD", "{uavplan}:finished"]),
                 redis.int(&["ZCARD", "{uavplan}:owner:-"])
             );
-            tokio::time::sleep(Duration::from_millis(100)).await;
+            tokio::time::sleep(Duration::from_millis(10)).await;
         }
         // Left: the queue, the counters and the live replicas, no job.
         let keys = redis.int(&["DBSIZE"]);

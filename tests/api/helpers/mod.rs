@@ -1,6 +1,7 @@
 //! Test helpers: spawn the service on 127.0.0.1:0, a controllable fake planner, an SSE reader;
 //! [`redis`]: a real `redis-server` and `uavplan serve` replicas.
 #![allow(dead_code)]
+pub mod logs;
 pub mod redis;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

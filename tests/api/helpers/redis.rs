@@ -212,6 +212,19 @@ pub struct Replica {
 impl Replica {
     /// Start a replica with one worker on `redis` (extra flags after), wait until it is up.
     pub fn start(redis: &str, extra: &[&str]) -> Self {
+        Self::start_to(redis, extra, Stdio::null())
+    }
+
+    /// [`Replica::start`], its WARN and ERROR lines written to `log` as JSON (one object a
+    /// line; see [`log_lines`]).
+    pub fn start_logged(redis: &str, extra: &[&str], log: &std::path::Path) -> Self {
+        let file = std::fs::File::create(log).expect("create the replica's log");
+        let mut args = vec!["--log-format", "json"];
+        args.extend_from_slice(extra);
+        Self::start_to(redis, &args, Stdio::from(file))
+    }
+
+    fn start_to(redis: &str, extra: &[&str], logs: Stdio) -> Self {
         let port = free_port();
         let child = Command::new(env!("CARGO_BIN_EXE_uavplan"))
             .args([
@@ -224,7 +237,7 @@ impl Replica {
             .args(["--workers", "1", "--web-dir", "/nonexistent"])
             .args(extra)
             .env("RUST_LOG", "warn")
-            .stdout(Stdio::null())
+            .stdout(logs)
             .stderr(Stdio::null())
             .spawn()
             .expect("spawn uavplan serve");
@@ -276,6 +289,30 @@ impl Drop for Replica {
     fn drop(&mut self) {
         self.kill();
     }
+}
+
+/// The lines of a [`Replica::start_logged`] log, each a JSON object (`level`, `fields` with
+/// `message` and the line's fields).
+pub fn log_lines(log: &std::path::Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(log)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+/// The messages of the WARN lines of `log` that start with `prefix`, with their fields.
+pub fn warnings(log: &std::path::Path, prefix: &str) -> Vec<serde_json::Value> {
+    log_lines(log)
+        .into_iter()
+        .filter(|l| l["level"] == "WARN")
+        .filter(|l| {
+            l["fields"]["message"]
+                .as_str()
+                .is_some_and(|m| m.starts_with(prefix))
+        })
+        .map(|l| l["fields"].clone())
+        .collect()
 }
 
 /// `POST /v1/plans` with `body` to the replica at `url`.

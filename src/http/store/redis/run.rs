@@ -507,15 +507,30 @@ pub(super) async fn heartbeat(s: &RedisStore, live: bool) -> bool {
 }
 
 /// Forget the finished jobs past retention (older than `--keep-secs`, or beyond
-/// `--keep-jobs`), 100 at most per call, with their keys and their sorted-set entries.
+/// `--keep-jobs`), with their keys and their sorted-set entries: in batches of 100, at most
+/// [`RETAIN_BATCHES`] per call. The keys have no TTL: a key that expired on its own would
+/// leave its entries in the sorted sets until the next sweep.
 pub(super) async fn retain(s: &RedisStore) {
-    if let Err(e) = retain_once(s).await {
-        tracing::debug!(error = %e, "retention sweep failed");
+    for _ in 0..RETAIN_BATCHES {
+        match retain_once(s).await {
+            Ok(n) if n == RETAIN_BATCH => {}
+            Ok(_) => return,
+            Err(e) => {
+                tracing::debug!(error = %e, "retention sweep failed");
+                return;
+            }
+        }
     }
 }
 
-async fn retain_once(s: &RedisStore) -> redis::RedisResult<()> {
-    let Ok(mut c) = s.conn() else { return Ok(()) };
+/// Jobs forgotten per [`super::scripts::RETAIN`] call of the sweep.
+const RETAIN_BATCH: usize = 100;
+/// Most [`RETAIN_BATCH`]es per sweep (a backlog after a burst goes in a few sweeps).
+const RETAIN_BATCHES: usize = 20;
+
+/// One batch of the sweep; how many jobs it forgot.
+async fn retain_once(s: &RedisStore) -> redis::RedisResult<usize> {
+    let Ok(mut c) = s.conn() else { return Ok(0) };
     let before = now_ms().saturating_sub(s.settings.keep_for.as_millis() as u64);
     let mut old: Vec<String> = redis::cmd("ZRANGEBYSCORE")
         .arg(FINISHED)
@@ -523,14 +538,14 @@ async fn retain_once(s: &RedisStore) -> redis::RedisResult<()> {
         .arg(before)
         .arg("LIMIT")
         .arg(0)
-        .arg(100)
+        .arg(RETAIN_BATCH)
         .query_async(&mut c)
         .await?;
     let count: usize = redis::cmd("ZCARD")
         .arg(FINISHED)
         .query_async(&mut c)
         .await?;
-    let over = count.saturating_sub(s.settings.keep_jobs).min(100);
+    let over = count.saturating_sub(s.settings.keep_jobs).min(RETAIN_BATCH);
     if over > old.len() {
         old = redis::cmd("ZRANGE")
             .arg(FINISHED)
@@ -539,7 +554,8 @@ async fn retain_once(s: &RedisStore) -> redis::RedisResult<()> {
             .query_async(&mut c)
             .await?;
     }
-    forget_finished(s, &mut c, &old).await
+    forget_finished(s, &mut c, &old).await?;
+    Ok(old.len())
 }
 
 /// Forget the jobs of these `finished` members (see [`super::scripts::RETAIN`]).

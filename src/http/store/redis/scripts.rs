@@ -66,7 +66,8 @@ pub const APPEND: &str = include_str!("lua/append.lua");
 /// it done (`ok`); events already in the stream are skipped. `superseded` comes with the
 /// runner now holding the job, `gap` with the last id written (resend from it). `ok` comes
 /// with the `finished` members past retention (finished more than keep ms ago, or beyond the
-/// keep jobs; 100 at most): the replica then runs [`RETAIN`] on them.
+/// keep jobs; 100 at most): the replica then runs [`RETAIN`] on them. No key gets a TTL: a
+/// key that expired by itself would leave its sorted-set entries behind until a sweep.
 pub const FINISH: &str = include_str!("lua/finish.lua");
 
 /// Ask for a cancel. KEYS: job. ARGV: cause, job id.

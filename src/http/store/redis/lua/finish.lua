@@ -40,9 +40,6 @@ if entry then
 end
 redis.call('DECR', KEYS[4])
 local keep = tonumber(ARGV[8])
-redis.call('PEXPIRE', KEYS[1], keep)
-redis.call('PEXPIRE', KEYS[2], keep)
-if redis.call('EXISTS', KEYS[7]) == 1 then redis.call('PEXPIRE', KEYS[7], keep) end
 redis.call('ZADD', KEYS[5], tonumber(ARGV[9]), ARGV[2] .. '|' .. #KEYS[8] .. '|' .. KEYS[8] .. KEYS[7])
 local due = redis.call('ZRANGEBYSCORE', KEYS[5], '-inf', tonumber(ARGV[9]) - keep, 'LIMIT', 0, 100)
 local over = redis.call('ZCARD', KEYS[5]) - tonumber(ARGV[10])
