@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # The Redis store against the memory store, interleaved rounds on loopback (a release build).
 # Per round, `uavplan loadgen --mode async` (POST /v1/plans + SSE to the final event) on ex1:
-#   memory, 1 replica × 2 workers, concurrency 1 and 2
-#   redis,  1 replica × 2 workers, concurrency 1 and 2
-#   redis,  2 replicas × 1 worker (clients on replica a; both take from the shared queue), c 2
+#   memory, 1 replica × 2 workers, concurrency 1 and C (2 unless set)
+#   redis,  1 replica × 2 workers, concurrency 1 and C
+#   redis,  2 replicas × 1 worker (clients on replica a; both take from the shared queue), c C
 # The per-job overhead of the store is the difference of the median latencies at concurrency 1.
 # Then a 10 000-job soak through Redis (keep-jobs 1000) reporting Redis's memory and key count.
-# Last, Redis's own cost per ex1 job over COST_JOBS jobs (1 replica × 2 workers, concurrency 2):
+# Last, Redis's own cost per ex1 job over COST_JOBS jobs (1 replica × 2 workers, concurrency C):
 # CPU (`INFO cpu`; the scripts' share from `INFO commandstats`) and bytes stored (`MEMORY USAGE`
 # of a job's hash and event stream, averaged over the jobs kept).
 #   scripts/bench-redis.sh [ROUNDS] [SECONDS]     (bounded: ROUNDS × 5 × SECONDS + the soak)
+#   C=8 scripts/bench-redis.sh ...   (the higher concurrency, 2 by default; also the cost's)
+#   NO_SOAK=1 scripts/bench-redis.sh ...          (the rounds and the cost, no soak)
 #   ONLY_COST=1 [B=target/debug/uavplan] scripts/bench-redis.sh   (the cost only)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,6 +20,7 @@ SECS=${2:-8}
 B=${B:-./target/release/uavplan}
 S=scenarios/ex1.json
 COST_JOBS=${COST_JOBS:-1000}
+C=${C:-2}
 [ -n "${SKIP_BUILD:-}" ] || [ -n "${ONLY_COST:-}" ] || cargo build --release --quiet --bin uavplan
 RPORT=${RPORT:-18190}
 DIR=$(mktemp -d)
@@ -47,7 +50,7 @@ cost() { # Redis CPU and bytes per job
   redis-cli -p "$RPORT" config resetstat >/dev/null
   local cpu0
   cpu0=$(redis_cpu)
-  $B loadgen --url "http://127.0.0.1:18196" --scenario $S --concurrency 2 --requests "$COST_JOBS" \
+  $B loadgen --url "http://127.0.0.1:18196" --scenario $S --concurrency "$C" --requests "$COST_JOBS" \
     --mode async --json | grep -oE '"(succeeded|failed)":[0-9]+' | tr '\n' ' '
   echo "redis CPU (INFO cpu, user + sys): $(echo "($(redis_cpu) - $cpu0) * 1000000 / $COST_JOBS" | bc) us/job"
   # A command a script calls counts in its own line too: the scripts' line holds them.
@@ -68,12 +71,13 @@ cost() { # Redis CPU and bytes per job
 if [ -n "${ONLY_COST:-}" ]; then cost; exit 0; fi
 for r in $(seq "$ROUNDS"); do
   echo "# round $r"
-  serve 18191 2; run "memory 1x2" 18191 1; run "memory 1x2" 18191 2; stop
+  serve 18191 2; run "memory 1x2" 18191 1; run "memory 1x2" 18191 "$C"; stop
   redis-cli -p "$RPORT" flushall >/dev/null
-  serve 18192 2 "$R"; run "redis  1x2" 18192 1; run "redis  1x2" 18192 2; stop
+  serve 18192 2 "$R"; run "redis  1x2" 18192 1; run "redis  1x2" 18192 "$C"; stop
   redis-cli -p "$RPORT" flushall >/dev/null
-  serve 18193 1 "$R"; serve 18194 1 "$R"; run "redis  2x1" 18193 2; stop
+  serve 18193 1 "$R"; serve 18194 1 "$R"; run "redis  2x1" 18193 "$C"; stop
 done
+if [ -z "${NO_SOAK:-}" ]; then
 echo "# soak: 10000 jobs through Redis, keep-jobs 1000"
 redis-cli -p "$RPORT" flushall >/dev/null
 serve 18195 2 "$R"
@@ -81,5 +85,6 @@ $B loadgen --url "http://127.0.0.1:18195" --scenario $S --concurrency 4 --reques
   | grep -oE '"(solves_per_second|succeeded|failed|other_errors|429)":[0-9.]+' | tr '\n' ' '; echo
 echo "redis keys: $(redis-cli -p "$RPORT" dbsize), used_memory: $(redis-cli -p "$RPORT" info memory | grep '^used_memory_human' | cut -d: -f2 | tr -d '\r')"
 stop
+fi
 echo "# Redis cost per job"
 cost
