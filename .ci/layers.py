@@ -27,7 +27,13 @@ LOWER = {
     "geometry": set(),
     "geo": set(),
     "bvp": set(),
+    "setting": set(),
 }
+# The table of the request's settings (plain numbers, no types of the crate): every layer may
+# read it.
+for allowed in LOWER.values():
+    allowed.add("setting")
+LOWER["setting"].discard("setting")
 CYCLES_PENDING = ("http",)
 SERVICE_STACK = re.compile(r"\b(axum|tokio|hyper|tower|tower_http)::")
 

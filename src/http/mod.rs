@@ -59,28 +59,78 @@ pub use state::{AppState, ShutdownHandle};
 pub use store::JobStore;
 pub use telemetry::Metrics;
 
-/// Every route of the API: (method, path). The router is built from this table.
-pub const ROUTES: &[(&str, &str)] = &[
-    ("POST", "/v1/plans"),
-    ("GET", "/v1/plans"),
-    ("GET", "/v1/plans/{id}"),
-    ("DELETE", "/v1/plans/{id}"),
-    ("GET", "/v1/plans/{id}/events"),
-    ("GET", "/v1/plans/{id}/plot.svg"),
-    ("GET", "/v1/plans/{id}/trajectory.csv"),
-    ("GET", "/v1/plans/{id}/trajectory.geojson"),
-    ("GET", "/v1/plans/{id}/mission.plan"),
-    ("GET", "/v1/scenarios"),
-    ("POST", "/v1/solve"),
-    ("GET", "/healthz"),
-    ("GET", "/readyz"),
-    ("GET", "/metrics"),
-    ("GET", "/openapi.yaml"),
+/// One route: its method and path pattern, whether the `--admin-addr` listener serves it too,
+/// and its handler with its layers. [`ROUTES`] is the only list of routes.
+pub struct Route {
+    /// The HTTP method.
+    pub method: &'static str,
+    /// The path pattern (axum's `{param}` syntax, as in `api/openapi.yaml`).
+    pub path: &'static str,
+    /// Served by the admin listener as well (the probes and the metrics).
+    pub admin: bool,
+    handler: fn(&RouteLayers) -> MethodRouter<AppState>,
+}
+
+/// Every route of the API. The router is built from this table and the OpenAPI test reads it.
+/// The `/v1` routes share the limit of requests in flight, except the event stream (it has its
+/// own limits, `--sse-max-*`); the probes, `/metrics` and the document stay answerable under
+/// overload.
+pub static ROUTES: &[Route] = &[
+    route("POST", "/v1/plans", |l| l.api(l.paced(post(plans::create)))),
+    route("GET", "/v1/plans", |l| l.api(get(plans::list))),
+    route("GET", "/v1/plans/{id}", |l| l.api(get(plans::get_one))),
+    route("DELETE", "/v1/plans/{id}", |l| l.api(delete(plans::cancel))),
+    route("GET", "/v1/plans/{id}/events", |_| get(events::stream)),
+    route("GET", "/v1/plans/{id}/plot.svg", |l| {
+        l.api(get(exports::plot_svg))
+    }),
+    route("GET", "/v1/plans/{id}/trajectory.csv", |l| {
+        l.api(get(exports::trajectory_csv))
+    }),
+    route("GET", "/v1/plans/{id}/trajectory.geojson", |l| {
+        l.api(get(exports::trajectory_geojson))
+    }),
+    route("GET", "/v1/plans/{id}/mission.plan", |l| {
+        l.api(get(exports::mission_plan))
+    }),
+    route("GET", "/v1/scenarios", |l| {
+        l.api(get(scenarios::list_scenarios))
+    }),
+    // No request timeout: it is bounded by the solve time limit.
+    route("POST", "/v1/solve", |l| {
+        l.limited(l.paced(post(solve::solve)))
+    }),
+    admin("GET", "/healthz", |l| l.timed(get(health::healthz))),
+    admin("GET", "/readyz", |l| l.timed(get(health::readyz))),
+    admin("GET", "/metrics", |l| l.timed(get(metrics::metrics))),
+    route("GET", "/openapi.yaml", |l| l.timed(get(health::openapi))),
 ];
 
-/// The routes of the `--admin-addr` listener: the probes and the metrics.
-pub const ADMIN_ROUTES: &[(&str, &str)] =
-    &[("GET", "/healthz"), ("GET", "/readyz"), ("GET", "/metrics")];
+/// A route of the API listener only.
+const fn route(
+    method: &'static str,
+    path: &'static str,
+    handler: fn(&RouteLayers) -> MethodRouter<AppState>,
+) -> Route {
+    Route {
+        method,
+        path,
+        admin: false,
+        handler,
+    }
+}
+
+/// A route of both listeners.
+const fn admin(
+    method: &'static str,
+    path: &'static str,
+    handler: fn(&RouteLayers) -> MethodRouter<AppState>,
+) -> Route {
+    Route {
+        admin: true,
+        ..route(method, path, handler)
+    }
+}
 
 /// The layers a route may get: the request time limit and the limit of requests in flight.
 #[derive(Clone)]
@@ -149,53 +199,30 @@ impl RouteLayers {
     }
 }
 
-/// The handler of a route, with its layers. The `/v1` routes share the limit of requests in
-/// flight, except the event stream (it has its own limits, `--sse-max-*`); the probes,
-/// `/metrics` and the document stay answerable under overload.
-fn route_for(method: &str, path: &str, l: &RouteLayers) -> MethodRouter<AppState> {
-    match (method, path) {
-        ("POST", "/v1/plans") => l.api(l.paced(post(plans::create))),
-        ("GET", "/v1/plans") => l.api(get(plans::list)),
-        ("GET", "/v1/plans/{id}") => l.api(get(plans::get_one)),
-        ("DELETE", "/v1/plans/{id}") => l.api(delete(plans::cancel)),
-        ("GET", "/v1/plans/{id}/events") => get(events::stream),
-        ("GET", "/v1/plans/{id}/plot.svg") => l.api(get(exports::plot_svg)),
-        ("GET", "/v1/plans/{id}/trajectory.csv") => l.api(get(exports::trajectory_csv)),
-        ("GET", "/v1/plans/{id}/trajectory.geojson") => l.api(get(exports::trajectory_geojson)),
-        ("GET", "/v1/plans/{id}/mission.plan") => l.api(get(exports::mission_plan)),
-        ("GET", "/v1/scenarios") => l.api(get(scenarios::list_scenarios)),
-        // No request timeout: it is bounded by the solve time limit.
-        ("POST", "/v1/solve") => l.limited(l.paced(post(solve::solve))),
-        ("GET", "/healthz") => l.timed(get(health::healthz)),
-        ("GET", "/readyz") => l.timed(get(health::readyz)),
-        ("GET", "/metrics") => l.timed(get(metrics::metrics)),
-        ("GET", "/openapi.yaml") => l.timed(get(health::openapi)),
-        _ => unreachable!("route {method} {path} of ROUTES has no handler"),
-    }
-}
-
 /// The router of the API, with its middleware.
 pub fn app(state: AppState) -> Router {
     let web_dir = state.config.web_dir.clone();
-    with_middleware(state, ROUTES, web_dir)
+    with_middleware(state, false, web_dir)
 }
 
-/// The router of the `--admin-addr` listener: [`ADMIN_ROUTES`] with the API's middleware.
+/// The router of the `--admin-addr` listener: the [`ROUTES`] marked `admin`, with the API's
+/// middleware.
 pub fn admin_app(state: AppState) -> Router {
-    with_middleware(state, ADMIN_ROUTES, None)
+    with_middleware(state, true, None)
 }
 
-/// `routes` (of [`ROUTES`]), the static files of `web_dir` if any, and the middleware.
+/// The [`ROUTES`] (only the `admin` ones with `admin_only`), the static files of `web_dir` if
+/// any, and the middleware.
 fn with_middleware(
     state: AppState,
-    routes: &[(&str, &str)],
+    admin_only: bool,
     web_dir: Option<std::path::PathBuf>,
 ) -> Router {
     let cfg = state.config.clone();
     let layers = RouteLayers::of(&state);
     let mut router: Router<AppState> = Router::new();
-    for (m, p) in routes {
-        router = router.route(p, route_for(m, p, &layers));
+    for r in ROUTES.iter().filter(|r| r.admin || !admin_only) {
+        router = router.route(r.path, (r.handler)(&layers));
     }
     let router = match web_dir {
         Some(dir) => router.fallback_service(tower_http::services::ServeDir::new(dir).fallback(

@@ -45,7 +45,7 @@ fn spec_routes_equal_router_routes() {
     assert_eq!(s["openapi"].as_str().unwrap(), "3.1.0");
     let ours: BTreeSet<_> = ROUTES
         .iter()
-        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .map(|r| (r.method.to_string(), r.path.to_string()))
         .collect();
     let theirs = spec_routes(&s);
     let missing: Vec<_> = ours.difference(&theirs).collect();
