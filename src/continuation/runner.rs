@@ -95,7 +95,7 @@ impl<'a> Runner<'a> {
                     pending.pop();
                 }
                 Status::Cancelled => return Err(fail(FailureKind::Cancelled)),
-                other => {
+                other @ (Status::MeshLimit | Status::SingularJacobian | Status::NewtonFailure) => {
                     if budget == 0 {
                         return Err(fail(FailureKind::Bvp(other)));
                     }

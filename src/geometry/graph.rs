@@ -479,7 +479,7 @@ fn boundary_arcs(
                 .iter()
                 .map(|&k| match nodes[k] {
                     Node::Boundary { t, .. } => t,
-                    _ => unreachable!(),
+                    Node::Start | Node::Goal => unreachable!(),
                 })
                 .collect();
             let cum: Vec<f64> = ts.iter().map(|&t| table.at(t)).collect();

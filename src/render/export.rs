@@ -242,7 +242,7 @@ fn obstacle_feature(
 ) -> Value {
     let zc = match ob {
         ObstacleSpec::Ellipsoid { center, .. } => center[2],
-        _ => 0.0,
+        ObstacleSpec::Ellipse { .. } | ObstacleSpec::Cylinder { .. } => 0.0,
     };
     let mut ring: Vec<Value> = outline_polygon(ob, OUTLINE_VERTICES)
         .iter()
@@ -576,7 +576,7 @@ fn geofence(scenario: &Scenario, origin: &GeoOrigin) -> (Vec<Value>, Vec<Value>)
         } else {
             let zc = match ob {
                 ObstacleSpec::Ellipsoid { center, .. } => center[2],
-                _ => 0.0,
+                ObstacleSpec::Ellipse { .. } | ObstacleSpec::Cylinder { .. } => 0.0,
             };
             let pts: Vec<Value> = outline_polygon(ob, OUTLINE_VERTICES)
                 .iter()

@@ -49,7 +49,7 @@ impl ObstacleSpec {
     pub fn dimension(&self) -> usize {
         match self {
             Self::Ellipse { .. } => 2,
-            _ => 3,
+            Self::Cylinder { .. } | Self::Ellipsoid { .. } => 3,
         }
     }
     /// The centre: `[x, y]` (ellipse, cylinder) or `[x, y, z]` (ellipsoid).

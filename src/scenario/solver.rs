@@ -20,7 +20,11 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    /// The strategy's name in the JSON (`"simultaneous"`, `"sequential"`, `"global"`).
+    /// Every strategy, in the order the docs list them.
+    pub const ALL: [Strategy; 3] = [Self::Simultaneous, Self::Sequential, Self::Global];
+
+    /// The strategy's name in the JSON (`"simultaneous"`, `"sequential"`, `"global"`): the
+    /// names serde derives from the variants (`rename_all = "lowercase"`), tested to agree.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Simultaneous => "simultaneous",
@@ -182,5 +186,27 @@ impl SolverSettings {
             range("time_limit_s", t, 0.0, 86_400.0, true)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The names come from the variants (serde) and from [`Strategy::as_str`]: they agree, and
+    /// [`Strategy::ALL`] holds every variant (the match fails to compile on a new one).
+    #[test]
+    fn each_strategy_has_one_name() {
+        for (i, s) in Strategy::ALL.into_iter().enumerate() {
+            let position = match s {
+                Strategy::Simultaneous => 0,
+                Strategy::Sequential => 1,
+                Strategy::Global => 2,
+            };
+            assert_eq!(position, i);
+            assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
+            let back: Strategy = serde_json::from_value(s.as_str().into()).unwrap();
+            assert_eq!(back, s);
+        }
     }
 }

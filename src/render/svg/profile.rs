@@ -178,7 +178,10 @@ fn passes(scenario: &Scenario, traj: &[TrajectoryPoint], s: &[f64]) -> Passes {
                     upper.extend(lower.into_iter().rev());
                     bands.push((i, "ellipsoid", upper));
                 }
-                _ => cyl_runs.push((i, s_in, s_out)),
+                // No vertical extent: a run across the whole height.
+                ObstacleSpec::Cylinder { .. } | ObstacleSpec::Ellipse { .. } => {
+                    cyl_runs.push((i, s_in, s_out))
+                }
             }
         }
     }
