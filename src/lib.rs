@@ -13,6 +13,7 @@
 //!   │         ├──────► scenario ──► model, geo
 //!   │         └──────► geo (geodesy, WGS84 frames, geofences)
 //!   └────────► render (SVG plots, CSV / GeoJSON / QGroundControl exports)
+//! setting (each solver setting's meaning, default, range): below all, read by every layer
 //! ```
 //!
 //! * [`bvp`] — a general two-point BVP solver (Lobatto IIIA / MIRK collocation with
@@ -29,6 +30,9 @@
 //! * [`continuation`] — the paper's continuation (section 3.3), both strategies.
 //! * [`planner`] — scenario in, [`planner::PlanResult`] out.
 //! * [`render`] — SVG figures and fleet exports of a result.
+//! * [`setting`] — every numeric setting of the request's `solver` object defined once
+//!   (meaning, default, valid range); the scenario validates against it, the layers' defaults
+//!   are its defaults.
 //! * `http` — the axum service (the only module that sees axum or tokio); built with the
 //!   default `service` feature. Without it (`--no-default-features`) the crate is the planner
 //!   alone, with no async runtime, HTTP stack or allocator.
@@ -42,3 +46,4 @@ pub mod model;
 pub mod planner;
 pub mod render;
 pub mod scenario;
+pub mod setting;

@@ -416,8 +416,9 @@ fn invalid_settings_name_the_field() {
             "max_newton_iterations",
         ),
     ];
+    // `solve` takes its settings as valid (asserted in debug builds); `validate` is the check.
     for (s, name) in cases {
-        match solve(&Linear, linear_guess(5), &s, None) {
+        match s.validate() {
             Err(SettingsError::Setting { field, .. }) => assert_eq!(field, name),
             other => panic!("expected a settings error for {name}, got {other:?}"),
         }

@@ -85,7 +85,8 @@ pub(super) fn solve<P: Problem + ?Sized>(
     ws: &mut Workspace,
 ) -> Result<Outcome, SettingsError> {
     let start = Instant::now();
-    settings.validate()?;
+    // The settings are valid (a precondition: the planner's come from a validated request).
+    debug_assert_eq!(settings.validate(), Ok(()));
     validate_guess(p, &guess, settings)?;
     let mut run = Adaptive::new(p, guess, settings, cancel, ws);
     let (status, solution) = loop {

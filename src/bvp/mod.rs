@@ -76,8 +76,10 @@ pub use solution::{Outcome, Solution, Statistics, Status};
 
 /// Solve the BVP from an initial guess.
 ///
-/// `Err` only for invalid settings or guess (checked before iterating); every other ending is
-/// an [`Outcome`] with its [`Status`]. `cancel` is polled inside Newton (once per iteration).
+/// `settings` must be valid ([`Settings::validate`]; asserted in debug builds only: the
+/// planner's come from a validated request). `Err` only for a guess that does not fit the
+/// problem (checked before iterating); every other ending is an [`Outcome`] with its
+/// [`Status`]. `cancel` is polled inside Newton (once per iteration).
 pub fn solve<P: Problem + ?Sized>(
     problem: &P,
     guess: Guess,

@@ -3,17 +3,20 @@
 
 use super::guess::Guess;
 use super::problem::Problem;
+use crate::setting;
 
 /// Solver settings. Each field: meaning, default, valid range.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Settings {
     /// Requested accuracy: the estimated error of every component at every mesh point
-    /// satisfies `|err| ≤ tolerance · (1 + |y|)`. Default `1e-6`; valid `(1e-12, 1e-1]`.
+    /// satisfies `|err| ≤ tolerance · (1 + |y|)`. Default and range: [`setting::TOLERANCE`].
     pub tolerance: f64,
-    /// Largest mesh (number of points) the solver may use. Default `10_000`; valid `≥ 10`.
+    /// Largest mesh (number of points) the solver may use. Default and range:
+    /// [`setting::MAX_MESH_POINTS`].
     pub max_mesh_points: usize,
-    /// Newton iterations allowed per nonlinear solve. Default `40`; valid `≥ 1`.
+    /// Newton iterations allowed per nonlinear solve. Default and range:
+    /// [`setting::MAX_NEWTON_ITERATIONS`].
     pub max_newton_iterations: usize,
     /// Mesh adaptations allowed per call. Default `30`; valid `≥ 1`.
     pub max_mesh_changes: usize,
@@ -29,9 +32,9 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            tolerance: 1e-6,
-            max_mesh_points: 10_000,
-            max_newton_iterations: 40,
+            tolerance: setting::TOLERANCE.value(),
+            max_mesh_points: setting::MAX_MESH_POINTS.value() as usize,
+            max_newton_iterations: setting::MAX_NEWTON_ITERATIONS.value() as usize,
             max_mesh_changes: 30,
             max_newton_halvings: 2,
         }
@@ -55,24 +58,25 @@ pub enum SettingsError {
 }
 
 impl Settings {
-    /// Check every field against its documented range; the error names the first violation.
+    /// Check every field against its range (the request's fields: [`crate::setting`]); the
+    /// error names the first violation. For a caller of [`super::solve`] that builds its own
+    /// settings: `solve` takes them as valid (the planner's come from a validated request)
+    /// and only asserts it in debug builds.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad =
             |field: &'static str, reason: String| Err(SettingsError::Setting { field, reason });
-        if !(self.tolerance > 1e-12 && self.tolerance <= 1e-1) {
-            return bad(
-                "tolerance",
-                format!("{} is outside (1e-12, 1e-1]", self.tolerance),
-            );
-        }
-        if self.max_mesh_points < 10 {
-            return bad(
-                "max_mesh_points",
-                format!("{} is below the minimum 10", self.max_mesh_points),
-            );
-        }
-        if self.max_newton_iterations < 1 {
-            return bad("max_newton_iterations", "must be at least 1".into());
+        let n = |v: usize| v as f64;
+        for (def, v) in [
+            (setting::TOLERANCE, self.tolerance),
+            (setting::MAX_MESH_POINTS, n(self.max_mesh_points)),
+            (
+                setting::MAX_NEWTON_ITERATIONS,
+                n(self.max_newton_iterations),
+            ),
+        ] {
+            if !def.contains(v, None) {
+                return bad(def.name, format!("{v} is outside {}", def.range));
+            }
         }
         if self.max_mesh_changes < 1 {
             return bad("max_mesh_changes", "must be at least 1".into());

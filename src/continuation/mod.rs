@@ -46,7 +46,7 @@ pub use parameters::Parameters;
 pub use refine::{certified_clearance, refine_k};
 pub use report::StepReport;
 use runner::{solution_from_guess, Runner};
-pub use settings::{Growth, Settings, SettingsError};
+pub use settings::{Growth, Settings};
 
 /// Run the paper's continuation on `cx.model`, its obstacles growing as `growth` says.
 pub fn run(cx: &mut Context, growth: Growth) -> Outcome {

@@ -32,7 +32,7 @@ pub use result::{
     Alternative, BestSoFar, CandidateInfo, CandidateSource, ContinuousPath, Failure, FailureCode,
     Leg, LowerBoundKind, ObstacleReport, PlanResult, PlanStats, PlanStatus, TrajectoryPoint,
 };
-pub use settings::{Settings, SettingsError};
+pub use settings::Settings;
 
 /// Plan a scenario. `Err` only for an invalid scenario (checked before solving); a solver
 /// failure is a [`PlanResult`] with status `failed`. `progress` is called after every BVP solve;
@@ -86,7 +86,7 @@ fn plan_inner(
     let scenario = expanded.as_ref();
     scenario.validate_fitted(&geofences)?;
     let started = Instant::now();
-    let layers = Layers::of(&scenario.solver)?;
+    let layers = Layers::of(&scenario.solver);
     let (mut result, mut paths) = if scenario.waypoints.is_empty() {
         let (r, path) = solve(scenario, &layers, progress, cancel);
         (r, path.into_iter().collect())

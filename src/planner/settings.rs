@@ -2,15 +2,15 @@
 //! into the settings of each layer.
 use crate::bvp;
 use crate::continuation;
-use crate::scenario::{ScenarioError, SolverSettings, Strategy};
+use crate::scenario::{SolverSettings, Strategy};
+use crate::setting;
 
-/// Settings of the planner: which search runs and what it reports. Each field: meaning,
-/// default, valid range.
+/// Settings of the planner: which search runs and what it reports.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// The search: a paper strategy or `global`. Default [`Strategy::Global`].
     pub strategy: Strategy,
-    /// Homotopy classes (or roadmap routes) tried by `global`. Default `4`; valid `[1, 32]`.
+    /// Homotopy classes (or roadmap routes) tried by `global` ([`setting::CANDIDATES`]).
     pub candidates: usize,
     /// Whether a `global` result lists its other local minima. Default `false`.
     pub alternatives: bool,
@@ -23,33 +23,10 @@ impl Default for Settings {
     fn default() -> Self {
         Self {
             strategy: Strategy::Global,
-            candidates: 4,
+            candidates: setting::CANDIDATES.value() as usize,
             alternatives: false,
             k_refinement: true,
         }
-    }
-}
-
-/// A planner setting outside its valid range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("planner setting `{field}` is invalid: {reason}")]
-pub struct SettingsError {
-    /// The setting's name.
-    pub field: &'static str,
-    /// Why its value is refused.
-    pub reason: String,
-}
-
-impl Settings {
-    /// Check every field against its documented range; the error names the first violation.
-    pub fn validate(&self) -> Result<(), SettingsError> {
-        if !(1..=32).contains(&self.candidates) {
-            return Err(SettingsError {
-                field: "candidates",
-                reason: format!("{} is outside [1, 32]", self.candidates),
-            });
-        }
-        Ok(())
     }
 }
 
@@ -64,10 +41,11 @@ pub(crate) struct Layers {
 }
 
 impl Layers {
-    /// Split a validated request; `Err` (naming the request field) only if a layer refuses
-    /// what the request's validation accepted, which the ranges rule out.
-    pub fn of(s: &SolverSettings) -> Result<Self, ScenarioError> {
-        let layers = Self {
+    /// Split a request validated against [`crate::setting`]: the layers take the values as
+    /// valid and check nothing again.
+    pub fn of(s: &SolverSettings) -> Self {
+        debug_assert_eq!(s.validate(), Ok(()));
+        Self {
             planner: Settings {
                 strategy: s.strategy,
                 candidates: s.candidates,
@@ -92,22 +70,7 @@ impl Layers {
                 ..bvp::Settings::default()
             },
             center_offset: s.center_offset,
-        };
-        let named =
-            |field: &str, reason: String| ScenarioError::new(format!("solver.{field}"), reason);
-        layers
-            .planner
-            .validate()
-            .map_err(|e| named(e.field, e.reason))?;
-        layers
-            .continuation
-            .validate()
-            .map_err(|e| named(e.field, e.reason))?;
-        layers.bvp.validate().map_err(|e| match e {
-            bvp::SettingsError::Setting { field, reason } => named(field, reason),
-            e => ScenarioError::new("solver", e.to_string()),
-        })?;
-        Ok(layers)
+        }
     }
 }
 
@@ -119,7 +82,7 @@ mod tests {
     /// not drift.
     #[test]
     fn the_request_defaults_are_the_layers_defaults() {
-        let l = Layers::of(&SolverSettings::default()).unwrap();
+        let l = Layers::of(&SolverSettings::default());
         assert_eq!(l.planner, Settings::default());
         assert_eq!(l.continuation, continuation::Settings::default());
         assert_eq!(l.bvp, bvp::Settings::default());

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::ScenarioError;
 use super::whole;
+use crate::setting::{self, SettingDef};
 
 /// The request's `solver.strategy`: which search the planner runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -35,55 +36,55 @@ impl Strategy {
 }
 
 /// The `solver` object of a scenario, as the request gives it. Every field optional; defaults
-/// are the paper's values (except the strategy: `global`). The planner splits it once into
-/// the settings of each layer (`planner::Settings`, `continuation::Settings`,
-/// `bvp::Settings`); `time_limit_s` is the service's.
+/// are the paper's values (except the strategy: `global`). The meaning, default and range of
+/// each numeric field are defined once, in [`crate::setting`] (the constant of its name). The
+/// planner splits it once into the settings of each layer (`planner::Settings`,
+/// `continuation::Settings`, `bvp::Settings`); `time_limit_s` is the service's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
     /// `simultaneous`, `sequential` or `global` (default).
     pub strategy: Strategy,
-    /// BVP tolerance. Default `1e-6`; valid `[1e-10, 1e-2]`.
+    /// BVP tolerance.
     pub tolerance: f64,
-    /// Initial penalty weight `k_i`. Default `0.01` (paper); valid `(0, 1]`.
+    /// Initial penalty weight `k_i`.
     pub initial_k: f64,
-    /// Increment of `k_i` whenever `N_i` reaches a multiple of `n_multiple`. Default `0.0045`; valid `[0, 1]`.
+    /// Increment of `k_i` whenever `N_i` reaches a multiple of `n_multiple`.
     pub k_increment: f64,
-    /// Initial number of continuation steps `N_i`. Default `1`; valid `[1, max_steps]`.
+    /// Initial number of continuation steps `N_i`.
     #[serde(deserialize_with = "whole::whole")]
     pub initial_steps: u32,
-    /// `N_i` multiple that triggers a `k_i` increase and a re-solve. Default `10`; valid `≥ 1`.
+    /// `N_i` multiple that triggers a `k_i` increase and a re-solve.
     #[serde(deserialize_with = "whole::whole")]
     pub n_multiple: u32,
-    /// Threshold on `min_j g_i^(n+1)` over the discrete trajectory. Default `0.02`; valid `(0, 1)`.
+    /// Threshold on `min_j g_i^(n+1)` over the discrete trajectory.
     pub clearance_threshold: f64,
-    /// Largest `N_i` before the continuation gives up. Default `200`; valid `[1, 10000]`.
+    /// Largest `N_i` before the continuation gives up.
     #[serde(deserialize_with = "whole::whole")]
     pub max_steps: u32,
-    /// Largest BVP mesh. Default `10000`; valid `[10, 1000000]`.
+    /// Largest BVP mesh.
     #[serde(deserialize_with = "whole::whole")]
     pub max_mesh_points: usize,
-    /// Newton iterations per BVP. Default `40`; valid `[1, 1000]`.
+    /// Newton iterations per BVP.
     #[serde(deserialize_with = "whole::whole")]
     pub max_newton_iterations: usize,
     /// Normalised distance below which an obstacle centre counts as "on the initial straight
-    /// line" and is moved orthogonally (then enlarged to contain the original). Default `0.05`;
-    /// valid `[0, 1]` (0 disables the remedy).
+    /// line" and is moved orthogonally (then enlarged to contain the original); 0 disables the remedy.
     pub center_offset: f64,
     /// Beyond the paper: when a BVP of the continuation fails, retry it through intermediate
     /// problems (halving the change of every σ_i and k_i from the last solved problem) up to this
-    /// many times before reporting the failure. `0` is the paper's behaviour. Default `6`; valid `[0, 20]`.
+    /// many times before reporting the failure. `0` is the paper's behaviour.
     #[serde(deserialize_with = "whole::whole")]
     pub max_bisections: u32,
-    /// Points of the uniform mesh of the initial straight-line guess. Default `21`; valid `[3, 10000]`.
+    /// Points of the uniform mesh of the initial straight-line guess.
     #[serde(deserialize_with = "whole::whole")]
     pub initial_mesh_points: usize,
     /// After convergence, decrease `k_i` toward `k_floor` while the dense clearance stays ≥ 0.
     /// Default: on for `global`, off otherwise (`null` = strategy default).
     pub k_refinement: Option<bool>,
-    /// Floor for k-refinement. Default `1e-5`; valid `(0, initial_k]`.
+    /// Floor for k-refinement.
     pub k_floor: f64,
-    /// Number of homotopy classes to try / report for `global`. Default `4`; valid `[1, 32]`.
+    /// Number of homotopy classes to try / report for `global`.
     #[serde(deserialize_with = "whole::whole")]
     pub candidates: usize,
     /// Include the alternatives (one per homotopy class) in a `global` result. Default `false`.
@@ -96,21 +97,21 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             strategy: Strategy::Global,
-            tolerance: 1e-6,
-            initial_k: 0.01,
-            k_increment: 0.0045,
-            initial_steps: 1,
-            n_multiple: 10,
-            clearance_threshold: 0.02,
-            max_steps: 200,
-            max_mesh_points: 10_000,
-            max_newton_iterations: 40,
-            center_offset: 0.05,
-            max_bisections: 6,
-            initial_mesh_points: 21,
+            tolerance: setting::TOLERANCE.value(),
+            initial_k: setting::INITIAL_K.value(),
+            k_increment: setting::K_INCREMENT.value(),
+            initial_steps: setting::INITIAL_STEPS.value() as u32,
+            n_multiple: setting::N_MULTIPLE.value() as u32,
+            clearance_threshold: setting::CLEARANCE_THRESHOLD.value(),
+            max_steps: setting::MAX_STEPS.value() as u32,
+            max_mesh_points: setting::MAX_MESH_POINTS.value() as usize,
+            max_newton_iterations: setting::MAX_NEWTON_ITERATIONS.value() as usize,
+            center_offset: setting::CENTER_OFFSET.value(),
+            max_bisections: setting::MAX_BISECTIONS.value() as u32,
+            initial_mesh_points: setting::INITIAL_MESH_POINTS.value() as usize,
             k_refinement: None,
-            k_floor: 1e-5,
-            candidates: 4,
+            k_floor: setting::K_FLOOR.value(),
+            candidates: setting::CANDIDATES.value() as usize,
             alternatives: false,
             time_limit_s: None,
         }
@@ -118,75 +119,65 @@ impl Default for SolverSettings {
 }
 
 impl SolverSettings {
-    /// Check every field against its documented range; the error names the field (`solver.…`).
+    /// Check every field against its range in [`crate::setting`], the one place the ranges are
+    /// defined; the error names the field (`solver.…`). The layers take the values as valid.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        fn range(name: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), ScenarioError> {
-            let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
-            if ok {
-                Ok(())
-            } else {
-                let l = if lo_open { "(" } else { "[" };
-                Err(ScenarioError::new(
-                    format!("solver.{name}"),
-                    format!("must be in {l}{lo}, {hi}], got {v}"),
-                ))
-            }
-        }
-        fn irange(name: &str, v: u64, lo: u64, hi: u64) -> Result<(), ScenarioError> {
-            if (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(ScenarioError::new(
-                    format!("solver.{name}"),
-                    format!("must be an integer in [{lo}, {hi}], got {v}"),
-                ))
-            }
-        }
-        range("tolerance", self.tolerance, 1e-10, 1e-2, false)?;
-        range("initial_k", self.initial_k, 0.0, 1.0, true)?;
-        range("k_increment", self.k_increment, 0.0, 1.0, false)?;
-        irange("max_steps", self.max_steps as u64, 1, 10_000)?;
-        irange(
-            "initial_steps",
-            self.initial_steps as u64,
-            1,
-            self.max_steps as u64,
+        use crate::setting::*;
+        let n = |v: usize| v as u64;
+        real(&TOLERANCE, self.tolerance, None)?;
+        real(&INITIAL_K, self.initial_k, None)?;
+        real(&K_INCREMENT, self.k_increment, None)?;
+        whole(&MAX_STEPS, self.max_steps.into(), None)?;
+        whole(
+            &INITIAL_STEPS,
+            self.initial_steps.into(),
+            Some(self.max_steps.into()),
         )?;
-        irange("n_multiple", self.n_multiple as u64, 1, 10_000)?;
-        range(
-            "clearance_threshold",
-            self.clearance_threshold,
-            0.0,
-            1.0,
-            true,
-        )?;
-        irange(
-            "max_mesh_points",
-            self.max_mesh_points as u64,
-            10,
-            1_000_000,
-        )?;
-        irange(
-            "max_newton_iterations",
-            self.max_newton_iterations as u64,
-            1,
-            1000,
-        )?;
-        range("center_offset", self.center_offset, 0.0, 1.0, false)?;
-        irange("max_bisections", self.max_bisections as u64, 0, 20)?;
-        irange(
-            "initial_mesh_points",
-            self.initial_mesh_points as u64,
-            3,
-            10_000,
-        )?;
-        range("k_floor", self.k_floor, 0.0, self.initial_k, true)?;
-        irange("candidates", self.candidates as u64, 1, 32)?;
+        whole(&N_MULTIPLE, self.n_multiple.into(), None)?;
+        real(&CLEARANCE_THRESHOLD, self.clearance_threshold, None)?;
+        whole(&MAX_MESH_POINTS, n(self.max_mesh_points), None)?;
+        whole(&MAX_NEWTON_ITERATIONS, n(self.max_newton_iterations), None)?;
+        real(&CENTER_OFFSET, self.center_offset, None)?;
+        whole(&MAX_BISECTIONS, self.max_bisections.into(), None)?;
+        whole(&INITIAL_MESH_POINTS, n(self.initial_mesh_points), None)?;
+        real(&K_FLOOR, self.k_floor, Some(self.initial_k))?;
+        whole(&CANDIDATES, n(self.candidates), None)?;
         if let Some(t) = self.time_limit_s {
-            range("time_limit_s", t, 0.0, 86_400.0, true)?;
+            real(&TIME_LIMIT_S, t, None)?;
         }
         Ok(())
     }
+}
+
+/// `v` against the real-valued `def` (`bound`: the value of its `at_most` setting).
+fn real(def: &SettingDef, v: f64, bound: Option<f64>) -> Result<(), ScenarioError> {
+    debug_assert!(!def.range.integer && def.range.at_most.is_some() == bound.is_some());
+    if def.contains(v, bound) {
+        return Ok(());
+    }
+    let r = &def.range;
+    let (l, hi) = (if r.min_open { "(" } else { "[" }, bound.unwrap_or(r.max));
+    Err(ScenarioError::new(
+        format!("solver.{}", def.name),
+        format!("must be in {l}{}, {hi}], got {v}", r.min),
+    ))
+}
+
+/// `v` against the whole-number `def` (`bound`: the value of its `at_most` setting).
+fn whole(def: &SettingDef, v: u64, bound: Option<u64>) -> Result<(), ScenarioError> {
+    let r = &def.range;
+    debug_assert!(r.integer && !r.min_open && r.at_most.is_some() == bound.is_some());
+    let (lo, hi) = (
+        r.min as u64,
+        bound.unwrap_or(r.max as u64).min(r.max as u64),
+    );
+    if (lo..=hi).contains(&v) {
+        return Ok(());
+    }
+    Err(ScenarioError::new(
+        format!("solver.{}", def.name),
+        format!("must be an integer in [{lo}, {hi}], got {v}"),
+    ))
 }
 
 #[cfg(test)]
