@@ -119,11 +119,19 @@ pub(crate) async fn submit_job(
         n.idempotency_key = Some(format!("{name}\u{0}{k}"));
     }
     // The key's share of the jobs (`--key-queue-share`), a slot held until its job ends.
+    // A repeated submission (same Idempotency-Key) takes no slot: it gets its job.
     let slot = match (&st.key_share, &n.owner) {
-        (Some(share), Some(key)) => Some(share.reserve(key).ok_or_else(|| {
-            st.metrics.job_rejected("key_queue_full");
-            ApiError::KeyQueueFull(share.limit(), super::quota::slot_wait(st))
-        })?),
+        (Some(share), Some(key)) => match share.reserve(key) {
+            Some(slot) => Some(slot),
+            None => {
+                if let Some(job) = replay(st, &n, sync).await? {
+                    return Ok((job, false));
+                }
+                st.metrics.job_rejected("key_queue_full");
+                let wait = super::quota::slot_wait(st);
+                return Err(ApiError::KeyQueueFull(share.limit(), wait));
+            }
+        },
         _ => None,
     };
     // `/v1/solve` stays on this replica whatever the store; plans go to the store's queue.
@@ -138,6 +146,26 @@ pub(crate) async fn submit_job(
     }
     super::sched::adapt(st.config.http_sched, || st.pool.saturated());
     Ok(r)
+}
+
+/// The job of an earlier submission with the same owner-scoped `Idempotency-Key` and body
+/// (another body: 422 as ever); `None` if `n` repeats none. `/v1/solve`'s jobs are this
+/// replica's, the plans the store's.
+async fn replay(st: &AppState, n: &NewJob, sync: bool) -> Result<Option<Arc<Job>>, ApiError> {
+    let Some(key) = &n.idempotency_key else {
+        return Ok(None);
+    };
+    let job = if sync {
+        st.store.local().idempotent(key)
+    } else {
+        let found = st.store.idempotent(key).await;
+        found.map_err(|e| ApiError::StoreUnavailable(e.0))?
+    };
+    match job {
+        Some(j) if j.fingerprint == n.fingerprint => Ok(Some(j)),
+        Some(_) => Err(ApiError::IdempotencyMismatch),
+        None => Ok(None),
+    }
 }
 
 /// `application/json`, `application/…+json`, with or without parameters.

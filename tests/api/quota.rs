@@ -142,6 +142,59 @@ async fn one_key_flooding_gets_429_and_another_keys_job_starts_next() {
 }
 
 #[tokio::test]
+async fn a_key_at_its_share_still_gets_the_job_of_a_repeated_submission() {
+    bounded(async {
+        let path = keys_file();
+        let p = path.clone();
+        // One worker and a queue of 1: a key may hold floor(0.5 · 2) = 1 job.
+        let app = spawn_fake(move |a| {
+            a.api_keys_file = Some(p);
+            a.workers = Some(1);
+            a.queue = 1;
+            a.key_queue_share = 0.5;
+        })
+        .await;
+        let send = |body: String, key: Option<&'static str>| {
+            let mut rq = app.client.post(app.at("/v1/plans")).bearer_auth(ALPHA);
+            if let Some(k) = key {
+                rq = rq.header("idempotency-key", k);
+            }
+            let rq = rq.header("content-type", "application/json").body(body);
+            async move { rq.send().await.unwrap() }
+        };
+        // A job that runs until cancelled holds alpha's one slot.
+        let r = send(fake("stubborn"), Some("mission-1")).await;
+        assert_eq!(r.status(), 202);
+        let id = r.json::<Value>().await.unwrap()["id"].clone();
+        let code = |r: reqwest::Response| async move {
+            let status = r.status().as_u16();
+            (status, r.json::<Value>().await.unwrap()["code"].clone())
+        };
+        // A new submission is refused, with or without an Idempotency-Key of its own.
+        for key in [None, Some("mission-2")] {
+            let r = send(fake("fast"), key).await;
+            assert_eq!(code(r).await, (429, "key_queue_full".into()), "{key:?}");
+        }
+        // The repeat of the first gets its job, as without the share.
+        let r = send(fake("stubborn"), Some("mission-1")).await;
+        assert_eq!(r.status(), 202);
+        assert_eq!(header(&r, "idempotent-replayed"), "true");
+        assert_eq!(r.json::<Value>().await.unwrap()["id"], id);
+        // The same key with another body: 422, as without the share.
+        let r = send(fake("fast"), Some("mission-1")).await;
+        assert_eq!(code(r).await, (422, "idempotency_key_reused".into()));
+        // The replay took no slot: a new job is still refused.
+        let r = send(fake("fast"), None).await;
+        assert_eq!(r.status(), 429);
+        let url = app.at(&format!("/v1/plans/{}", id.as_str().unwrap()));
+        let r = app.client.delete(url).bearer_auth(ALPHA).send().await;
+        assert!(r.unwrap().status().is_success());
+        let _ = std::fs::remove_file(&path);
+    })
+    .await
+}
+
+#[tokio::test]
 async fn without_keys_there_is_no_key_share_and_no_ratelimit_fields() {
     bounded(async {
         let app = spawn_fake(|a| a.key_queue_share = 0.1).await;

@@ -70,6 +70,16 @@ impl JobIndex {
         self.lock().jobs.get(id).cloned()
     }
 
+    /// The job an (owner-scoped) idempotency key names, if the store holds it.
+    pub fn idempotent(&self, key: &str) -> Option<Arc<Job>> {
+        let inner = self.lock();
+        inner
+            .idempotency
+            .get(key)
+            .and_then(|id| inner.jobs.get(id))
+            .cloned()
+    }
+
     /// Number of jobs held, active and finished.
     pub fn len(&self) -> usize {
         self.lock().jobs.len()

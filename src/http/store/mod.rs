@@ -76,6 +76,14 @@ pub trait JobStore: Send + Sync + 'static {
     fn submit(&self, new: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>>;
     /// The job with this id, if the store holds it.
     fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>>;
+    /// The job an owner-scoped `Idempotency-Key` names, if the store holds one (the job of a
+    /// repeated submission, which needs no new slot of its key's share).
+    fn idempotent<'a>(
+        &'a self,
+        key: &'a str,
+    ) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
+        Box::pin(async move { Ok(self.local().idempotent(key)) })
+    }
     /// A page of jobs, newest first, and whether more follow.
     fn list<'a>(&'a self, q: ListQuery<'a>) -> BoxFuture<'a, Result<Page, StoreError>>;
     /// Cancel a queued or running job.

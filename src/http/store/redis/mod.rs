@@ -762,6 +762,24 @@ impl JobStore for RedisStore {
     fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
         self.get_inner(id).boxed()
     }
+    fn idempotent<'a>(
+        &'a self,
+        key: &'a str,
+    ) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
+        async move {
+            let mut c = self.conn()?;
+            let id: Option<String> = redis::cmd("GET")
+                .arg(idem_key(Some(key)))
+                .query_async(&mut c)
+                .await
+                .map_err(|e| StoreError(e.to_string()))?;
+            match id {
+                Some(id) => self.get_inner(&id).await,
+                None => Ok(None),
+            }
+        }
+        .boxed()
+    }
     fn list<'a>(&'a self, q: ListQuery<'a>) -> BoxFuture<'a, Result<super::Page, StoreError>> {
         self.list_inner(q).boxed()
     }
