@@ -1,7 +1,8 @@
 //! Trace context and structured logs, on `uavplan serve` as a process: a request's
 //! `traceparent` continued into its access-log line, its job's log lines and its webhook's
 //! POST; `X-Request-Id` bounded; with the `otlp` feature, the spans received by an OTLP/HTTP
-//! receiver in the test, one trace from the request to the webhook.
+//! receiver in the test, one trace from the request to the webhook, the store's round trips
+//! in it (the memory store's, and the Redis store's on a real `redis-server`).
 #![cfg(unix)]
 
 use std::io::{BufRead, BufReader};
@@ -64,8 +65,9 @@ async fn receiver() -> (u16, Arc<Got>) {
 }
 
 /// `uavplan serve --log-format json` with webhooks to the receiver (and, with the `otlp`
-/// feature, the export to it); the child, its address and its log lines.
-fn serve(port: u16) -> (Guard, String, std::sync::mpsc::Receiver<Value>) {
+/// feature, the export to it), on `store` (`None`: memory); the child, its address and its
+/// log lines.
+fn serve(port: u16, store: Option<&str>) -> (Guard, String, std::sync::mpsc::Receiver<Value>) {
     static N: AtomicUsize = AtomicUsize::new(0);
     let secret = std::env::temp_dir().join(format!(
         "uavplan-trace-whsec-{}-{}",
@@ -91,6 +93,9 @@ fn serve(port: u16) -> (Guard, String, std::sync::mpsc::Receiver<Value>) {
         .stderr(Stdio::inherit());
     if cfg!(feature = "otlp") {
         cmd.args(["--otlp-endpoint", &format!("http://127.0.0.1:{port}")]);
+    }
+    if let Some(url) = store {
+        cmd.args(["--store", url]);
     }
     let mut guard = Guard(cmd.spawn().expect("run uavplan serve"));
     let stdout = guard.0.stdout.take().unwrap();
@@ -144,7 +149,7 @@ fn access<'a>(lines: &'a [Value], request_id: &str) -> Option<&'a Value> {
 async fn a_traceparent_is_continued_into_the_logs_and_the_webhook() {
     crate::helpers::bounded(async {
         let (port, got) = receiver().await;
-        let (mut guard, url, rx) = serve(port);
+        let (mut guard, url, rx) = serve(port, None);
         let client = reqwest::Client::new();
         let r = client
             .post(format!("{url}/v1/plans"))
@@ -260,10 +265,8 @@ fn spans_of(exports: &[Value], trace: &str) -> Vec<Value> {
     out
 }
 
-/// After SIGTERM (the exporter flushes): request → queue wait, job (with its continuation
-/// steps as events) and webhook, all in the caller's trace, the webhook span the one whose
-/// id the POST's `traceparent` carried.
-async fn check_exported_trace(guard: &mut Guard, got: &Got, hook_span: &str) {
+/// SIGTERM (the exporter flushes as the process ends), then the spans of `trace` received.
+async fn exported(guard: &mut Guard, got: &Got, trace: &str) -> Vec<Value> {
     let pid = guard.0.id().to_string();
     assert!(Command::new("kill")
         .args(["-TERM", &pid])
@@ -278,19 +281,49 @@ async fn check_exported_trace(guard: &mut Guard, got: &Got, hook_span: &str) {
         );
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
-    let spans = spans_of(&got.exports.lock().unwrap(), TRACE);
-    let one = |name: &str| {
-        let found: Vec<&Value> = spans.iter().filter(|s| s["name"] == name).collect();
-        assert_eq!(found.len(), 1, "one {name} span in {spans:#?}");
-        found[0].clone()
+    spans_of(&got.exports.lock().unwrap(), trace)
+}
+
+/// The one span named `name` in `spans`.
+fn one(spans: &[Value], name: &str) -> Value {
+    let found: Vec<&Value> = spans.iter().filter(|s| s["name"] == name).collect();
+    assert_eq!(found.len(), 1, "one {name} span in {spans:#?}");
+    found[0].clone()
+}
+
+/// A span's string attributes (OTLP JSON), `key=value`.
+fn attrs(span: &Value) -> Vec<String> {
+    let pair = |a: &Value| {
+        Some(format!(
+            "{}={}",
+            a["key"].as_str()?,
+            a["value"]["stringValue"].as_str()?
+        ))
     };
+    let all = span["attributes"].as_array().into_iter().flatten();
+    all.filter_map(pair).collect()
+}
+
+/// After SIGTERM (the exporter flushes): request → store round trip (the memory store's
+/// submit), queue wait, job (with its continuation steps as events) and webhook, all in the
+/// caller's trace, the webhook span the one whose id the POST's `traceparent` carried.
+async fn check_exported_trace(guard: &mut Guard, got: &Got, hook_span: &str) {
+    let spans = exported(guard, got, TRACE).await;
+    let one = |name: &str| one(&spans, name);
     let request = one("POST /v1/plans");
     assert_eq!(request["parentSpanId"], PARENT, "{request}");
     let rid = request["spanId"].as_str().unwrap().to_string();
     let (queue, job, hook) = (one("queue"), one("job"), one("webhook"));
-    for s in [&queue, &job, &hook] {
+    let store = one("store.submit");
+    for s in [&store, &queue, &job, &hook] {
         assert_eq!(s["parentSpanId"], rid.as_str(), "{s}");
     }
+    let a = attrs(&store);
+    assert!(
+        a.contains(&"store=memory".into()) && a.contains(&"op=submit".into()),
+        "{a:?}"
+    );
+    assert!(!a.iter().any(|a| a.starts_with("error=")), "{a:?}");
     assert_eq!(hook["spanId"], hook_span, "{hook}");
     let steps = job["events"].as_array().map_or(0, |e| {
         e.iter()
@@ -306,4 +339,80 @@ async fn check_exported_trace(guard: &mut Guard, got: &Got, hook_span: &str) {
             .unwrap()
     };
     assert!(t(&queue, "endTimeUnixNano") <= t(&job, "startTimeUnixNano"));
+}
+
+/// With the Redis store: the round trips of the request (its `submit` script), of its job
+/// (the final write, `finish`) and of its webhook (`hook_save`) are spans of the request's
+/// trace, named by the script, children of the request's, the job's and the webhook's span.
+#[cfg(feature = "otlp")]
+#[tokio::test]
+async fn with_redis_the_round_trips_of_a_request_and_its_job_are_in_its_trace() {
+    crate::helpers::bounded(async {
+        let Some(redis) = crate::helpers::redis::RedisServer::start(false) else {
+            return;
+        };
+        let (port, got) = receiver().await;
+        let (mut guard, url, rx) = serve(port, Some(&redis.url()));
+        const FIRST: &str = "5bde6334c23a19f397bd3303f3791e69";
+        const OTHER: &str = "0af7651916cd43dd8448eb211c80319c";
+        let client = reqwest::Client::new();
+        let mut lines = vec![];
+        // A first job loads the scripts (the first EVALSHA of each is answered NOSCRIPT),
+        // then the one checked.
+        for trace in [FIRST, OTHER] {
+            let r = client
+                .post(format!("{url}/v1/plans"))
+                .header("traceparent", format!("00-{trace}-b7ad6b7169203331-01"))
+                .header("content-type", "application/json")
+                .body(plan(port))
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 202);
+            let id = r.json::<Value>().await.unwrap()["id"].clone();
+            lines_until(&rx, &mut lines, |v| {
+                v["fields"]["message"] == "job finished" && v["fields"]["job_id"] == id
+            });
+        }
+        // Both webhooks delivered.
+        let t0 = Instant::now();
+        while got.hooks.lock().unwrap().len() < 2 {
+            assert!(t0.elapsed() < Duration::from_secs(30), "no webhook");
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let first = exported(&mut guard, &got, FIRST).await;
+        // Its submit: refused NOSCRIPT (the error recorded), loaded, sent again.
+        let names = |name: &str| -> Vec<Vec<String>> {
+            let of = first.iter().filter(|s| s["name"] == name);
+            of.map(attrs).collect()
+        };
+        let submits = names("store.submit");
+        assert_eq!(submits.len(), 2, "{submits:?}");
+        let refused = |a: &Vec<String>| a.iter().any(|a| a.starts_with("error=NOSCRIPT"));
+        assert_eq!(
+            submits.iter().filter(|a| refused(a)).count(),
+            1,
+            "{submits:?}"
+        );
+        assert!(!names("store.script").is_empty(), "{first:#?}");
+        let spans = spans_of(&got.exports.lock().unwrap(), OTHER);
+        let request = one(&spans, "POST /v1/plans");
+        let submit = one(&spans, "store.submit");
+        assert_eq!(submit["parentSpanId"], request["spanId"], "{submit}");
+        let a = attrs(&submit);
+        assert!(
+            a.contains(&"store=redis".into()) && a.contains(&"op=submit".into()),
+            "{a:?}"
+        );
+        assert!(!a.iter().any(|a| a.starts_with("error=")), "{a:?}");
+        for (parent, script) in [("job", "store.finish"), ("webhook", "store.hook_save")] {
+            let p = one(&spans, parent);
+            let of: Vec<&Value> = spans.iter().filter(|s| s["name"] == script).collect();
+            assert!(!of.is_empty(), "no {script} span in {spans:#?}");
+            for s in of {
+                assert_eq!(s["parentSpanId"], p["spanId"], "{s}");
+            }
+        }
+    })
+    .await
 }

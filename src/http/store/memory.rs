@@ -1,4 +1,6 @@
-//! The embedded store: jobs in this process's memory, the pool's own queue.
+//! The embedded store: jobs in this process's memory, the pool's own queue. Its calls that
+//! a shared store makes as round trips (submit, get, list, cancel) have their spans too
+//! ([`crate::http::trace::store_span`]), so a trace shows the store's part either way.
 use std::sync::Arc;
 
 use futures_util::future::{ready, BoxFuture, FutureExt};
@@ -20,25 +22,36 @@ impl MemoryStore {
     }
 }
 
+/// `f` in the span `store.OP` of the memory store, its error recorded (e.g. `QueueFull(2s)`).
+fn traced<T, E: std::fmt::Debug>(op: &str, f: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+    let span = crate::http::trace::store_span("memory", op);
+    let r = span.in_scope(f);
+    if let Err(e) = &r {
+        span.record("error", tracing::field::debug(e));
+    }
+    r
+}
+
 impl JobStore for MemoryStore {
     fn kind(&self) -> &'static str {
         "memory"
     }
     fn submit(&self, n: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
-        ready(self.pool.submit(n, false)).boxed()
+        ready(traced("submit", || self.pool.submit(n, false))).boxed()
     }
     fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
-        ready(Ok(self.index.get(id))).boxed()
+        ready(traced("get", || Ok(self.index.get(id)))).boxed()
     }
     fn list<'a>(&'a self, q: ListQuery<'a>) -> BoxFuture<'a, Result<super::Page, StoreError>> {
-        ready(Ok(self.index.list(q.owner, q.status, q.before, q.limit))).boxed()
+        let page = || Ok(self.index.list(q.owner, q.status, q.before, q.limit));
+        ready(traced("list", page)).boxed()
     }
     fn cancel<'a>(
         &'a self,
         job: &'a Arc<Job>,
         cause: CancelCause,
     ) -> BoxFuture<'a, Result<CancelResult, StoreError>> {
-        ready(Ok(self.pool.cancel(job, cause))).boxed()
+        ready(traced("cancel", || Ok(self.pool.cancel(job, cause)))).boxed()
     }
     fn ready(&self) -> BoxFuture<'_, Result<(), StoreError>> {
         ready(Ok(())).boxed()

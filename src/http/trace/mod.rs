@@ -4,7 +4,8 @@
 //! * A request with a valid `traceparent` continues that trace (its `tracestate` is passed
 //!   on); any other starts a new one. The trace id is in the request's span, in the access
 //!   line, in the spans of its job (queue wait, run, continuation steps as events) and in the
-//!   `traceparent` of the job's webhook POST.
+//!   `traceparent` of the job's webhook POST; each round trip to the job store has a span
+//!   ([`store_span`]) in the trace of the request, job or webhook that makes it.
 //! * `X-Request-Id`: a caller's id of 1 to [`MAX_REQUEST_ID`] visible ASCII characters is kept
 //!   (and echoed); a longer or otherwise invalid one is replaced by a new UUID.
 //! * With the `otlp` cargo feature and `--otlp-endpoint`, the spans are exported (`otel.rs`);
@@ -175,6 +176,20 @@ pub fn job_span(origin: &Option<RequestTrace>, job_id: &str, worker: usize) -> S
     let ids = link(&span, origin.as_ref().map(|o| &o.ids));
     span.record("trace_id", ids.trace_hex());
     span
+}
+
+/// The span of one round trip to the job store, `store.OP` (`op`: the Redis script's name or
+/// command, or the memory store's method), a child of the current span (the request's, the
+/// job's or the webhook's); `error` is recorded when the round trip fails.
+pub fn store_span(store: &'static str, op: &str) -> Span {
+    tracing::info_span!(
+        "store",
+        otel.name = %format_args!("store.{op}"),
+        otel.kind = "client",
+        store,
+        op,
+        error = Empty,
+    )
 }
 
 /// A continuation step, an event of the job's span (`debug`, target `uavplan::steps`; the

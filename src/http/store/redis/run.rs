@@ -751,13 +751,14 @@ impl Finisher for RedisStore {
             return self.index.finish_job(job, o, on_final);
         };
         // On a worker thread: the write runs on the runtime, the worker waits for it (not
-        // forever: a runtime that is shutting down never runs it).
+        // forever: a runtime that is shutting down never runs it). In the job's span.
         let me = self.myself()?;
         let (tx, rx) = std::sync::mpsc::channel();
-        self.rt.spawn(async move {
+        let write = async move {
             finish_run(&me, &run, o).await;
             let _ = tx.send(());
-        });
+        };
+        self.rt.spawn(tracing::Instrument::in_current_span(write));
         let _ = rx.recv_timeout(self.settings.lease + Duration::from_secs(5));
         None
     }

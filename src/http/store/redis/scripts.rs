@@ -13,6 +13,8 @@
 //! their heartbeat's lease) and `capacities` (hash: replica → `workers:queue`); channel
 //! `uavplan:notify` (`e ID`: new events, `c ID CAUSE`: cancel requested).
 //! Every script returns an array of strings, its first the verdict.
+use std::sync::OnceLock;
+
 use redis::Script;
 
 /// KEYS: job, events, queue, idem, owner index, active, seq, hooks, capacities.
@@ -96,6 +98,35 @@ pub const HOOK_CLAIM: &str = include_str!("lua/hook_claim.lua");
 /// record JSON, ended (1/0), lease end ms (when not ended). Returns `ok`, `lost` or `gone`.
 pub const HOOK_SAVE: &str = include_str!("lua/hook_save.lua");
 
+/// Every script by name (its round trips' spans are `store.NAME`): a new script goes here too.
+const NAMED: [(&str, &str); 13] = [
+    ("submit", SUBMIT),
+    ("claim", CLAIM),
+    ("release", RELEASE),
+    ("append", APPEND),
+    ("finish", FINISH),
+    ("cancel", CANCEL),
+    ("renew", RENEW),
+    ("hand_back", HAND_BACK),
+    ("hook_claim", HOOK_CLAIM),
+    ("hook_save", HOOK_SAVE),
+    ("heartbeat", HEARTBEAT),
+    ("depth", DEPTH),
+    ("retain", RETAIN),
+];
+
+/// The name of the script whose SHA1 (hex) is `sha`, the first argument of its `EVALSHA`.
+pub fn name_of(sha: &[u8]) -> Option<&'static str> {
+    static BY_SHA: OnceLock<Vec<(String, &'static str)>> = OnceLock::new();
+    let all = BY_SHA.get_or_init(|| {
+        let hash = |code| Script::new(code).get_hash().to_string();
+        NAMED.iter().map(|&(n, code)| (hash(code), n)).collect()
+    });
+    all.iter()
+        .find(|(h, _)| h.as_bytes() == sha)
+        .map(|&(_, n)| n)
+}
+
 /// The scripts, loaded once.
 pub struct Scripts {
     /// [`SUBMIT`].
@@ -143,5 +174,26 @@ impl Default for Scripts {
             depth: Script::new(DEPTH),
             retain: Script::new(RETAIN),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scripts_are_named_by_their_hash() {
+        let s = Scripts::default();
+        assert_eq!(name_of(s.submit.get_hash().as_bytes()), Some("submit"));
+        assert_eq!(
+            name_of(s.hook_save.get_hash().as_bytes()),
+            Some("hook_save")
+        );
+        assert_eq!(name_of(b"0123"), None);
+        let hashes: std::collections::HashSet<String> = NAMED
+            .iter()
+            .map(|(_, c)| Script::new(c).get_hash().to_string())
+            .collect();
+        assert_eq!(hashes.len(), NAMED.len(), "one name per script");
     }
 }

@@ -274,15 +274,76 @@ pub enum Conn {
     Cluster(ClusterConnection),
 }
 
+/// The span of a round trip made for a request, a job or a webhook (`None` outside of one:
+/// the store's own loops are not traced): `store.NAME` for a script's `EVALSHA`, else
+/// `store.COMMAND` (`store.pipeline` for a pipeline).
+fn round_trip(cmd: Option<&redis::Cmd>) -> Option<tracing::Span> {
+    if tracing::Span::current().is_none() {
+        return None;
+    }
+    let mut args = cmd.into_iter().flat_map(|c| c.args_iter());
+    let op = match args.next() {
+        Some(redis::Arg::Simple(name)) => {
+            let script = match args.next() {
+                Some(redis::Arg::Simple(sha)) if name.eq_ignore_ascii_case(b"EVALSHA") => {
+                    super::scripts::name_of(sha)
+                }
+                _ => None,
+            };
+            script.map_or_else(|| String::from_utf8_lossy(name).to_lowercase(), Into::into)
+        }
+        _ => "pipeline".into(),
+    };
+    Some(crate::http::trace::store_span("redis", &op))
+}
+
+/// The error a reply is (Redis answers an error as a value: `NOSCRIPT …`, `ERR …`).
+fn server_error(v: &redis::Value) -> Option<String> {
+    match v {
+        redis::Value::ServerError(e) => Some(match e.details() {
+            Some(d) => format!("{} {d}", e.code()),
+            None => e.code().to_string(),
+        }),
+        _ => None,
+    }
+}
+
+/// `fut` in `span` (if any), its error recorded there: the connection's, or the reply's
+/// (`failed`).
+fn traced<'a, T: Send + 'a>(
+    span: Option<tracing::Span>,
+    fut: redis::RedisFuture<'a, T>,
+    failed: fn(&T) -> Option<String>,
+) -> redis::RedisFuture<'a, T> {
+    let Some(span) = span else { return fut };
+    Box::pin(async move {
+        let r = tracing::Instrument::instrument(fut, span.clone()).await;
+        let error = match &r {
+            Ok(v) => failed(v),
+            Err(e) => Some(e.to_string()),
+        };
+        if let Some(e) = error {
+            span.record("error", e);
+        }
+        r
+    })
+}
+
+/// Each round trip in a span of its own ([`round_trip`]).
 impl ConnectionLike for Conn {
     fn req_packed_command<'a>(
         &'a mut self,
         cmd: &'a redis::Cmd,
     ) -> redis::RedisFuture<'a, redis::Value> {
-        match self {
-            Conn::Single(c) => c.req_packed_command(cmd),
-            Conn::Cluster(c) => c.req_packed_command(cmd),
-        }
+        let span = round_trip(Some(cmd));
+        traced(
+            span,
+            match self {
+                Conn::Single(c) => c.req_packed_command(cmd),
+                Conn::Cluster(c) => c.req_packed_command(cmd),
+            },
+            server_error,
+        )
     }
 
     fn req_packed_commands<'a>(
@@ -291,10 +352,15 @@ impl ConnectionLike for Conn {
         offset: usize,
         count: usize,
     ) -> redis::RedisFuture<'a, Vec<redis::Value>> {
-        match self {
-            Conn::Single(c) => c.req_packed_commands(cmd, offset, count),
-            Conn::Cluster(c) => c.req_packed_commands(cmd, offset, count),
-        }
+        let span = round_trip(None);
+        traced(
+            span,
+            match self {
+                Conn::Single(c) => c.req_packed_commands(cmd, offset, count),
+                Conn::Cluster(c) => c.req_packed_commands(cmd, offset, count),
+            },
+            |replies| replies.iter().find_map(server_error),
+        )
     }
 
     fn get_db(&self) -> i64 {
