@@ -53,8 +53,8 @@ enum Command {
         /// Scenario JSON file.
         file: std::path::PathBuf,
         /// Strategy (overrides the file's `solver.strategy`; default `global`).
-        #[arg(long, value_enum)]
-        strategy: Option<StrategyArg>,
+        #[arg(long, value_parser = strategy_parser())]
+        strategy: Option<Strategy>,
         /// Print the JSON result instead of the summary.
         #[arg(long)]
         json: bool,
@@ -98,21 +98,15 @@ enum Command {
     },
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum StrategyArg {
-    Simultaneous,
-    Sequential,
-    Global,
-}
-
-impl From<StrategyArg> for Strategy {
-    fn from(s: StrategyArg) -> Self {
-        match s {
-            StrategyArg::Simultaneous => Strategy::Simultaneous,
-            StrategyArg::Sequential => Strategy::Sequential,
-            StrategyArg::Global => Strategy::Global,
-        }
-    }
+/// `--strategy`: one of the names of [`Strategy::ALL`] (the scenario's own names).
+fn strategy_parser() -> impl clap::builder::TypedValueParser<Value = Strategy> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Strategy::ALL.map(Strategy::as_str)).map(|name| {
+        Strategy::ALL
+            .into_iter()
+            .find(|s| s.as_str() == name)
+            .expect("clap accepted only these names")
+    })
 }
 
 fn main() -> ExitCode {
@@ -170,7 +164,7 @@ fn main() -> ExitCode {
 
 fn solve(
     file: &std::path::Path,
-    strategy: Option<StrategyArg>,
+    strategy: Option<Strategy>,
     json: bool,
     show_progress: bool,
     svg: Option<&std::path::Path>,
@@ -190,7 +184,7 @@ fn solve(
         }
     };
     if let Some(s) = strategy {
-        scenario.solver.strategy = s.into();
+        scenario.solver.strategy = s;
     }
     let cancel = AtomicBool::new(false);
     let mut report = |p: &planner::Progress| {

@@ -445,15 +445,6 @@ impl Pool {
     }
 }
 
-/// The job's strategy as the metrics name it.
-fn strategy_name(job: &Job) -> &'static str {
-    match job.scenario.solver.strategy {
-        crate::planner::Strategy::Simultaneous => "simultaneous",
-        crate::planner::Strategy::Sequential => "sequential",
-        crate::planner::Strategy::Global => "global",
-    }
-}
-
 /// Count a job's end (and its solve, if it `ran` on a worker) and log it: one line per job.
 pub(crate) fn record_finished(
     m: &Metrics,
@@ -464,7 +455,7 @@ pub(crate) fn record_finished(
 ) {
     let status = status.as_str();
     if ran {
-        m.solve_finished(strategy_name(job), status);
+        m.solve_finished(job.scenario.solver.strategy.as_str(), status);
     }
     let code = code
         .and_then(|c| serde_json::to_value(c).ok())
