@@ -86,15 +86,7 @@ pub(super) fn sequential(r: &mut Runner) -> Result<(), Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::obstacle::Quadric;
-
-    fn model(obstacles: &[(f64, f64, f64, f64)]) -> Model {
-        let quadrics: Vec<Quadric> = obstacles
-            .iter()
-            .map(|&(x, y, a, b)| Quadric::new(2, [x, y, 0.0], [a, b, f64::INFINITY], 0.0, false))
-            .collect();
-        Model::new(&[0.0, 0.0], &[10.0, 10.0], 1.0, &quadrics, 0.05)
-    }
+    use crate::continuation::tests::model;
 
     #[test]
     fn sequential_order_is_a_selection_sort_by_largest_axis() {

@@ -81,7 +81,9 @@ mod tests {
     use crate::model::Model;
     use std::sync::atomic::AtomicBool;
 
-    fn model(obstacles: &[(f64, f64, f64, f64)]) -> Model {
+    /// A 2D model from (0, 0) to (10, 10) at unit speed among circles/ellipses `(x, y, a, b)`
+    /// (shared by the continuation's unit tests).
+    pub(super) fn model(obstacles: &[(f64, f64, f64, f64)]) -> Model {
         let quadrics: Vec<Quadric> = obstacles
             .iter()
             .map(|&(x, y, a, b)| Quadric::new(2, [x, y, 0.0], [a, b, f64::INFINITY], 0.0, false))
