@@ -20,7 +20,7 @@ pub fn certified_clearance(model: &Model, sol: &Solution) -> f64 {
 }
 
 /// k-refinement (beyond the paper): from a converged solution of the full-size problem, lower
-/// every `k_i` toward [`Settings::k_floor`] (dividing by 4 each time, by less when a step
+/// every `k_i` toward [`super::Settings::k_floor`] (dividing by 4 each time, by less when a step
 /// fails) while the BVP converges and the dense clearance against the obstacles as given stays
 /// `≥ 0`, so that the flight time approaches the true minimum. Returns the best solution found
 /// (possibly the input), its parameters, the work totals and the statistics of the last solve.

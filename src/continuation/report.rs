@@ -7,8 +7,8 @@ use super::settings::Growth;
 /// What the continuation tells its observer after every BVP solve.
 #[derive(Debug)]
 pub struct StepReport<'a> {
-    /// How the obstacles grow; `None` for a solve outside a continuation run ([`refine_k`],
-    /// [`solve_from_guess`]).
+    /// How the obstacles grow; `None` for a solve outside a continuation run ([`super::refine_k`],
+    /// [`super::solve_from_guess`]).
     pub growth: Option<Growth>,
     /// Obstacle being grown (sequential), input index.
     pub obstacle: Option<usize>,

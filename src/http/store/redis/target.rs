@@ -329,7 +329,7 @@ fn traced<'a, T: Send + 'a>(
     })
 }
 
-/// Each round trip in a span of its own ([`round_trip`]).
+/// Each round trip in a span of its own (`round_trip`).
 impl ConnectionLike for Conn {
     fn req_packed_command<'a>(
         &'a mut self,
