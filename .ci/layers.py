@@ -4,9 +4,10 @@
 1. Each top-level module imports only the modules its row of LOWER allows: no import runs back
    up the layers.
 2. No two files import each other, directly or round a circle (a `mod.rs` counts as a file;
-   re-exports are followed to the file that defines the item). `src/http/` is listed in
-   CYCLES_PENDING until its rooms are built (issue 26): its circles are printed, not refused.
-3. Only `http` (and the binary, `main.rs` + `cli/`) names axum, tokio, hyper or tower.
+   re-exports are followed to the file that defines the item).
+3. Inside `src/http/`, each room (ARCHITECTURE.md, "The service") imports only the rooms
+   before it in HTTP_ROOMS.
+4. Only `http` (and the binary, `main.rs` + `cli/`) names axum, tokio, hyper or tower.
 
 Run from the repository root: `python3 .ci/layers.py` (exit 1 on a violation).
 """
@@ -34,7 +35,11 @@ LOWER = {
 for allowed in LOWER.values():
     allowed.add("setting")
 LOWER["setting"].discard("setting")
-CYCLES_PENDING = ("http",)
+# The rooms of `src/http/`, lowest first (a file directly in `src/http/` is its own room).
+HTTP_ROOMS = [
+    "telemetry", "trace", "jobs", "workers", "webhooks", "store", "error", "config", "state",
+    "edge", "api", "server", "http",
+]
 SERVICE_STACK = re.compile(r"\b(axum|tokio|hyper|tower|tower_http)::")
 
 
@@ -190,6 +195,21 @@ def circles(nodes, edges):
     return out
 
 
+def http_rooms(files, edges):
+    """an error for each import of `src/http/` that runs from a room to a later one."""
+    room = lambda m: m[1] if len(m) > 1 else "http"
+    errors = []
+    for a in sorted(m for m in files if m[:1] == ("http",)):
+        if room(a) not in HTTP_ROOMS:
+            errors.append(f"room: http/{room(a)} is not in HTTP_ROOMS")
+            continue
+        for b in sorted(edges[a]):
+            if b[:1] == ("http",) and room(b) in HTTP_ROOMS:
+                if HTTP_ROOMS.index(room(b)) > HTTP_ROOMS.index(room(a)):
+                    errors.append(f"room: {'/'.join(a)} imports {'/'.join(b)} (a later room)")
+    return errors
+
+
 def main():
     files = library_files(SRC)
     edges = import_graph(files)
@@ -200,9 +220,8 @@ def main():
             if la != lb and la != "lib" and lb not in LOWER.get(la, set()):
                 errors.append(f"layer: {'/'.join(a)} imports {'/'.join(b)} ({la} may not see {lb})")
     for comp in circles(sorted(files), edges):
-        pending = all(c.split("/")[0] in CYCLES_PENDING for c in comp)
-        line = f"circle of {len(comp)} files: {' '.join(comp)}"
-        (print if pending else errors.append)(("pending (issue 26): " if pending else "") + line)
+        errors.append(f"circle of {len(comp)} files: {' '.join(comp)}")
+    errors.extend(http_rooms(files, edges))
     for module, path in sorted(files.items()):
         if module[:1] != ("http",) and SERVICE_STACK.search(code_of(path)):
             errors.append(f"service stack below http: {path}")

@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use uavplan::http::pool::PlanFn;
+use uavplan::http::workers::pool::PlanFn;
 use uavplan::http::{Config, Server};
 use uavplan::planner;
 use uavplan::scenario::Scenario;

@@ -30,7 +30,7 @@ fn tune_allocator() {
     // After a job with a large result, its worker hands what it freed back to the OS at once,
     // whatever the purge delay: resident memory stays within `--keep-bytes` of the idle
     // baseline (docs/benchmarks.md). SAFETY: mi_collect only walks mimalloc's own heaps.
-    uavplan::http::release::set(|| unsafe { libmimalloc_sys::mi_collect(true) });
+    uavplan::http::workers::release::set(|| unsafe { libmimalloc_sys::mi_collect(true) });
 }
 use uavplan::planner::{self, PlanResult, PlanStatus, Strategy};
 use uavplan::scenario::Scenario;

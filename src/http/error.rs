@@ -292,8 +292,35 @@ impl ApiError {
     }
 }
 
-impl From<super::store::StoreError> for ApiError {
-    fn from(e: super::store::StoreError) -> Self {
+impl From<crate::http::webhooks::CallbackError> for ApiError {
+    fn from(e: crate::http::webhooks::CallbackError) -> Self {
+        use crate::http::webhooks::{CallbackError, FIELD};
+        match e {
+            CallbackError::Invalid(message) => ApiError::InvalidParameter {
+                field: FIELD.into(),
+                message,
+            },
+            CallbackError::Busy(_) => ApiError::Other {
+                status: StatusCode::TOO_MANY_REQUESTS,
+                code: "webhooks_busy",
+                message: e.to_string(),
+            },
+        }
+    }
+}
+
+impl From<crate::http::workers::blocking::BlockingError> for ApiError {
+    fn from(e: crate::http::workers::blocking::BlockingError) -> Self {
+        use crate::http::workers::blocking::BlockingError;
+        match e {
+            BlockingError::ShuttingDown => ApiError::ShuttingDown,
+            BlockingError::Failed(_) => ApiError::Internal(e.to_string()),
+        }
+    }
+}
+
+impl From<crate::http::store::StoreError> for ApiError {
+    fn from(e: crate::http::store::StoreError) -> Self {
         Self::StoreUnavailable(e.0)
     }
 }
@@ -341,7 +368,7 @@ impl IntoResponse for ApiError {
         }
         if matches!(self, Self::KeyQueueFull(..)) {
             // The RateLimit draft's `quota-exceeded` member: the policies exceeded.
-            problem["violated-policies"] = json!([super::quota::POLICY]);
+            problem["violated-policies"] = json!([crate::http::workers::quota::POLICY]);
         }
         problem["error"] = legacy;
         let mut resp = (

@@ -4,7 +4,8 @@ use std::sync::Arc;
 
 use tokio::sync::watch;
 
-use super::{store, webhooks, Config, JobStore, Metrics, PlanFn, Pool, ServeError};
+use crate::http::store::redis::RedisSettings;
+use crate::http::{store, webhooks, Config, JobStore, Metrics, PlanFn, Pool, ServeError};
 
 /// Triggers and observes a graceful shutdown.
 #[derive(Clone)]
@@ -53,10 +54,10 @@ pub struct AppState {
     pub webhooks: Arc<webhooks::Webhooks>,
     /// The permits of the requests in flight (`--max-in-flight`), shared by the limited routes.
     pub in_flight: Arc<tokio::sync::Semaphore>,
-    /// The slots of CPU-heavy request work off the runtime ([`super::blocking`]).
+    /// The slots of CPU-heavy request work off the runtime ([`crate::http::workers::blocking`]).
     pub cpu_work: Arc<tokio::sync::Semaphore>,
     /// Each API key's share of the jobs (`--key-queue-share`); `None` without keys.
-    pub key_share: Option<Arc<super::quota::KeyShare>>,
+    pub key_share: Option<Arc<crate::http::workers::quota::KeyShare>>,
 }
 
 impl AppState {
@@ -74,7 +75,7 @@ impl AppState {
             return Ok(Self::new(config, planner));
         };
         let (pool, index, metrics) = Self::pool(&config, planner);
-        let settings = store::redis::RedisSettings::of(&config, url, metrics.clone());
+        let settings = redis_settings(&config, url, metrics.clone());
         let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), true, metrics.clone());
         let store =
             store::redis::RedisStore::start(settings, pool.clone(), index, webhooks.clone())
@@ -110,7 +111,7 @@ impl AppState {
     ) -> Self {
         let key_share = (!config.api_keys.is_empty()).then(|| {
             let capacity = config.workers + config.queue;
-            Arc::new(super::quota::KeyShare::new(
+            Arc::new(crate::http::workers::quota::KeyShare::new(
                 config.key_queue_share,
                 capacity,
             ))
@@ -118,7 +119,7 @@ impl AppState {
         Self {
             key_share,
             in_flight: Arc::new(tokio::sync::Semaphore::new(config.max_in_flight)),
-            cpu_work: super::blocking::slots(),
+            cpu_work: crate::http::workers::blocking::slots(),
             config: Arc::new(config),
             pool,
             store,
@@ -126,5 +127,26 @@ impl AppState {
             shutdown: ShutdownHandle::default(),
             webhooks,
         }
+    }
+}
+
+/// The Redis store's settings that `config` gives, for the store at `url`.
+fn redis_settings(config: &Config, url: String, metrics: Arc<Metrics>) -> RedisSettings {
+    RedisSettings {
+        url,
+        replica: format!(
+            "{}-{}",
+            std::process::id(),
+            &uuid::Uuid::new_v4().simple().to_string()[..8]
+        ),
+        lease: config.lease_timeout,
+        max_attempts: config.max_attempts,
+        capacity: (config.workers, config.queue),
+        submit_window: store::redis::submit_window(config.request_timeout),
+        keep_for: config.keep_for,
+        keep_jobs: config.keep_jobs,
+        metrics,
+        wait_replicas: config.redis_wait_replicas,
+        ca_file: config.redis_ca_file.clone(),
     }
 }

@@ -240,7 +240,7 @@ async fn every_spec_route_is_served() {
             );
         }
         let served = app.get_text("/openapi.yaml").await;
-        assert_eq!(served, uavplan::http::health::OPENAPI_YAML);
+        assert_eq!(served, uavplan::http::api::health::OPENAPI_YAML);
     })
     .await
 }

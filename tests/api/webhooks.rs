@@ -445,7 +445,7 @@ fn a_bad_secret_file_is_refused_naming_the_flag_not_the_secret() {
         "whsec_???",
     ] {
         let args = ServeArgs {
-            webhooks: uavplan::http::webhooks::WebhookArgs {
+            webhooks: uavplan::http::config::WebhookArgs {
                 webhook_secret_file: Some(secret_file(text)),
                 ..Default::default()
             },
@@ -456,7 +456,7 @@ fn a_bad_secret_file_is_refused_naming_the_flag_not_the_secret() {
         assert!(!e.message.contains(text), "{e}");
     }
     let args = ServeArgs {
-        webhooks: uavplan::http::webhooks::WebhookArgs {
+        webhooks: uavplan::http::config::WebhookArgs {
             webhook_allow: vec!["http://x/".into()],
             ..Default::default()
         },

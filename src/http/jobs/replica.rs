@@ -10,9 +10,9 @@ use serde_json::Value;
 use tokio::sync::watch;
 
 use super::timestamp::parse_rfc3339;
+use super::webhook::{DeliveryRecord, WebhookStatus};
 use super::{CancelCause, Job, JobState, JobStatus};
 use crate::http::trace;
-use crate::http::webhooks::{DeliveryRecord, WebhookStatus};
 use crate::planner::{Failure, PlanResult};
 use crate::scenario::Scenario;
 

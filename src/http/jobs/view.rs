@@ -68,7 +68,7 @@ impl Job {
 }
 
 /// The `links` object of a job: itself, its events, and the downloads that exist for it now
-/// (see [`crate::http::exports`]): the plot once it has finished; the trajectory exports once it
+/// (see [`crate::http::api::exports`]): the plot once it has finished; the trajectory exports once it
 /// has succeeded; the mission only with the scenario's `origin`.
 pub fn links(id: &str, status: JobStatus, has_origin: bool) -> Value {
     let base = format!("/v1/plans/{id}");

@@ -7,7 +7,7 @@ use futures_util::future::{ready, BoxFuture, FutureExt};
 
 use super::{JobIndex, JobStore, ListQuery, NewJob, StoreError};
 use crate::http::jobs::{CancelCause, Job};
-use crate::http::pool::{CancelResult, Pool, SubmitError};
+use crate::http::workers::pool::{CancelResult, Pool, SubmitError};
 
 /// Jobs in memory; lost with the process (use the Redis store to share and keep them).
 pub struct MemoryStore {

@@ -1,110 +1,11 @@
 //! The job store seam: the handlers and the shutdown talk to a [`JobStore`] and do not know
 //! which one. [`MemoryStore`] (the default) keeps the jobs in this process;
 //! [`redis::RedisStore`] shares the queue, the jobs and their events between replicas.
-pub mod index;
+mod contract;
 pub mod memory;
 pub mod redis;
 
-use std::sync::Arc;
-use std::time::Duration;
-
-use futures_util::future::BoxFuture;
-
-pub use index::{IdempotencyOr, Idempotent, JobIndex, StoreLimits};
+pub use crate::http::jobs::index::{IdempotencyOr, Idempotent, JobIndex, StoreLimits};
+pub use crate::http::jobs::NewJob;
+pub use contract::{JobStore, ListQuery, Page, SharedQueue, StoreError};
 pub use memory::MemoryStore;
-
-use super::jobs::{CancelCause, Job, JobStatus};
-use super::pool::{CancelResult, SubmitError};
-use crate::scenario::Scenario;
-
-/// A job to accept: the validated request.
-#[derive(Clone, Debug)]
-pub struct NewJob {
-    /// The scenario to plan.
-    pub scenario: Scenario,
-    /// Its effective time limit.
-    pub time_limit: Duration,
-    /// Hash of the canonical scenario (idempotency).
-    pub fingerprint: u64,
-    /// The owner-scoped `Idempotency-Key`, if any.
-    pub idempotency_key: Option<String>,
-    /// The API key name that submits it.
-    pub owner: Option<Arc<str>>,
-    /// Its checked `callback_url`, if any (a shared store delivers the webhook itself).
-    pub callback: Option<String>,
-}
-
-/// A page request of `GET /v1/plans`.
-#[derive(Clone, Copy, Debug)]
-pub struct ListQuery<'a> {
-    /// Whose jobs.
-    pub owner: &'a Option<Arc<str>>,
-    /// Only with this status.
-    pub status: Option<JobStatus>,
-    /// Only created before this cursor (a [`Job::seq`]).
-    pub before: Option<u64>,
-    /// At most this many.
-    pub limit: usize,
-}
-
-/// A page of jobs and whether more follow.
-pub type Page = (Vec<Arc<Job>>, bool);
-
-/// The store cannot answer now (Redis unreachable): 503, retry later.
-#[derive(Clone, Debug, thiserror::Error)]
-#[error("the job store is unavailable: {0}")]
-pub struct StoreError(pub String);
-
-/// The queue of a shared store, over every replica (`/readyz`, `/metrics`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct SharedQueue {
-    /// Jobs waiting for a worker of any replica.
-    pub depth: usize,
-    /// Workers of the live replicas.
-    pub workers: usize,
-    /// Sum of the live replicas' `--queue`.
-    pub capacity: usize,
-}
-
-/// Where accepted jobs live. Every method is cheap for the memory store; for a shared one it
-/// is a round trip, hence futures.
-pub trait JobStore: Send + Sync + 'static {
-    /// `memory` or `redis`.
-    fn kind(&self) -> &'static str;
-    /// Accept a job for the queue (or return the job of the same idempotency key and body);
-    /// the job and whether it is new.
-    fn submit(&self, new: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>>;
-    /// The job with this id, if the store holds it.
-    fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>>;
-    /// The job an owner-scoped `Idempotency-Key` names, if the store holds one (the job of a
-    /// repeated submission, which needs no new slot of its key's share).
-    fn idempotent<'a>(
-        &'a self,
-        key: &'a str,
-    ) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
-        Box::pin(async move { Ok(self.local().idempotent(key)) })
-    }
-    /// A page of jobs, newest first, and whether more follow.
-    fn list<'a>(&'a self, q: ListQuery<'a>) -> BoxFuture<'a, Result<Page, StoreError>>;
-    /// Cancel a queued or running job.
-    fn cancel<'a>(
-        &'a self,
-        job: &'a Arc<Job>,
-        cause: CancelCause,
-    ) -> BoxFuture<'a, Result<CancelResult, StoreError>>;
-    /// Whether the store can take and serve jobs now (`/readyz`).
-    fn ready(&self) -> BoxFuture<'_, Result<(), StoreError>>;
-    /// The jobs this replica holds in memory (metrics, eviction).
-    fn local(&self) -> &Arc<JobIndex>;
-    /// Shutdown, step 1: take no more jobs; end or hand back the queued ones. Returns how many.
-    fn close(&self) -> BoxFuture<'_, usize>;
-    /// The cancel cause of a job still running when the shutdown grace is over:
-    /// [`CancelCause::Shutdown`] (it ends here) or [`CancelCause::HandOver`] (back to the
-    /// shared queue).
-    fn shutdown_cause(&self) -> CancelCause;
-    /// The shared queue over every replica (`None`: the store keeps no shared queue, or it
-    /// cannot be read now; the pool's own figures apply).
-    fn shared_queue(&self) -> BoxFuture<'_, Option<SharedQueue>> {
-        Box::pin(async { None })
-    }
-}

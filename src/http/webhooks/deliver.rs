@@ -4,6 +4,7 @@
 //! dedupes on it); a fresh `webhook-timestamp` and signature on each. A delivery held in a
 //! shared store saves its record before and after each attempt, and stops if another replica
 //! has taken it over.
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -13,9 +14,63 @@ use tokio::sync::watch;
 
 use tracing::Instrument;
 
-use super::{DeliveryState, Held, Slot, WebhookStatus, Webhooks};
+use super::hub::{Pending, Slot, Webhooks};
+use crate::http::jobs::webhook::{DeliveryRecord, DeliveryState, Held, WebhookStatus};
 use crate::http::jobs::Job;
 use crate::http::trace::SpanIds;
+
+impl Webhooks {
+    /// Deliver the webhook of `job` (ended) held in a shared store, continuing from its
+    /// record (`None`: no attempt yet). Ignored without a signing secret or a webhook.
+    pub fn deliver_held(
+        self: &Arc<Self>,
+        job: Arc<Job>,
+        held: Held,
+        record: Option<DeliveryRecord>,
+    ) {
+        let Some(status) = job.webhook.get().cloned() else {
+            return;
+        };
+        if self.config.key.is_none() || status.local.swap(true, Ordering::SeqCst) {
+            return; // cannot sign here, or already delivering here
+        }
+        if let Some(r) = record {
+            status.update(|s| *s = r);
+        }
+        let Ok(url) = reqwest::Url::parse(&status.record().url) else {
+            return;
+        };
+        tokio::spawn(run(Task {
+            hooks: self.clone(),
+            job,
+            status,
+            url,
+            _slot: self.slot(),
+            held: Some(held),
+        }));
+    }
+}
+
+impl Pending {
+    /// Attach the delivery to the job (its `webhook` field) and spawn the delivery task.
+    /// With a shared store the job carries its webhook already and the store delivers it.
+    pub fn start(self, hooks: &Arc<Webhooks>, job: &Arc<Job>) {
+        let Some(slot) = self.slot else { return };
+        let status = Arc::new(WebhookStatus::new(self.url.to_string(), &job.id));
+        status.local.store(true, Ordering::SeqCst);
+        if job.webhook.set(status.clone()).is_err() {
+            return; // the job has a delivery already
+        }
+        tokio::spawn(run(Task {
+            hooks: hooks.clone(),
+            job: job.clone(),
+            status,
+            url: self.url,
+            _slot: slot,
+            held: None,
+        }));
+    }
+}
 
 /// How one attempt ended.
 enum Attempt {
@@ -100,7 +155,7 @@ pub(super) async fn run(t: Task) {
     if first > max_attempts {
         return t.failed_after_takeover().await;
     }
-    let (span, ids) = crate::http::trace::webhook_span(&t.job);
+    let (span, ids) = crate::http::trace::webhook_span(&t.job.id, &t.job.origin);
     let attempts = async {
         for attempt in first..=max_attempts {
             match t.attempt(&mut abandon, attempt, (&id, &ids), &body).await {

@@ -9,8 +9,9 @@ use futures_util::StreamExt;
 use redis::streams::StreamRangeReply;
 use tokio::sync::Notify;
 
-use super::{events_key, job_key, RedisStore, StoreError};
+use super::core::{events_key, job_key, RedisStore};
 use crate::http::jobs::{Job, JobMeta};
+use crate::http::store::StoreError;
 
 /// Apply the events of `reply` to `job`; whether it is now final.
 fn apply(job: &Job, reply: &StreamRangeReply) -> bool {

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use futures_util::future::{BoxFuture, FutureExt};
 
-use super::{hooks_key, job_key, now_ms, RedisStore};
+use super::core::{hooks_key, job_key, now_ms, RedisStore};
 use crate::http::jobs::Job;
 use crate::http::webhooks::{DeliveryRecord, DeliveryState, Held, Ledger};
 

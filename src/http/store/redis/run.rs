@@ -11,12 +11,14 @@ use redis::streams::{
 };
 use redis::AsyncCommands;
 
-use super::{
-    ambiguous, capacity_arg, events_key, follow, job_key, now_ms, RedisStore, Running, StoreError,
-    CAPACITIES, FINISHED, GROUP, PREFIX, QUEUE, REPLICAS,
+use super::core::{
+    ambiguous, capacity_arg, events_key, job_key, now_ms, RedisStore, Running, CAPACITIES,
+    FINISHED, GROUP, PREFIX, QUEUE, REPLICAS,
 };
+use super::follow;
 use crate::http::jobs::{CancelCause, Job, JobEvent, JobStatus, Outcome};
-use crate::http::pool::Finisher;
+use crate::http::store::StoreError;
+use crate::http::workers::pool::Finisher;
 use crate::planner::{Failure, FailureCode};
 
 /// Create the queue's stream and consumer group if missing.
@@ -568,7 +570,7 @@ async fn forget_finished(
         return Ok(());
     }
     let mut inv = s.scripts.retain.key(FINISHED);
-    inv.key(super::hooks_key());
+    inv.key(super::core::hooks_key());
     for m in members {
         let Some((id, oidx, idem)) = finished_member(m) else {
             continue;
@@ -636,9 +638,9 @@ pub(super) async fn write_final(
             .key(QUEUE)
             .key(format!("{PREFIX}active"))
             .key(FINISHED)
-            .key(super::hooks_key())
-            .key(super::idem_key(job.idempotency_key.as_deref()))
-            .key(super::owner_key(&job.owner))
+            .key(super::core::hooks_key())
+            .key(super::core::idem_key(job.idempotency_key.as_deref()))
+            .key(super::core::owner_key(&job.owner))
             .arg(token)
             .arg(&job.id)
             .arg(f.event_id)
@@ -667,7 +669,7 @@ pub(super) async fn write_final(
                 let metrics = &s.settings.metrics;
                 let ran = !token.is_empty();
                 job.commit_final(f, |status, code| {
-                    crate::http::pool::record_finished(metrics, job, ran, status, code);
+                    crate::http::workers::pool::record_finished(metrics, job, ran, status, code);
                 });
                 s.index.note_finished(job);
                 s.deliver_webhook(job.clone(), holder.to_string(), None);
@@ -685,7 +687,7 @@ pub(super) async fn write_final(
                 return Ok(Written::Superseded(r.get(1).cloned().unwrap_or_default()))
             }
             Some("final") => {
-                return Ok(Written::Final(super::status_of(
+                return Ok(Written::Final(super::core::status_of(
                     r.get(1).map(String::as_str).unwrap_or(""),
                 )))
             }

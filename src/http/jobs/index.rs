@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use crate::planner::FailureCode;
 
-use super::super::jobs::{Job, JobStatus, Outcome};
+use super::{Job, JobStatus, Outcome};
 
 /// Result of looking an idempotency key up.
 pub enum Idempotent {

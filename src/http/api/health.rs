@@ -5,10 +5,10 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::json;
 
-use super::AppState;
+use crate::http::AppState;
 
 /// The API contract, served as is.
-pub const OPENAPI_YAML: &str = include_str!("../../api/openapi.yaml");
+pub const OPENAPI_YAML: &str = include_str!("../../../api/openapi.yaml");
 
 /// `GET /healthz`: 200 while the process runs.
 pub async fn healthz() -> Json<serde_json::Value> {
@@ -32,11 +32,11 @@ pub async fn readyz(State(st): State<AppState>) -> Response {
         body["cluster_workers"] = json!(q.workers);
     }
     if st.shutdown.is_triggered() || st.pool.is_closed() {
-        let mut resp = super::ApiError::ShuttingDown.into_response();
+        let mut resp = crate::http::ApiError::ShuttingDown.into_response();
         *resp.status_mut() = StatusCode::SERVICE_UNAVAILABLE;
         resp
     } else if let Err(e) = st.store.ready().await {
-        super::ApiError::from(e).into_response()
+        crate::http::ApiError::from(e).into_response()
     } else {
         let mut b = body;
         b["status"] = json!("ready");

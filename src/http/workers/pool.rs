@@ -10,10 +10,11 @@ use std::time::{Duration, Instant};
 use crate::planner::{PlanResult, Progress};
 use crate::scenario::{Scenario, ScenarioError};
 
-use super::jobs::{CancelCause, Job, JobStatus, Outcome};
-use super::sched::Policy;
-use super::store::{IdempotencyOr, JobIndex, NewJob};
-use super::telemetry::Metrics;
+use crate::http::jobs::index::{IdempotencyOr, JobIndex};
+use crate::http::jobs::NewJob;
+use crate::http::jobs::{CancelCause, Job, JobStatus, Outcome};
+use crate::http::telemetry::Metrics;
+use crate::http::workers::sched::Policy;
 
 /// The planning function: [`crate::planner::plan`] in production, anything with its signature
 /// in tests.
@@ -224,8 +225,10 @@ impl Pool {
                         core_affinity::set_for_current(c);
                     }
                     // Solvers are normal threads whatever class the thread that started the
-                    // pool has (the async thread may be SCHED_BATCH; see `super::sched`).
-                    if let Err(e) = super::sched::apply_to_current_thread(Policy::Normal) {
+                    // pool has (the async thread may be SCHED_BATCH; see `crate::http::workers::sched`).
+                    if let Err(e) =
+                        crate::http::workers::sched::apply_to_current_thread(Policy::Normal)
+                    {
                         tracing::warn!(error = %e, "cannot set a solver thread's scheduling class");
                     }
                     worker(s, i)
@@ -514,7 +517,7 @@ fn worker(s: Arc<Shared>, index: usize) {
             }
         };
         spun = false;
-        let span = super::trace::job_span(&job.origin, &job.id, index);
+        let span = crate::http::trace::job_span(&job.origin, &job.id, index);
         let _enter = span.enter();
         // One INFO line per job ("job finished"); the start is DEBUG (a log line is a write
         // system call on the solver thread).
@@ -530,7 +533,7 @@ fn worker(s: Arc<Shared>, index: usize) {
         let t0 = Instant::now();
         let res = catch_unwind(AssertUnwindSafe(|| {
             let mut progress = |p: &Progress| {
-                super::trace::step(p);
+                crate::http::trace::step(p);
                 job.push_progress(p);
             };
             (s.planner)(&job.scenario, &mut progress, job.cancel_flag())
@@ -548,7 +551,7 @@ fn worker(s: Arc<Shared>, index: usize) {
         let kept = job.lock().history_bytes;
         let owner = job.owner.clone();
         drop(job);
-        super::release::after_job(kept);
+        crate::http::workers::release::after_job(kept);
         drop(_enter);
         let mut q = lock(&s.queue);
         q.running -= 1;

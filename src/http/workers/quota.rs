@@ -10,20 +10,15 @@
 //!   too, with the same values (each revision ignores the other's parameters).
 //!
 //! The pool starts the queued job of the key with the fewest jobs running (see
-//! [`super::pool`]), so another key's job waits for at most one solve to end, whatever one
+//! [`crate::http::workers::pool`]), so another key's job waits for at most one solve to end, whatever one
 //! key has queued.
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
 use std::time::Duration;
 
-use axum::extract::{Request, State};
 use axum::http::{HeaderName, HeaderValue};
-use axum::middleware::Next;
-use axum::response::Response;
 
-use super::auth::Caller;
-use super::jobs::Job;
-use super::AppState;
+use crate::http::jobs::Job;
 
 /// The policy's name in the RateLimit fields.
 pub const POLICY: &str = "queue";
@@ -146,24 +141,6 @@ impl Drop for Reservation {
             h.reserved = h.reserved.saturating_sub(1);
         }
     }
-}
-
-/// The estimated wait for one of a key's slots: one solve, spread over the workers.
-pub(crate) fn slot_wait(st: &AppState) -> Duration {
-    st.pool.retry_after(0)
-}
-
-/// Middleware of the job routes: the RateLimit fields on every answer to a keyed caller.
-pub async fn fields(State(st): State<AppState>, req: Request, next: Next) -> Response {
-    let caller = req.extensions().get::<Caller>().cloned();
-    let mut resp = next.run(req).await;
-    if let (Some(share), Some(Caller(Some(key)))) = (&st.key_share, caller) {
-        let h = resp.headers_mut();
-        for (name, v) in share.fields(&key, slot_wait(&st)) {
-            h.insert(name, v);
-        }
-    }
-    resp
 }
 
 #[cfg(test)]

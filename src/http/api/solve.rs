@@ -16,12 +16,12 @@ use axum::http::header::CONTENT_TYPE;
 use axum::http::{HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
-use super::error::ApiError;
-use super::jobs::{CancelCause, Job, JobStatus};
-use super::plans::{submit_job, time_limit, ScenarioRequest};
-use super::pool::Pool;
-use super::store::NewJob;
-use super::AppState;
+use crate::http::api::plans::{submit_job, time_limit, ScenarioRequest};
+use crate::http::error::ApiError;
+use crate::http::jobs::{CancelCause, Job, JobStatus};
+use crate::http::store::NewJob;
+use crate::http::workers::pool::Pool;
+use crate::http::AppState;
 
 /// Cancels the job if the handler's future is dropped (client gone) before it ends.
 struct CancelOnDrop {
@@ -46,7 +46,7 @@ async fn wait_final(job: &Job) {
 /// `POST /v1/solve`.
 pub async fn solve(
     State(st): State<AppState>,
-    caller: super::auth::Caller,
+    caller: crate::http::config::keys::Caller,
     ScenarioRequest { scenario, callback }: ScenarioRequest,
 ) -> Result<Response, ApiError> {
     if callback.is_some() {

@@ -12,12 +12,12 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::json;
 
-use super::auth::Caller;
-use super::error::ApiError;
-use super::jobs::{links, CancelCause, Job, JobStatus};
-use super::pool::{CancelResult, SubmitError};
-use super::store::{ListQuery, NewJob};
-use super::AppState;
+use crate::http::config::keys::Caller;
+use crate::http::error::ApiError;
+use crate::http::jobs::{links, CancelCause, Job, JobStatus};
+use crate::http::store::{ListQuery, NewJob};
+use crate::http::workers::pool::{CancelResult, SubmitError};
+use crate::http::AppState;
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Largest accepted Idempotency-Key, bytes.
@@ -25,7 +25,7 @@ pub const MAX_IDEMPOTENCY_KEY: usize = 255;
 
 /// Check content type, size, JSON syntax, schema and validity, in that order
 /// (415, 413, 400, 422, 422). Returns the scenario. CPU-heavy for a large scenario (geofence
-/// fitting): called off the runtime ([`super::blocking::run`]).
+/// fitting): called off the runtime ([`crate::http::workers::blocking::run`]).
 pub(crate) fn parse_scenario(
     body_limit: usize,
     headers: &HeaderMap,
@@ -89,10 +89,12 @@ impl axum::extract::FromRequest<AppState> for ScenarioRequest {
         }
         let headers = req.headers().clone();
         let body = read_body(st, req).await?;
-        let (body, callback) = super::webhooks::split_callback(body);
+        let (body, callback) = crate::http::webhooks::split_callback(body);
         let limit = st.config.body_limit;
-        let scenario =
-            super::blocking::run(st, move || parse_scenario(limit, &headers, body)).await??;
+        let scenario = crate::http::workers::blocking::run(&st.cpu_work, move || {
+            parse_scenario(limit, &headers, body)
+        })
+        .await??;
         Ok(Self { scenario, callback })
     }
 }
@@ -108,7 +110,7 @@ pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
 
 /// Submit a job to the pool (the errors as API errors); then, on this async thread,
 /// `--http-sched adaptive` makes it SCHED_BATCH while jobs wait in the queue (see
-/// [`super::sched`]). Returns the job and whether it is new.
+/// [`crate::http::workers::sched`]). Returns the job and whether it is new.
 pub(crate) async fn submit_job(
     st: &AppState,
     mut n: NewJob,
@@ -128,7 +130,7 @@ pub(crate) async fn submit_job(
                     return Ok((job, false));
                 }
                 st.metrics.job_rejected("key_queue_full");
-                let wait = super::quota::slot_wait(st);
+                let wait = crate::http::edge::ratelimit::slot_wait(st);
                 return Err(ApiError::KeyQueueFull(share.limit(), wait));
             }
         },
@@ -144,7 +146,7 @@ pub(crate) async fn submit_job(
     if let Some(s) = slot {
         s.accept(&r.0, r.1);
     }
-    super::sched::adapt(st.config.http_sched, || st.pool.saturated());
+    crate::http::workers::sched::adapt(st.config.http_sched, || st.pool.saturated());
     Ok(r)
 }
 
@@ -245,7 +247,7 @@ pub(crate) fn submit_error(st: &AppState, e: SubmitError) -> ApiError {
         SubmitError::ShuttingDown => ApiError::ShuttingDown,
         SubmitError::IdempotencyMismatch => ApiError::IdempotencyMismatch,
         SubmitError::Unavailable(m) => ApiError::StoreUnavailable(m),
-        SubmitError::WebhooksBusy => st.webhooks.busy(),
+        SubmitError::WebhooksBusy => st.webhooks.busy().into(),
     }
 }
 
@@ -271,7 +273,7 @@ pub async fn create(
     let key = idempotency_key(&headers)?;
     // Only an idempotency key needs the fingerprint.
     let fp = key.as_ref().map_or(0, |_| {
-        super::webhooks::fingerprint(fingerprint(&scenario), hook.as_ref())
+        crate::http::webhooks::fingerprint(fingerprint(&scenario), hook.as_ref())
     });
     let limit = time_limit(&scenario, st.config.job_timeout, st.config.max_job_timeout);
     let n = NewJob {
@@ -416,7 +418,7 @@ pub async fn get_one(
     };
     // A large result is parsed and written on a blocking thread, not the runtime's.
     let (finished, body) = if large {
-        super::blocking::run(&st, render).await?
+        crate::http::workers::blocking::run(&st.cpu_work, render).await?
     } else {
         render()
     };
@@ -424,10 +426,10 @@ pub async fn get_one(
     let h = resp.headers_mut();
     if finished {
         // Final: the view no longer changes (until evicted).
-        h.insert(header::ETAG, super::etag(&body));
+        h.insert(header::ETAG, crate::http::edge::cache::etag(&body));
         h.insert(
             header::CACHE_CONTROL,
-            HeaderValue::from_static(super::CACHE_FINISHED),
+            HeaderValue::from_static(crate::http::edge::cache::CACHE_FINISHED),
         );
     } else {
         h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));

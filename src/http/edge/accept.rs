@@ -6,9 +6,9 @@ use axum::http::header;
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use super::error::ApiError;
+use crate::http::error::ApiError;
 
-/// Whether the route (its path pattern in [`super::ROUTES`]) answers with JSON only.
+/// Whether the route (its path pattern in [`crate::http::ROUTES`]) answers with JSON only.
 fn serves_json(route: &str) -> bool {
     matches!(
         route,

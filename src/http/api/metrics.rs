@@ -6,8 +6,8 @@ use axum::extract::State;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 
-use super::telemetry::Gauges;
-use super::AppState;
+use crate::http::telemetry::Gauges;
+use crate::http::AppState;
 
 /// `GET /metrics`.
 pub async fn metrics(State(st): State<AppState>) -> Response {

@@ -4,7 +4,14 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
-pub use super::sched::HttpSched;
+mod error;
+pub mod keys;
+mod webhooks;
+
+pub use crate::http::trace::subscriber::LogFormat;
+pub use crate::http::workers::sched::HttpSched;
+pub use error::{ConfigError, ServeError};
+pub use webhooks::WebhookArgs;
 
 /// A switch.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -14,16 +21,6 @@ pub enum OnOff {
     On,
     /// Disabled.
     Off,
-}
-
-/// Output format of the logs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum LogFormat {
-    /// Human-readable lines (default).
-    #[default]
-    Text,
-    /// One JSON object per line.
-    Json,
 }
 
 /// `uavplan serve`: the HTTP planning service. Every flag has an environment variable.
@@ -153,7 +150,7 @@ pub struct ServeArgs {
     pub worker_spin_us: u64,
     /// Completion webhooks (`--webhook-*`).
     #[command(flatten)]
-    pub webhooks: super::webhooks::WebhookArgs,
+    pub webhooks: WebhookArgs,
     /// Where jobs live: `memory` (this process only) or a Redis (a queue, jobs and events
     /// shared by every replica pointed at it): `redis://[USER:PASSWORD@]HOST[:PORT][/DB]`,
     /// `rediss://…` (TLS), `redis+cluster://HOST:PORT[,HOST:PORT…]` (a Cluster's seed
@@ -282,7 +279,7 @@ pub struct Config {
     /// Most open event streams in all; more get 503 (`--sse-max-streams`, default 256).
     pub sse_max_streams: usize,
     /// Empty: no keys (protected mode decides).
-    pub api_keys: Vec<super::auth::ApiKey>,
+    pub api_keys: Vec<crate::http::config::keys::ApiKey>,
     /// With API keys, the fraction of workers + queue one key may hold (`--key-queue-share`,
     /// default 0.5, in (0, 1]).
     pub key_queue_share: f64,
@@ -309,7 +306,7 @@ pub struct Config {
     /// (`--worker-spin-us`, default 300 µs).
     pub worker_spin: Duration,
     /// Completion webhooks (`--webhook-*`; off until a secret and allowed hosts are set).
-    pub webhooks: super::webhooks::WebhookConfig,
+    pub webhooks: crate::http::webhooks::WebhookConfig,
     /// The Redis store's URL (`--store redis://…`); `None`: the memory store.
     pub redis_url: Option<String>,
     /// Redis store: a lease's length (`--lease-timeout`, default 30 s).
@@ -345,16 +342,6 @@ fn redact_userinfo(url: &str) -> String {
         None => rest,
     };
     format!("{scheme}://{host}")
-}
-
-/// An invalid setting: which flag and why.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("--{flag}: {message}")]
-pub struct ConfigError {
-    /// The flag's name, without the leading `--`.
-    pub flag: &'static str,
-    /// Why the value is refused.
-    pub message: String,
 }
 
 fn secs(flag: &'static str, v: f64, lo: f64, hi: f64) -> Result<Duration, ConfigError> {
@@ -506,10 +493,10 @@ impl ServeArgs {
     }
 
     /// The keys of `--api-keys-file` (none without it).
-    fn api_keys(&self) -> Result<Vec<super::auth::ApiKey>, ConfigError> {
+    fn api_keys(&self) -> Result<Vec<crate::http::config::keys::ApiKey>, ConfigError> {
         match &self.api_keys_file {
             None => Ok(vec![]),
-            Some(p) => super::auth::load_keys(p).map_err(|e| ConfigError {
+            Some(p) => crate::http::config::keys::load_keys(p).map_err(|e| ConfigError {
                 flag: "api-keys-file",
                 message: e.to_string(),
             }),
@@ -538,11 +525,14 @@ impl ServeArgs {
     fn redis_url(&self) -> Result<Option<String>, ConfigError> {
         match self.store.trim() {
             "memory" => Ok(None),
-            u => match super::store::redis::target::Spec::parse(u) {
+            u => match crate::http::store::redis::target::Spec::parse(u) {
                 Ok(_) => Ok(Some(u.into())),
                 Err(why) => Err(ConfigError {
                     flag: "store",
-                    message: format!("must be {}: {why}", super::store::redis::target::FORMS),
+                    message: format!(
+                        "must be {}: {why}",
+                        crate::http::store::redis::target::FORMS
+                    ),
                 }),
             },
         }

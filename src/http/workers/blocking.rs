@@ -6,9 +6,6 @@ use std::sync::Arc;
 
 use tokio::sync::Semaphore;
 
-use super::error::ApiError;
-use super::AppState;
-
 /// The slots of request work at once: the cores less one (at least one), so that a core is
 /// left to the async threads and the solver's workers compete for the rest.
 pub fn cpu_slots() -> usize {
@@ -22,21 +19,32 @@ pub fn slots() -> Arc<Semaphore> {
     Arc::new(Semaphore::new(cpu_slots()))
 }
 
-/// `f` on a blocking thread once a slot is free; a panic in it is a 500.
+/// `f` on a blocking thread once one of `slots` is free (`AppState::cpu_work`); a panic in it is
+/// [`BlockingError::Failed`].
 pub async fn run<T: Send + 'static>(
-    st: &AppState,
+    slots: &Arc<Semaphore>,
     f: impl FnOnce() -> T + Send + 'static,
-) -> Result<T, ApiError> {
-    let permit = st
-        .cpu_work
+) -> Result<T, BlockingError> {
+    let permit = slots
         .clone()
         .acquire_owned()
         .await
-        .map_err(|_| ApiError::ShuttingDown)?;
+        .map_err(|_| BlockingError::ShuttingDown)?;
     tokio::task::spawn_blocking(move || {
         let _permit = permit;
         f()
     })
     .await
-    .map_err(|e| ApiError::Internal(format!("request work failed: {e}")))
+    .map_err(|e| BlockingError::Failed(e.to_string()))
+}
+
+/// Why request work did not run to its end.
+#[derive(Debug, thiserror::Error)]
+pub enum BlockingError {
+    /// The slots are closed: the service is shutting down.
+    #[error("shutting down")]
+    ShuttingDown,
+    /// The work panicked.
+    #[error("request work failed: {0}")]
+    Failed(String),
 }

@@ -20,10 +20,10 @@ use axum::response::{IntoResponse, Response};
 use futures_util::stream;
 use tokio::sync::watch;
 
-use super::error::ApiError;
-use super::jobs::{Job, JobEvent};
-use super::telemetry::Metrics;
-use super::AppState;
+use crate::http::error::ApiError;
+use crate::http::jobs::{Job, JobEvent};
+use crate::http::telemetry::Metrics;
+use crate::http::AppState;
 
 /// The reconnection delay sent in the `retry:` field, milliseconds.
 pub const SSE_RETRY_MS: u64 = 2000;
@@ -83,11 +83,11 @@ fn take_place(counter: &std::sync::atomic::AtomicU64, cap: usize) -> bool {
 /// `GET /v1/plans/{id}/events`.
 pub async fn stream(
     State(st): State<AppState>,
-    caller: super::auth::Caller,
+    caller: crate::http::config::keys::Caller,
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let job = super::plans::find(&st, &id, &caller).await?;
+    let job = crate::http::api::plans::find(&st, &id, &caller).await?;
     let last = parse_last_event_id(&headers)?;
     if !take_place(&st.metrics.sse_streams, st.config.sse_max_streams) {
         return Err(ApiError::TooManyStreams { per_job: false });

@@ -1,25 +1,12 @@
-//! Access control: API keys (`--api-keys-file`, one `NAME TOKEN` per line, sent as
-//! `Authorization: Bearer TOKEN`), and protected mode (no keys configured: only loopback
-//! peers are served, as Redis does it).
-//!
-//! * Tokens are compared in constant time (every key, every byte) and never logged; the key's
-//!   NAME identifies the caller in the logs and owns the jobs it creates.
-//! * `/healthz` and `/readyz` are open to everyone (probes); everything else needs a key when
-//!   keys are configured (401 with `WWW-Authenticate: Bearer`).
+//! API keys: the keys file (`--api-keys-file`, one `NAME TOKEN` per line), the caller a request
+//! authenticated as, and the constant-time lookup of a token. Tokens are never logged; the
+//! key's NAME identifies the caller in the logs and owns the jobs it creates.
 use std::convert::Infallible;
-use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::Arc;
 
-use axum::extract::{FromRequestParts, Request, State};
+use axum::extract::FromRequestParts;
 use axum::http::request::Parts;
-use axum::http::{header, HeaderValue};
-use axum::middleware::Next;
-use axum::response::{IntoResponse, Response};
-
-use super::error::ApiError;
-use super::serve::ConnInfo;
-use super::AppState;
 
 /// Who is calling: the API key's NAME, or `None` when no keys are configured.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -123,7 +110,7 @@ fn ct_eq(a: &[u8], b: &[u8]) -> bool {
 }
 
 /// The key whose token this is (every key is compared, whichever matches).
-fn find_key<'a>(keys: &'a [ApiKey], token: &[u8]) -> Option<&'a ApiKey> {
+pub fn find_key<'a>(keys: &'a [ApiKey], token: &[u8]) -> Option<&'a ApiKey> {
     let mut found = None;
     for k in keys {
         if ct_eq(&k.token, token) {
@@ -131,49 +118,6 @@ fn find_key<'a>(keys: &'a [ApiKey], token: &[u8]) -> Option<&'a ApiKey> {
         }
     }
     found
-}
-
-fn is_open_route(path: &str) -> bool {
-    matches!(path, "/healthz" | "/readyz")
-}
-
-/// The middleware: authenticate (keys) or refuse remote peers (protected mode).
-pub async fn authenticate(State(st): State<AppState>, mut req: Request, next: Next) -> Response {
-    if is_open_route(req.uri().path()) {
-        return next.run(req).await;
-    }
-    let keys = &st.config.api_keys;
-    if keys.is_empty() {
-        let peer: Option<SocketAddr> = req.extensions().get::<Arc<ConnInfo>>().and_then(|c| c.peer);
-        let remote = peer.is_some_and(|p| !p.ip().to_canonical().is_loopback());
-        if st.config.protected_mode && remote {
-            return ApiError::ProtectedMode.into_response();
-        }
-        return next.run(req).await;
-    }
-    let token = req
-        .headers()
-        .get(header::AUTHORIZATION)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| {
-            let (scheme, t) = v.trim().split_once(' ')?;
-            scheme.eq_ignore_ascii_case("bearer").then(|| t.trim())
-        });
-    let Some(key) = token.and_then(|t| find_key(keys, t.as_bytes())) else {
-        let mut resp = ApiError::Unauthorized(token.is_some()).into_response();
-        resp.headers_mut().insert(
-            header::WWW_AUTHENTICATE,
-            HeaderValue::from_static("Bearer realm=\"uavplan\""),
-        );
-        return resp;
-    };
-    tracing::Span::current().record("key", &*key.name);
-    let caller = Caller(Some(key.name.clone()));
-    req.extensions_mut().insert(caller.clone());
-    let mut resp = next.run(req).await;
-    // For the outer middleware's per-key request count.
-    resp.extensions_mut().insert(caller);
-    resp
 }
 
 #[cfg(test)]

@@ -17,11 +17,11 @@ use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
 
-use super::auth::Caller;
-use super::blocking::run;
-use super::error::ApiError;
-use super::jobs::{Job, JobStatus};
-use super::AppState;
+use crate::http::config::keys::Caller;
+use crate::http::error::ApiError;
+use crate::http::jobs::{Job, JobStatus};
+use crate::http::workers::blocking::run;
+use crate::http::AppState;
 use crate::planner::{Failure, PlanResult};
 use crate::render;
 use crate::scenario::Scenario;
@@ -32,7 +32,7 @@ pub const DEFAULT_WAYPOINTS: usize = 20;
 pub const MAX_WAYPOINTS: usize = 10_000;
 
 async fn job(st: &AppState, id: &str, caller: &Caller) -> Result<Arc<Job>, ApiError> {
-    super::plans::find(st, id, caller).await
+    crate::http::api::plans::find(st, id, caller).await
 }
 
 /// The scenario as the renderers draw it: geofences as their fitted obstacles (an accepted
@@ -151,7 +151,7 @@ fn file_response(
         filename(job, ext)
     );
     // A finished job's exports do not change: cacheable, revalidated by ETag (304).
-    let etag = super::etag(body.as_bytes());
+    let etag = crate::http::edge::cache::etag(body.as_bytes());
     let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
     let h = resp.headers_mut();
     if let Ok(v) = HeaderValue::from_str(&disposition) {
@@ -160,7 +160,7 @@ fn file_response(
     h.insert(header::ETAG, etag);
     h.insert(
         header::CACHE_CONTROL,
-        HeaderValue::from_static(super::CACHE_FINISHED),
+        HeaderValue::from_static(crate::http::edge::cache::CACHE_FINISHED),
     );
     resp
 }
@@ -174,7 +174,7 @@ pub async fn plot_svg(
     let job = job(&st, &id, &caller).await?;
     let ended = finished(&job)?;
     let j = job.clone();
-    let svg = run(&st, move || {
+    let svg = run(&st.cpu_work, move || {
         let drawable = ended.drawable(&j.scenario)?;
         Ok::<_, ApiError>(render::svg::plot(&drawn(&j.scenario), &drawable))
     })
@@ -190,7 +190,7 @@ pub async fn trajectory_csv(
 ) -> Result<Response, ApiError> {
     let job = job(&st, &id, &caller).await?;
     let ended = succeeded(&job)?;
-    let csv = run(&st, move || {
+    let csv = run(&st.cpu_work, move || {
         Ok::<_, ApiError>(render::export::csv(&ended.trajectory()?))
     })
     .await??;
@@ -212,7 +212,7 @@ pub async fn trajectory_geojson(
     let job = job(&st, &id, &caller).await?;
     let ended = succeeded(&job)?;
     let j = job.clone();
-    let body = run(&st, move || {
+    let body = run(&st.cpu_work, move || {
         let r = ended.trajectory()?;
         serde_json::to_string(&render::export::geojson(&drawn(&j.scenario), &r))
             .map_err(|e| ApiError::Internal(e.to_string()))
@@ -266,7 +266,7 @@ pub async fn mission_plan(
     }
     let ended = succeeded(&job)?;
     let j = job.clone();
-    let plan = run(&st, move || {
+    let plan = run(&st.cpu_work, move || {
         let r = ended.trajectory()?;
         render::export::qgc_plan(&drawn(&j.scenario), &r, n).map_err(|mut e| {
             if e.field == "waypoint_count" {
@@ -276,7 +276,7 @@ pub async fn mission_plan(
         })
     })
     .await??;
-    let body = run(&st, move || serde_json::to_string_pretty(&plan))
+    let body = run(&st.cpu_work, move || serde_json::to_string_pretty(&plan))
         .await?
         .map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok(file_response(&job, body, "application/json", "plan", false))

@@ -39,7 +39,7 @@ use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{watch, Semaphore};
 
-/// The edge settings (see [`super::Config`]).
+/// The edge settings (see [`crate::http::Config`]).
 #[derive(Clone, Copy, Debug)]
 pub struct EdgeLimits {
     /// Time a client has to send a complete request head.
@@ -354,7 +354,7 @@ pub struct Edge {
 }
 
 /// The body of the answer to a connection over the cap: the API's problem document (`type`
-/// is [`super::error::PROBLEM_TYPE_BASE`] + code), with the legacy `error` member.
+/// is [`crate::http::error::PROBLEM_TYPE_BASE`] + code), with the legacy `error` member.
 const OVER_CAP_BODY: &str = r#"{"code":"too_many_connections","detail":"too many open connections; retry","error":{"code":"too_many_connections","message":"too many open connections; retry","retry_after_s":1},"retry_after_s":1,"status":503,"title":"Too many connections","type":"urn:uavplan:problem:too_many_connections"}"#;
 
 /// The answer to a connection over the cap, written without parsing the request.
