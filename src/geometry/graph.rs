@@ -2,6 +2,7 @@
 //! Dijkstra's shortest path on it, and the assembly of a path from its edges.
 
 use super::air::Air;
+use super::blockers::Blockers;
 use super::ellipse::{ArcTable, Ellipse, Prepared};
 use super::interrupt::Interrupt;
 use super::path::GeoPath;
@@ -83,19 +84,6 @@ fn orientation(e: &Prepared, p: V2, d: V2) -> i8 {
     }
 }
 
-/// True if the closed segment `[p, q]` enters the open interior of no ellipse.
-pub(crate) fn segment_free(obstacles: &[Prepared], p: V2, q: V2) -> bool {
-    // cheap bounding test first
-    let (lo, hi) = (p.inf(&q), p.sup(&q));
-    obstacles.iter().all(|e| {
-        let r = e.a.max(e.b);
-        if e.c.x + r < lo.x || e.c.x - r > hi.x || e.c.y + r < lo.y || e.c.y - r > hi.y {
-            return true;
-        }
-        e.segment_min_g(p, q) >= -SEG_TOL
-    })
-}
-
 /// Tests whether the counterclockwise parameter range `[t0, t0 + dt]` meets any of the
 /// open intervals `blocked` (`(begin, length)`, counterclockwise) by more than `tol`.
 fn arc_blocked(blocked: &[(f64, f64)], t0: f64, dt: f64) -> bool {
@@ -142,8 +130,9 @@ impl<'a> Graph<'a> {
         }
         let (start, goal) = (V2::from(start), V2::from(goal));
         let preps: Vec<Prepared> = obstacles.iter().map(|e| e.prep()).collect();
-        let mut segs = point_segments(start, goal, obstacles, &preps, stop)?;
-        pair_segments(&preps, &mut segs, stop)?;
+        let mut blockers = Blockers::new(&preps);
+        let mut segs = point_segments(start, goal, obstacles, &mut blockers, stop)?;
+        pair_segments(&preps, &mut blockers, &mut segs, stop)?;
         let Nodes {
             nodes,
             pos,
@@ -315,11 +304,12 @@ fn point_segments(
     start: V2,
     goal: V2,
     obstacles: &[Ellipse],
-    preps: &[Prepared],
+    blockers: &mut Blockers,
     stop: Interrupt,
 ) -> Option<Vec<Seg>> {
+    let preps = blockers.obstacles();
     let mut segs: Vec<Seg> = Vec::new();
-    if segment_free(preps, start, goal) {
+    if blockers.segment_free(start, goal) {
         segs.push(seg(End::Start, start, End::Goal, goal));
     }
     for (i, (e, pe)) in obstacles.iter().zip(preps).enumerate() {
@@ -331,7 +321,7 @@ fn point_segments(
                 Some(ts) => {
                     for t in ts {
                         let p = pe.point_scaled(t, 1.0);
-                        if !segment_free(preps, q, p) {
+                        if !blockers.segment_free(q, p) {
                             continue;
                         }
                         if is_start {
@@ -363,7 +353,12 @@ fn point_segments(
 
 /// The free common tangents of each pair of ellipses, both directions of each; `None` if
 /// stopped.
-fn pair_segments(preps: &[Prepared], segs: &mut Vec<Seg>, stop: Interrupt) -> Option<()> {
+fn pair_segments(
+    preps: &[Prepared],
+    blockers: &mut Blockers,
+    segs: &mut Vec<Seg>,
+    stop: Interrupt,
+) -> Option<()> {
     let n = preps.len();
     let grid = tangent_grid();
     let tables: Vec<Vec<f64>> = preps.iter().map(|e| support_table(e, &grid)).collect();
@@ -376,7 +371,7 @@ fn pair_segments(preps: &[Prepared], segs: &mut Vec<Seg>, stop: Interrupt) -> Op
             for (ta, tb) in common_tangents(a, b, &tables[i], &tables[j], &grid) {
                 let (pa, pb) = (a.point_scaled(ta, 1.0), b.point_scaled(tb, 1.0));
                 let d = pb - pa;
-                if length(d) < 1e-12 || !segment_free(preps, pa, pb) {
+                if length(d) < 1e-12 || !blockers.segment_free(pa, pb) {
                     continue;
                 }
                 let (oa, ob) = (orientation(a, pa, d), orientation(b, pb, d));

@@ -50,6 +50,7 @@
 //! See [`path_length_3d_cylinders`].
 
 mod air;
+mod blockers;
 mod ellipse;
 mod graph;
 mod homotopy;
