@@ -98,7 +98,9 @@ pub fn eval_f_mesh<P: Problem + ?Sized>(
 
 /// MIRK4 residual `F(y)` into `res` (ordering in the module doc); fills `b.f`, `b.ymid`,
 /// `b.fmid`. With `check_domain`, returns `false` as soon as a mesh point or a midpoint is
-/// outside [`Problem::in_domain`]. Also `false` when the residual is not finite.
+/// outside [`Problem::in_domain`] (each point tested and evaluated in one
+/// [`Problem::rhs_in_domain`] call; the evaluations made before are counted). Also `false`
+/// when the residual is not finite.
 pub fn residual<P: Problem + ?Sized>(
     p: &P,
     mesh: &[f64],
@@ -113,12 +115,16 @@ pub fn residual<P: Problem + ?Sized>(
         let m = mesh.len() - 1;
         if check_domain {
             for (j, &s) in mesh.iter().enumerate() {
-                if !p.in_domain(s, &y[j * n..(j + 1) * n]) {
+                let (yj, fj) = (&y[j * n..(j + 1) * n], &mut b.f[j * n..(j + 1) * n]);
+                if !p.rhs_in_domain(s, yj, fj) {
+                    stats.ode_evals += j;
                     return false;
                 }
             }
+            stats.ode_evals += mesh.len();
+        } else {
+            eval_f_mesh(p, mesh, y, b, stats);
         }
-        eval_f_mesh(p, mesh, y, b, stats);
         for i in 0..m {
             let h = mesh[i + 1] - mesh[i];
             let (y0, y1) = (&y[i * n..(i + 1) * n], &y[(i + 1) * n..(i + 2) * n]);
@@ -128,10 +134,13 @@ pub fn residual<P: Problem + ?Sized>(
                 ym[k] = 0.5 * (y0[k] + y1[k]) - h / 8.0 * (f1[k] - f0[k]);
             }
             let sm = mesh[i] + 0.5 * h;
-            if check_domain && !p.in_domain(sm, ym) {
+            let fm = &mut b.fmid[i * n..(i + 1) * n];
+            if !check_domain {
+                p.rhs(sm, ym, fm);
+            } else if !p.rhs_in_domain(sm, ym, fm) {
+                stats.ode_evals += i;
                 return false;
             }
-            p.rhs(sm, ym, &mut b.fmid[i * n..(i + 1) * n]);
         }
         stats.ode_evals += m;
         for i in 0..m {

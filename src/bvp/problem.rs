@@ -28,4 +28,15 @@ pub trait Problem {
     fn in_domain(&self, _s: f64, _y: &[f64]) -> bool {
         true
     }
+    /// [`Problem::in_domain`] at `(s, y)`, and when it holds, [`Problem::rhs`] there into `f`
+    /// (`f` unspecified otherwise). A problem whose domain test computes what `rhs` needs
+    /// (the UAV model's `q_i(x) − σ_i`) overrides this to compute it once; the results must
+    /// be those of the two calls.
+    fn rhs_in_domain(&self, s: f64, y: &[f64], f: &mut [f64]) -> bool {
+        if !self.in_domain(s, y) {
+            return false;
+        }
+        self.rhs(s, y, f);
+        true
+    }
 }

@@ -106,11 +106,20 @@ impl UavProblem {
 
     #[inline(always)]
     fn penalty_grad_in(&self, x: &[f64], grad: &mut [f64; 3], d: usize) -> f64 {
+        self.penalty_grad_margin_in(x, grad, d).0
+    }
+
+    /// `P(x)`, `∇P(x)` (into `grad[..d]`) and [`UavProblem::min_margin`] at `x`, from one
+    /// evaluation of each `q_i` (the same bits as the separate calls).
+    #[inline(always)]
+    fn penalty_grad_margin_in(&self, x: &[f64], grad: &mut [f64; 3], d: usize) -> (f64, f64) {
         *grad = [0.0; 3];
         let mut p = 0.0;
+        let mut margin = f64::INFINITY;
         let mut gq = [0.0; 3];
         for t in &self.terms {
             let g = t.quadric.q_grad_in(x, &mut gq, d) - t.sigma;
+            margin = margin.min(g);
             let w = t.k / g;
             p += w;
             let c = w / g;
@@ -118,7 +127,7 @@ impl UavProblem {
                 grad[a] -= c * gq[a];
             }
         }
-        p
+        (p, margin)
     }
 
     /// `∇P(x)` and `∇²P(x)`.
@@ -174,11 +183,26 @@ impl UavProblem {
 
     #[inline(always)]
     fn rhs_in(&self, y: &[f64], f: &mut [f64], d: usize) {
+        self.rhs_checked_in(y, f, d, false);
+    }
+
+    /// [`Problem::rhs`] into `f`; with `check`, first [`Problem::in_domain`] from the same
+    /// `q_i(x) − σ_i` (returns `false`, `f` unspecified, outside the domain).
+    #[inline(always)]
+    fn rhs_checked_in(&self, y: &[f64], f: &mut [f64], d: usize, check: bool) -> bool {
         let l = StateLayout::new(d);
         let (x, lam, tf) = l.split(y);
         let ln = norm(lam);
+        let positive = tf > 0.0 && ln > 0.0;
+        if check && !positive {
+            return false;
+        }
         let mut gp = [0.0; 3];
-        self.penalty_grad_in(x, &mut gp, d);
+        let (_, margin) = self.penalty_grad_margin_in(x, &mut gp, d);
+        let clear = margin > 0.0;
+        if check && !clear {
+            return false;
+        }
         for a in 0..d {
             f[a] = -self.v * tf * lam[a] / ln;
             f[l.costate_start() + a] = -tf * gp[a];
@@ -187,6 +211,7 @@ impl UavProblem {
         if let Some(wind) = &self.wind {
             wind_rhs(wind, y, f, d);
         }
+        true
     }
 
     #[inline(always)]
@@ -340,6 +365,10 @@ impl Problem for UavProblem {
             tf > 0.0 && norm(lam) > 0.0 && self.min_margin_in(x, d) > 0.0
         })
     }
+
+    fn rhs_in_domain(&self, _s: f64, y: &[f64], f: &mut [f64]) -> bool {
+        with_dim!(self.d, |d| self.rhs_checked_in(y, f, d, true))
+    }
 }
 
 #[cfg(test)]
@@ -487,6 +516,39 @@ mod tests {
                 p.min_margin(&y[..d]).to_bits(),
                 p.min_margin_in(&y[..d], gd).to_bits()
             );
+        }
+    }
+
+    /// The fused domain test and right-hand side agree with [`Problem::in_domain`] and
+    /// [`Problem::rhs`] called one after the other, bit for bit, inside and outside the domain.
+    #[test]
+    fn rhs_in_domain_is_in_domain_then_rhs() {
+        for p in [2, 3]
+            .into_iter()
+            .flat_map(|d| [problem(d), windy(d, true)])
+        {
+            let (n, l) = (p.dimension(), p.layout());
+            let mut seen = [0; 2];
+            for step in 0..60 {
+                let t = f64::from(step) / 59.0;
+                let mut y: Vec<f64> = (0..n).map(|i| 0.9 * t - 0.1 * i as f64).collect();
+                l.pos_mut(&mut y)[0] = 0.3 + 0.1 * (7.0 * t).sin();
+                l.set_tf(&mut y, if step % 7 == 3 { -0.5 } else { 1.2 });
+                if step % 11 == 5 {
+                    l.costate_mut(&mut y).fill(0.0);
+                }
+                let (mut f, mut g) = (vec![0.0; n], vec![0.0; n]);
+                let inside = p.in_domain(0.5, &y);
+                seen[usize::from(inside)] += 1;
+                assert_eq!(p.rhs_in_domain(0.5, &y, &mut f), inside, "y = {y:?}");
+                if inside {
+                    p.rhs(0.5, &y, &mut g);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&f), bits(&g), "y = {y:?}");
+                }
+            }
+            // Both branches, with an obstacle crossed by the samples as well.
+            assert!(seen[0] > 10 && seen[1] > 10, "{seen:?}");
         }
     }
 
