@@ -138,7 +138,7 @@ impl Abd {
             let (head, tail) = self.w.split_at_mut((i + 1) * bl);
             let wb = &mut head[i * bl..];
             let piv = &mut self.piv[i * n..(i + 1) * n];
-            let scale = wb.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+            let scale = max_abs(wb);
             if !scale.is_finite() || scale == 0.0 {
                 return Err(Singular);
             }
@@ -168,7 +168,7 @@ impl Abd {
         if m == 0 {
             return Err(Singular);
         }
-        let scale = self.fin.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+        let scale = max_abs(&self.fin);
         if !scale.is_finite() || scale == 0.0 {
             return Err(Singular);
         }
@@ -231,6 +231,25 @@ impl Abd {
             }
         }
     }
+}
+
+/// `max |v_i|` ignoring NaNs (`0` for none): the fold `max(max(0, |v_0|), |v_1|) …` in four
+/// interleaved lanes. `f64::max` ignoring NaNs is associative and commutative, and every
+/// `|v_i|` is `+0` or positive, so the result is the fold's, bit for bit.
+#[inline(always)]
+fn max_abs(v: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for (l, x) in lanes.iter_mut().zip(c) {
+            *l = l.max(x.abs());
+        }
+    }
+    let mut out = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
+    for x in chunks.remainder() {
+        out = out.max(x.abs());
+    }
+    out
 }
 
 /// Eliminate the first `ne` columns of a dense row-major `rows × cols` block with row
@@ -370,6 +389,26 @@ mod tests {
             }
             assert!(worst < 1e-10, "n={n} na={na} m={m} residual {worst}");
         }
+    }
+
+    /// The four-lane maximum is the sequential fold, NaNs and infinities included.
+    #[test]
+    fn max_abs_is_the_fold() {
+        let mut st = 3u64;
+        for len in 0..23 {
+            let mut v: Vec<f64> = (0..len).map(|_| lcg(&mut st) * 1e3).collect();
+            for (i, x) in v.iter_mut().enumerate() {
+                match (i * 7 + len) % 11 {
+                    0 => *x = f64::NAN,
+                    1 => *x = -0.0,
+                    2 if len % 5 == 0 => *x = f64::NEG_INFINITY,
+                    _ => {}
+                }
+            }
+            let fold = v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+            assert_eq!(max_abs(&v).to_bits(), fold.to_bits(), "{v:?}");
+        }
+        assert_eq!(max_abs(&[f64::NAN; 9]).to_bits(), 0.0f64.to_bits());
     }
 
     /// The shapes compiled with literal sizes ([`small_shapes!`]) compute exactly what the

@@ -547,7 +547,7 @@ mod tests {
                     assert_eq!(bits(&f), bits(&g), "y = {y:?}");
                 }
             }
-            // Both branches, with an obstacle crossed by the samples as well.
+            // Both branches are exercised.
             assert!(seen[0] > 10 && seen[1] > 10, "{seen:?}");
         }
     }
