@@ -25,7 +25,7 @@ use std::time::Instant;
 use super::collocation::{defect6, defect8, eval_f_mesh, residual, Defect8Out};
 use super::guess::Guess;
 use super::mesh::{
-    interpolate, piece_counts_order, regrid, regrid_clamped, select, Dense, MAX_SPLIT,
+    interpolate_first_from, piece_counts_order, regrid, regrid_clamped, select, Dense, MAX_SPLIT,
 };
 use super::newton::{newton, norms, NewtonEnd, Stop, Workspace};
 use super::problem::Problem;
@@ -435,8 +435,10 @@ fn halve_all(grid: &[f64], out: &mut Vec<f64>) {
 /// The piecewise-linear interpolant of `(grid0, y0)` (`n` components) on `grid`, into `y`.
 fn linear_onto(grid0: &[f64], y0: &[f64], n: usize, grid: &[f64], y: &mut Vec<f64>) {
     y.resize(grid.len() * n, 0.0);
+    let mut hint = 0;
     for (j, &s) in grid.iter().enumerate() {
-        interpolate(Dense::linear(grid0, y0, n), s, &mut y[j * n..(j + 1) * n]);
+        let out = &mut y[j * n..(j + 1) * n];
+        interpolate_first_from(Dense::linear(grid0, y0, n), n, s, &mut hint, out);
     }
 }
 
@@ -444,7 +446,8 @@ fn linear_onto(grid0: &[f64], y0: &[f64], n: usize, grid: &[f64], y: &mut Vec<f6
 fn transfer(sol: &Solution, grid: &[f64], y: &mut Vec<f64>) {
     let n = sol.n;
     y.resize(grid.len() * n, 0.0);
+    let mut hint = 0;
     for (j, &s) in grid.iter().enumerate() {
-        sol.eval(s, &mut y[j * n..(j + 1) * n]);
+        sol.eval_first_from(s, n, &mut hint, &mut y[j * n..(j + 1) * n]);
     }
 }

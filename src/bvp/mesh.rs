@@ -187,6 +187,32 @@ pub fn interpolate(d: Dense, s: f64, out: &mut [f64]) {
 
 /// [`interpolate`] of the first `k ≤ n` components only (into `out[..k]`).
 pub fn interpolate_first(d: Dense, k: usize, s: f64, out: &mut [f64]) {
+    let s = s.clamp(d.mesh[0], d.mesh[d.mesh.len() - 1]);
+    interpolate_on(d, k, s, locate(d.mesh, s), out);
+}
+
+/// [`interpolate_first`], the interval found by a walk from interval `*hint` (then set to
+/// it) instead of a binary search: the same interval, so the same bits, and cheaper for a
+/// sequence of nearby `s` (a uniform resampling).
+pub fn interpolate_first_from(d: Dense, k: usize, s: f64, hint: &mut usize, out: &mut [f64]) {
+    let mesh = d.mesh;
+    let last = mesh.len() - 2;
+    let s = s.clamp(mesh[0], mesh[last + 1]);
+    // What `locate` returns: the last `j ≤ last` with `mesh[j] ≤ s` (0 if none).
+    let mut j = (*hint).min(last);
+    while j > 0 && mesh[j] > s {
+        j -= 1;
+    }
+    while j < last && mesh[j + 1] <= s {
+        j += 1;
+    }
+    *hint = j;
+    interpolate_on(d, k, s, j, out);
+}
+
+/// The dense interpolant of `d` at `s` (already clamped) on interval `j`.
+#[inline(always)]
+fn interpolate_on(d: Dense, k: usize, s: f64, j: usize, out: &mut [f64]) {
     let Dense {
         mesh,
         values,
@@ -196,8 +222,6 @@ pub fn interpolate_first(d: Dense, k: usize, s: f64, out: &mut [f64]) {
     } = d;
     small_dim!(n, |n| {
         let m = mesh.len();
-        let s = s.clamp(mesh[0], mesh[m - 1]);
-        let j = locate(mesh, s);
         let (s0, s1) = (mesh[j], mesh[j + 1]);
         let h = s1 - s0;
         let t = (s - s0) / h;
@@ -343,6 +367,34 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The walk finds the interval the binary search finds, so the values are the same bits,
+    /// for queries in any order, at the mesh points and outside the mesh.
+    #[test]
+    fn interpolation_from_a_hint_is_the_interpolation() {
+        let (n, mesh) = (2, [0.0, 0.1, 0.35, 0.4, 0.8, 1.0]);
+        let values: Vec<f64> = (0..12).map(|i| (0.7 * i as f64).sin()).collect();
+        let derivs: Vec<f64> = (0..12).map(|i| (0.3 * i as f64).cos()).collect();
+        let mids: Vec<f64> = (0..20).map(|i| 0.1 * i as f64 - 0.4).collect();
+        let d = Dense {
+            mesh: &mesh,
+            values: &values,
+            derivs: &derivs,
+            mids: &mids,
+            n,
+        };
+        let mut queries: Vec<f64> = (0..=40).map(|i| f64::from(i) / 40.0).collect();
+        queries.extend(mesh);
+        queries.extend([-0.5, 1.5, 0.35, 0.0, 1.0, 0.37, 0.05]);
+        let mut hint = 0;
+        for s in queries {
+            let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+            interpolate_first(d, n, s, &mut a);
+            interpolate_first_from(d, n, s, &mut hint, &mut b);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "s = {s}");
+            assert_eq!(hint, locate(&mesh, s.clamp(0.0, 1.0)), "s = {s}");
         }
     }
 

@@ -97,6 +97,12 @@ impl Solution {
         mesh::interpolate_first(self.dense(), k.min(self.n), s, out);
     }
 
+    /// [`Solution::eval_first`] with the interval searched from `*hint` (see
+    /// [`mesh::interpolate_first_from`]): the same values, cheaper for sorted `s`.
+    pub fn eval_first_from(&self, s: f64, k: usize, hint: &mut usize, out: &mut [f64]) {
+        mesh::interpolate_first_from(self.dense(), k.min(self.n), s, hint, out);
+    }
+
     /// The dense-output data of this solution.
     pub fn dense(&self) -> mesh::Dense<'_> {
         mesh::Dense {

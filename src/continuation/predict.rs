@@ -13,7 +13,12 @@ impl Runner<'_> {
     /// steps), and only if the extrapolated path stays in the new problem's domain.
     pub(super) fn predict(&self, params: &Parameters, problem: &UavProblem) -> Guess {
         let plain = match self.cx.model.resolving_mesh(&self.current, &params.sigma) {
-            Some(mesh) => Guess::from_fn(self.current.n, mesh, |s, y| self.current.eval(s, y)),
+            Some(mesh) => {
+                let (cur, mut hint) = (&self.current, 0);
+                Guess::from_fn(cur.n, mesh, |s, y| {
+                    cur.eval_first_from(s, cur.n, &mut hint, y)
+                })
+            }
             None => Guess::from_solution(&self.current),
         };
         let Some((prev, prev_params)) = &self.previous else {
@@ -37,9 +42,9 @@ impl Runner<'_> {
         let theta = (n2 / n1).min(2.0);
         let n = self.current.n;
         let mut values = plain.values.clone();
-        let mut old = vec![0.0; n];
+        let (mut old, mut hint) = (vec![0.0; n], 0);
         for (j, &s) in plain.mesh.iter().enumerate() {
-            prev.eval(s, &mut old);
+            prev.eval_first_from(s, n, &mut hint, &mut old);
             let y = &mut values[j * n..(j + 1) * n];
             for (v, o) in y.iter_mut().zip(&old) {
                 *v += theta * (*v - o);

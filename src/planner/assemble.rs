@@ -61,10 +61,11 @@ pub(super) fn no_candidate(
 /// Dense resampling of a solution: `(s, world position, yaw, pitch)` at `m` uniform points.
 fn dense_positions(model: &Model, sol: &Solution, m: usize) -> Vec<[f64; 3]> {
     let d = model.d;
+    let mut hint = 0;
     (0..m)
         .map(|j| {
             let mut p = [0.0; 3];
-            sol.eval_first(j as f64 / (m - 1) as f64, d, &mut p);
+            sol.eval_first_from(j as f64 / (m - 1) as f64, d, &mut hint, &mut p);
             p
         })
         .collect()
@@ -247,11 +248,11 @@ pub(super) fn trajectory_of(
 ) -> Vec<TrajectoryPoint> {
     let l = model.layout();
     let tf = Model::tf(sol);
-    let mut y = vec![0.0; sol.n];
+    let (mut y, mut hint) = (vec![0.0; sol.n], 0);
     (0..m)
         .map(|j| {
             let s = j as f64 / (m - 1) as f64;
-            sol.eval(s, &mut y);
+            sol.eval_first_from(s, sol.n, &mut hint, &mut y);
             let (yaw, pitch) = controls(l.dim, l.costate(&y));
             let mut p = TrajectoryPoint {
                 t: model.frame.time_to_world(s * tf),

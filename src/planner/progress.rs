@@ -49,10 +49,10 @@ pub struct Progress {
 pub(super) fn progress_of(model: &Model, strategy: Strategy, r: &StepReport) -> Progress {
     let d = model.d;
     let sol = r.solution;
-    let mut x = [0.0; 3];
+    let (mut x, mut hint) = ([0.0; 3], 0);
     let path = (0..64)
         .map(|j| {
-            sol.eval_first(j as f64 / 63.0, d, &mut x);
+            sol.eval_first_from(j as f64 / 63.0, d, &mut hint, &mut x);
             model.frame.to_world(&x[..d])
         })
         .collect();
