@@ -210,9 +210,20 @@ pub fn interpolate_first_from(d: Dense, k: usize, s: f64, hint: &mut usize, out:
     interpolate_on(d, k, s, j, out);
 }
 
-/// The dense interpolant of `d` at `s` (already clamped) on interval `j`.
+/// The dense interpolant of `d` at `s` (already clamped) on interval `j`; the first `k`
+/// components, `k` a literal for the positions of a path (2 or 3 components: the loops
+/// unrolled; the same arithmetic, so the same bits).
 #[inline(always)]
 fn interpolate_on(d: Dense, k: usize, s: f64, j: usize, out: &mut [f64]) {
+    match k {
+        2 => interpolate_on_k(d, 2, s, j, out),
+        3 => interpolate_on_k(d, 3, s, j, out),
+        k => interpolate_on_k(d, k, s, j, out),
+    }
+}
+
+#[inline(always)]
+fn interpolate_on_k(d: Dense, k: usize, s: f64, j: usize, out: &mut [f64]) {
     let Dense {
         mesh,
         values,
