@@ -64,8 +64,12 @@ impl AppState {
     /// Start the worker pool with this planner, on the embedded store.
     pub fn new(config: Config, planner: PlanFn) -> Self {
         let (pool, index, metrics) = Self::pool(&config, planner);
-        let store = Arc::new(store::MemoryStore::new(pool.clone(), index));
         let webhooks = webhooks::Webhooks::new(config.webhooks.clone(), false, metrics.clone());
+        let store = Arc::new(store::MemoryStore::new(
+            pool.clone(),
+            index,
+            webhooks.clone(),
+        ));
         Self::with_store(config, pool, store, metrics, webhooks)
     }
 

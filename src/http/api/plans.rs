@@ -16,6 +16,7 @@ use crate::http::config::keys::Caller;
 use crate::http::error::ApiError;
 use crate::http::jobs::{links, CancelCause, Job, JobStatus};
 use crate::http::store::{ListQuery, NewJob};
+use crate::http::webhooks::Pending;
 use crate::http::workers::pool::{CancelResult, SubmitError};
 use crate::http::AppState;
 use crate::scenario::{Scenario, ScenarioError};
@@ -114,6 +115,7 @@ pub(crate) fn fingerprint(scenario: &Scenario) -> u64 {
 pub(crate) async fn submit_job(
     st: &AppState,
     mut n: NewJob,
+    hook: Option<Pending>,
     sync: bool,
 ) -> Result<(Arc<Job>, bool), ApiError> {
     // Idempotency keys are per API key: one client's key never meets another's.
@@ -137,10 +139,12 @@ pub(crate) async fn submit_job(
         _ => None,
     };
     // `/v1/solve` stays on this replica whatever the store; plans go to the store's queue.
+    // The store owns a job's webhook (`JobStore::submit`); `/v1/solve` takes none.
     let r = if sync {
+        debug_assert!(hook.is_none(), "/v1/solve refuses a callback_url");
         st.pool.submit(n, true)
     } else {
-        st.store.submit(n).await
+        st.store.submit(n, hook).await
     };
     let r = r.map_err(|e| submit_error(st, e))?;
     if let Some(s) = slot {
@@ -282,12 +286,8 @@ pub async fn create(
         fingerprint: fp,
         idempotency_key: key,
         owner: caller.0.clone(),
-        callback: hook.as_ref().map(|h| h.url().to_string()),
     };
-    let (job, new) = submit_job(&st, n, false).await?;
-    if let Some(h) = hook.filter(|_| new) {
-        h.start(&st.webhooks, &job);
-    }
+    let (job, new) = submit_job(&st, n, hook, false).await?;
     if new {
         tracing::debug!(job_id = %job.id, time_limit_s = limit.as_secs_f64(), "job accepted");
     }

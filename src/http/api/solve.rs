@@ -70,9 +70,8 @@ pub async fn solve(
         fingerprint: 0,
         idempotency_key: None,
         owner: caller.0.clone(),
-        callback: None,
     };
-    let (job, _) = submit_job(&st, n, true).await?;
+    let (job, _) = submit_job(&st, n, None, true).await?;
     let mut guard = CancelOnDrop {
         pool: st.pool.clone(),
         job: job.clone(),

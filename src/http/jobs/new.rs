@@ -17,6 +17,4 @@ pub struct NewJob {
     pub idempotency_key: Option<String>,
     /// The API key name that submits it.
     pub owner: Option<Arc<str>>,
-    /// Its checked `callback_url`, if any (a shared store delivers the webhook itself).
-    pub callback: Option<String>,
 }

@@ -84,7 +84,14 @@ impl Job {
         let webhook = std::sync::OnceLock::new();
         if let Some(url) = meta.callback_url {
             let record = hook.unwrap_or_else(|| DeliveryRecord::pending(url, &meta.id));
-            let _ = webhook.set(Arc::new(WebhookStatus::of(record)));
+            match WebhookStatus::restore(record) {
+                Some(status) => {
+                    let _ = webhook.set(Arc::new(status));
+                }
+                None => {
+                    tracing::warn!(job_id = %meta.id, "a stored callback_url does not parse: no webhook")
+                }
+            }
         }
         let origin = trace::context::parse(meta.traceparent.as_deref(), meta.tracestate.as_deref())
             .map(|ids| trace::RequestTrace {

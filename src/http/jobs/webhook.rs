@@ -57,22 +57,36 @@ impl DeliveryRecord {
 /// A job's delivery state behind a lock: the delivery task writes it, the job's view reads it.
 #[derive(Debug)]
 pub struct WebhookStatus {
+    /// The destination, parsed once: from the checked `callback_url`, or from the record a
+    /// shared store keeps (a job rebuilt there).
+    url: reqwest::Url,
     pub(crate) record: Mutex<DeliveryRecord>,
     /// A delivery task of this process writes it (else a shared store's copy refreshes it).
     pub(crate) local: AtomicBool,
 }
 
 impl WebhookStatus {
-    /// A pending delivery to `url` of the job `job_id`.
-    pub fn new(url: String, job_id: &str) -> Self {
-        Self::of(DeliveryRecord::pending(url, job_id))
+    /// A pending delivery to the checked `url` of the job `job_id`.
+    pub fn new(url: reqwest::Url, job_id: &str) -> Self {
+        let record = DeliveryRecord::pending(url.to_string(), job_id);
+        Self::with(url, record)
     }
-    /// The state `record` says.
-    pub fn of(record: DeliveryRecord) -> Self {
+    /// The state a shared store's `record` says; `None` when its URL does not parse (the
+    /// store only keeps checked URLs).
+    pub fn restore(record: DeliveryRecord) -> Option<Self> {
+        let url = reqwest::Url::parse(&record.url).ok()?;
+        Some(Self::with(url, record))
+    }
+    fn with(url: reqwest::Url, record: DeliveryRecord) -> Self {
         Self {
+            url,
             record: Mutex::new(record),
             local: AtomicBool::new(false),
         }
+    }
+    /// The destination.
+    pub fn url(&self) -> &reqwest::Url {
+        &self.url
     }
     /// Whether a delivery task of this process writes it.
     pub fn is_local(&self) -> bool {

@@ -5,6 +5,7 @@ use futures_util::future::BoxFuture;
 
 use crate::http::jobs::index::JobIndex;
 use crate::http::jobs::{CancelCause, Job, JobStatus, NewJob};
+use crate::http::webhooks::Pending;
 use crate::http::workers::pool::{CancelResult, SubmitError};
 
 /// A page request of `GET /v1/plans`.
@@ -46,7 +47,30 @@ pub trait JobStore: Send + Sync + 'static {
     fn kind(&self) -> &'static str;
     /// Accept a job for the queue (or return the job of the same idempotency key and body);
     /// the job and whether it is new.
-    fn submit(&self, new: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>>;
+    ///
+    /// `hook`: the request's checked `callback_url` (`Webhooks::prepare`). The store owns the
+    /// completion webhook of a new job and starts it through [`Webhooks::deliver`], the one
+    /// delivery path:
+    /// * a store of this process only (memory) delivers it from here at once
+    ///   ([`Hold::Local`], with the pending slot `prepare` reserved); the delivery waits for
+    ///   the job's end;
+    /// * a shared store keeps the URL with the job; the replica whose final write wins holds
+    ///   the delivery in the store's [`Ledger`] ([`Hold::Ledger`]: fenced by a holder token,
+    ///   each change saved under a lease) and bounds the pending webhooks of all replicas at
+    ///   submission ([`SubmitError::WebhooksBusy`]); when a holder falls silent, another
+    ///   replica takes the delivery over where its record stands, with the same `webhook-id`.
+    ///
+    /// [`Webhooks::deliver`]: crate::http::webhooks::Webhooks::deliver
+    /// [`Hold::Local`]: crate::http::webhooks::Hold::Local
+    /// [`Hold::Ledger`]: crate::http::webhooks::Hold::Ledger
+    /// [`Ledger`]: crate::http::webhooks::Ledger
+    ///
+    /// A replayed submission (not new) drops `hook`: its job has its own.
+    fn submit(
+        &self,
+        new: NewJob,
+        hook: Option<Pending>,
+    ) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>>;
     /// The job with this id, if the store holds it.
     fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>>;
     /// The job an owner-scoped `Idempotency-Key` names, if the store holds one (the job of a

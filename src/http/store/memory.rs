@@ -7,18 +7,24 @@ use futures_util::future::{ready, BoxFuture, FutureExt};
 
 use super::{JobIndex, JobStore, ListQuery, NewJob, StoreError};
 use crate::http::jobs::{CancelCause, Job};
+use crate::http::webhooks::{Hold, Pending, Webhooks};
 use crate::http::workers::pool::{CancelResult, Pool, SubmitError};
 
 /// Jobs in memory; lost with the process (use the Redis store to share and keep them).
 pub struct MemoryStore {
     pool: Pool,
     index: Arc<JobIndex>,
+    webhooks: Arc<Webhooks>,
 }
 
 impl MemoryStore {
-    /// The store of `pool`'s jobs, held in `index`.
-    pub fn new(pool: Pool, index: Arc<JobIndex>) -> Self {
-        Self { pool, index }
+    /// The store of `pool`'s jobs, held in `index`, delivering their webhooks by `webhooks`.
+    pub fn new(pool: Pool, index: Arc<JobIndex>, webhooks: Arc<Webhooks>) -> Self {
+        Self {
+            pool,
+            index,
+            webhooks,
+        }
     }
 }
 
@@ -36,8 +42,16 @@ impl JobStore for MemoryStore {
     fn kind(&self) -> &'static str {
         "memory"
     }
-    fn submit(&self, n: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
-        ready(traced("submit", || self.pool.submit(n, false))).boxed()
+    fn submit(
+        &self,
+        n: NewJob,
+        hook: Option<Pending>,
+    ) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
+        let r = traced("submit", || self.pool.submit(n, false));
+        if let (Ok((job, true)), Some(hook)) = (&r, hook) {
+            self.webhooks.deliver(job.clone(), Hold::Local(hook));
+        }
+        ready(r).boxed()
     }
     fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
         ready(traced("get", || Ok(self.index.get(id)))).boxed()

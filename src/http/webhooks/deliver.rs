@@ -14,60 +14,44 @@ use tokio::sync::watch;
 
 use tracing::Instrument;
 
-use super::hub::{Pending, Slot, Webhooks};
-use crate::http::jobs::webhook::{DeliveryRecord, DeliveryState, Held, WebhookStatus};
+use super::hub::{Hold, Slot, Webhooks};
+use crate::http::jobs::webhook::{DeliveryState, Held, WebhookStatus};
 use crate::http::jobs::Job;
 use crate::http::trace::SpanIds;
 
 impl Webhooks {
-    /// Deliver the webhook of `job` (ended) held in a shared store, continuing from its
-    /// record (`None`: no attempt yet). Ignored without a signing secret or a webhook.
-    pub fn deliver_held(
-        self: &Arc<Self>,
-        job: Arc<Job>,
-        held: Held,
-        record: Option<DeliveryRecord>,
-    ) {
+    /// Deliver the webhook of `job`, the one way every store starts a delivery (its part is
+    /// in [`crate::http::store::JobStore::submit`]'s contract). The delivery waits for the
+    /// job's final event. [`Hold::Local`]: the job's checked `callback_url`, delivered from
+    /// this process alone. [`Hold::Ledger`]: the delivery a shared store holds for this
+    /// replica, from the job's `webhook` field and the record saved so far. Ignored without
+    /// a signing secret, without a webhook, or when this process delivers it already.
+    pub fn deliver(self: &Arc<Self>, job: Arc<Job>, hold: Hold) {
+        let (slot, held) = match hold {
+            Hold::Local(pending) => {
+                let status = Arc::new(WebhookStatus::new(pending.url, &job.id));
+                if job.webhook.set(status).is_err() {
+                    return; // the job has a delivery already
+                }
+                (pending.slot.unwrap_or_else(|| self.slot()), None)
+            }
+            Hold::Ledger(held, record) => (self.slot(), Some((held, record))),
+        };
         let Some(status) = job.webhook.get().cloned() else {
             return;
         };
         if self.config.key.is_none() || status.local.swap(true, Ordering::SeqCst) {
             return; // cannot sign here, or already delivering here
         }
-        if let Some(r) = record {
-            status.update(|s| *s = r);
+        if let Some((_, Some(r))) = &held {
+            status.update(|s| *s = r.clone());
         }
-        let Ok(url) = reqwest::Url::parse(&status.record().url) else {
-            return;
-        };
         tokio::spawn(run(Task {
             hooks: self.clone(),
             job,
             status,
-            url,
-            _slot: self.slot(),
-            held: Some(held),
-        }));
-    }
-}
-
-impl Pending {
-    /// Attach the delivery to the job (its `webhook` field) and spawn the delivery task.
-    /// With a shared store the job carries its webhook already and the store delivers it.
-    pub fn start(self, hooks: &Arc<Webhooks>, job: &Arc<Job>) {
-        let Some(slot) = self.slot else { return };
-        let status = Arc::new(WebhookStatus::new(self.url.to_string(), &job.id));
-        status.local.store(true, Ordering::SeqCst);
-        if job.webhook.set(status.clone()).is_err() {
-            return; // the job has a delivery already
-        }
-        tokio::spawn(run(Task {
-            hooks: hooks.clone(),
-            job: job.clone(),
-            status,
-            url: self.url,
             _slot: slot,
-            held: None,
+            held: held.map(|(h, _)| h),
         }));
     }
 }
@@ -89,7 +73,6 @@ pub(super) struct Task {
     pub hooks: Arc<Webhooks>,
     pub job: Arc<Job>,
     pub status: Arc<WebhookStatus>,
-    pub url: Url,
     /// Its pending slot, given back when the task ends.
     pub _slot: Slot,
     /// Where the record is saved besides this process (shared store).
@@ -256,7 +239,7 @@ impl Task {
             return Next::Stop;
         }
         let Some(outcome) =
-            unless_abandoned(abandon, post(hooks, &self.url, (id, ids), body)).await
+            unless_abandoned(abandon, post(hooks, self.status.url(), (id, ids), body)).await
         else {
             return Next::Abandoned;
         };

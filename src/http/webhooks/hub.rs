@@ -9,6 +9,7 @@ use tokio::sync::{watch, Semaphore};
 
 use super::allow;
 use super::args::WebhookConfig;
+use crate::http::jobs::webhook::{DeliveryRecord, Held};
 use crate::http::telemetry::Metrics;
 
 /// Why a request's `callback_url` is refused.
@@ -36,8 +37,8 @@ pub struct Webhooks {
     pub(super) shared_store: bool,
 }
 
-/// A checked URL and (with the memory store) a reserved pending slot; [`Pending::start`]
-/// turns it into a delivery.
+/// A checked URL and (with the memory store) a reserved pending slot, handed to the job
+/// store with the job (`JobStore::submit`), which starts its delivery.
 pub struct Pending {
     pub(super) url: reqwest::Url,
     pub(super) slot: Option<Slot>,
@@ -145,7 +146,16 @@ impl Webhooks {
 
 impl Pending {
     /// The checked URL.
-    pub fn url(&self) -> &str {
-        self.url.as_str()
+    pub fn url(&self) -> &reqwest::Url {
+        &self.url
     }
+}
+
+/// Who holds a delivery ([`Webhooks::deliver`]).
+pub enum Hold {
+    /// This process alone (the memory store): the checked URL and its pending slot.
+    Local(Pending),
+    /// This replica, in a shared store's [`Ledger`](crate::http::jobs::webhook::Ledger), from
+    /// the record saved so far (`None`: no attempt yet).
+    Ledger(Held, Option<DeliveryRecord>),
 }

@@ -8,8 +8,9 @@
 //! * [`deliver`] runs one delivery per job on the async runtime (never on a solver thread):
 //!   the body is the job's final event data, retried with backoff, same `webhook-id`;
 //! * [`WebhookStatus`] is the delivery's state, shown as the job's `webhook` field;
-//! * with a shared store, the replica that ends the job delivers it ([`Webhooks::deliver_held`])
-//!   and saves each change of the record in a [`Ledger`] under a lease: should it die, another
+//! * every delivery starts in [`Webhooks::deliver`], from the job store that holds the job (its
+//!   part is in `JobStore::submit`'s contract): the memory store at acceptance; with a shared
+//!   store, the replica that ends the job delivers it and saves each change of the record in a [`Ledger`] under a lease: should it die, another
 //!   replica takes the delivery over where it was, with the same `webhook-id`.
 pub mod allow;
 mod args;
@@ -22,7 +23,7 @@ pub use crate::http::jobs::webhook::{DeliveryRecord, DeliveryState, Held, Ledger
 pub use allow::Allowed;
 pub use args::{WebhookConfig, FIELD};
 pub use callback::{fingerprint, split_callback};
-pub use hub::{CallbackError, Pending, Webhooks};
+pub use hub::{CallbackError, Hold, Pending, Webhooks};
 pub use sign::SigningKey;
 
 #[cfg(test)]
@@ -51,7 +52,7 @@ mod tests {
         let m = Arc::new(Metrics::default());
         let shared = Webhooks::new(c.clone(), true, m.clone());
         let p = shared.prepare(url()).unwrap().unwrap();
-        assert_eq!((p.url(), shared.pending()), ("http://127.0.0.1:9/h", 0));
+        assert_eq!((p.url().as_str(), shared.pending()), ("http://127.0.0.1:9/h", 0));
         let memory = Webhooks::new(c, false, m);
         let p = memory.prepare(url()).unwrap().unwrap();
         assert_eq!(memory.pending(), 1);

@@ -62,7 +62,8 @@ pub(super) struct Submission {
 }
 
 impl Submission {
-    pub(super) fn of(n: NewJob) -> Self {
+    /// The submission of `n`, whose webhook goes to the checked `callback`.
+    pub(super) fn of(n: NewJob, callback: Option<reqwest::Url>) -> Self {
         let job = Job::new(
             n.scenario,
             n.time_limit,
@@ -71,10 +72,11 @@ impl Submission {
             false,
             n.owner,
         );
-        if let Some(url) = &n.callback {
+        let has_callback = callback.is_some();
+        if let Some(url) = callback {
             let _ = job
                 .webhook
-                .set(Arc::new(webhooks::WebhookStatus::new(url.clone(), &job.id)));
+                .set(Arc::new(webhooks::WebhookStatus::new(url, &job.id)));
         }
         let queued = job.events_after(0).0[0].data().to_string();
         let meta = serde_json::to_string(&JobMeta::of(&job)).expect("a job's meta serializes");
@@ -84,7 +86,7 @@ impl Submission {
             queued,
             meta,
             idem,
-            callback: n.callback.is_some(),
+            callback: has_callback,
         }
     }
 }

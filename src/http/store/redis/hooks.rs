@@ -9,7 +9,7 @@ use futures_util::future::{BoxFuture, FutureExt};
 
 use super::core::{hooks_key, job_key, now_ms, RedisStore};
 use crate::http::jobs::Job;
-use crate::http::webhooks::{DeliveryRecord, DeliveryState, Held, Ledger};
+use crate::http::webhooks::{DeliveryRecord, DeliveryState, Held, Hold, Ledger};
 
 /// How often each replica looks for deliveries to take over.
 const SWEEP: Duration = Duration::from_millis(500);
@@ -33,7 +33,7 @@ impl RedisStore {
             holder,
             lease: self.hook_hold(),
         };
-        self.webhooks.deliver_held(job, held, record);
+        self.webhooks.deliver(job, Hold::Ledger(held, record));
     }
 }
 

@@ -42,7 +42,7 @@ use tokio::sync::Notify;
 
 use super::{JobIndex, JobStore, ListQuery, NewJob, StoreError};
 use crate::http::jobs::{CancelCause, Job};
-use crate::http::webhooks::Webhooks;
+use crate::http::webhooks::{Pending, Webhooks};
 use crate::http::workers::pool::{CancelResult, Pool, SubmitError};
 
 impl RedisStore {
@@ -151,12 +151,16 @@ impl RedisStore {
             .cloned()
     }
 
-    async fn submit_inner(&self, n: NewJob) -> Result<(Arc<Job>, bool), SubmitError> {
+    async fn submit_inner(
+        &self,
+        n: NewJob,
+        hook: Option<Pending>,
+    ) -> Result<(Arc<Job>, bool), SubmitError> {
         if self.closed.load(Ordering::SeqCst) {
             return Err(SubmitError::ShuttingDown);
         }
         let mut c = self.conn().map_err(|e| SubmitError::Unavailable(e.0))?;
-        let sub = Submission::of(n);
+        let sub = Submission::of(n, hook.map(|h| h.url().clone()));
         // A free worker here takes the job in the same script (no trip through the feeder).
         let taker = self.reserve_taker();
         let r = self.submit_resolved(&mut c, &sub, &taker).await;
@@ -513,8 +517,12 @@ impl JobStore for RedisStore {
     fn kind(&self) -> &'static str {
         "redis"
     }
-    fn submit(&self, n: NewJob) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
-        self.submit_inner(n).boxed()
+    fn submit(
+        &self,
+        n: NewJob,
+        hook: Option<Pending>,
+    ) -> BoxFuture<'_, Result<(Arc<Job>, bool), SubmitError>> {
+        self.submit_inner(n, hook).boxed()
     }
     fn get<'a>(&'a self, id: &'a str) -> BoxFuture<'a, Result<Option<Arc<Job>>, StoreError>> {
         self.get_inner(id).boxed()
