@@ -251,7 +251,26 @@ impl ApiError {
             Self::IdempotencyMismatch => Some("Idempotency-Key".into()),
             Self::UnsupportedTransferEncoding(_) => Some("Transfer-Encoding".into()),
             Self::NotAcceptable(_) => Some("Accept".into()),
-            _ => None,
+            Self::MalformedJson(_)
+            | Self::Unauthorized(_)
+            | Self::ProtectedMode
+            | Self::JobNotFound(_)
+            | Self::RouteNotFound(_)
+            | Self::JobFinished { .. }
+            | Self::JobNotFinished { .. }
+            | Self::NoTrajectory { .. }
+            | Self::BodyTimeout(_)
+            | Self::PayloadTooLarge(_)
+            | Self::UnsupportedMediaType(_)
+            | Self::QueueFull(_)
+            | Self::KeyQueueFull(..)
+            | Self::TooManyStreams { .. }
+            | Self::ShuttingDown
+            | Self::StoreUnavailable(_)
+            | Self::QueueTimeout(_)
+            | Self::Overloaded(_)
+            | Self::Internal(_)
+            | Self::Other { .. } => None,
         }
     }
 
@@ -347,7 +366,26 @@ impl IntoResponse for ApiError {
             Self::ShuttingDown | Self::TooManyStreams { .. } => Some(5),
             Self::StoreUnavailable(_) => Some(2),
             Self::Overloaded(_) => Some(1),
-            _ => None,
+            Self::MalformedJson(_)
+            | Self::BadRequest { .. }
+            | Self::Unauthorized(_)
+            | Self::ProtectedMode
+            | Self::JobNotFound(_)
+            | Self::RouteNotFound(_)
+            | Self::JobFinished { .. }
+            | Self::JobNotFinished { .. }
+            | Self::NoTrajectory { .. }
+            | Self::BodyTimeout(_)
+            | Self::NotAcceptable(_)
+            | Self::PayloadTooLarge(_)
+            | Self::UnsupportedMediaType(_)
+            | Self::InvalidScenario(_)
+            | Self::InvalidParameter { .. }
+            | Self::ExportUnavailable(_)
+            | Self::IdempotencyMismatch
+            | Self::UnsupportedTransferEncoding(_)
+            | Self::Internal(_)
+            | Self::Other { .. } => None,
         };
         // The legacy shape, kept as an extension member (deprecated) for older clients.
         let mut legacy = json!({"code": code, "message": message});

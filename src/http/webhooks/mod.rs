@@ -52,7 +52,10 @@ mod tests {
         let m = Arc::new(Metrics::default());
         let shared = Webhooks::new(c.clone(), true, m.clone());
         let p = shared.prepare(url()).unwrap().unwrap();
-        assert_eq!((p.url().as_str(), shared.pending()), ("http://127.0.0.1:9/h", 0));
+        assert_eq!(
+            (p.url().as_str(), shared.pending()),
+            ("http://127.0.0.1:9/h", 0)
+        );
         let memory = Webhooks::new(c, false, m);
         let p = memory.prepare(url()).unwrap().unwrap();
         assert_eq!(memory.pending(), 1);

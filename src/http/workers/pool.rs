@@ -309,7 +309,10 @@ impl Pool {
             Err(IdempotencyOr::Other(e)) => {
                 s.metrics.job_rejected(match e {
                     SubmitError::ShuttingDown => "shutting_down",
-                    _ => "queue_full",
+                    SubmitError::QueueFull(_)
+                    | SubmitError::IdempotencyMismatch
+                    | SubmitError::Unavailable(_)
+                    | SubmitError::WebhooksBusy => "queue_full",
                 });
                 Err(e)
             }
@@ -478,43 +481,49 @@ fn finish(s: &Shared, job: &Job, o: Outcome, ran: bool) {
     f.finish(job, o, &mut record);
 }
 
-fn worker(s: Arc<Shared>, index: usize) {
+/// The next job this worker runs, marked running (`None`: the pool stopped). With the queue
+/// empty right after a job it polls for `idle_spin` once, then sleeps.
+fn next_job(s: &Shared, index: usize, spun: &mut bool) -> Option<Arc<Job>> {
     let spin = s.idle_spin;
+    let mut q = lock(&s.queue);
+    loop {
+        if q.stopped {
+            return None;
+        }
+        if let Some(job) = q.take_next() {
+            if job.mark_running(index) {
+                s.metrics.observe_queue_wait(job.created.elapsed());
+                q.running += 1;
+                q.count_owner(&job.owner, true);
+                s.solving.fetch_add(1, Ordering::Relaxed);
+                return Some(job);
+            }
+            continue;
+        }
+        // Queue empty right after a job: poll (yielding the core to anything runnable)
+        // for `idle_spin` before sleeping. When the next job follows closely, as in a
+        // closed loop with as many clients as workers, this saves the wake-up of a
+        // sleeping thread, which in a VM means waking a halted vCPU.
+        if !*spun && spin > Duration::ZERO {
+            *spun = true;
+            let t0 = Instant::now();
+            while q.deque.is_empty() && !q.stopped && t0.elapsed() < spin {
+                drop(q);
+                std::thread::yield_now();
+                q = lock(&s.queue);
+            }
+            continue;
+        }
+        q = s.queue_cv.wait(q).unwrap_or_else(|e| e.into_inner());
+    }
+}
+
+fn worker(s: Arc<Shared>, index: usize) {
     // Whether this worker has already polled since its last job (it polls once, then sleeps).
     let mut spun = false;
     loop {
-        let job = {
-            let mut q = lock(&s.queue);
-            loop {
-                if q.stopped {
-                    return;
-                }
-                if let Some(job) = q.take_next() {
-                    if job.mark_running(index) {
-                        s.metrics.observe_queue_wait(job.created.elapsed());
-                        q.running += 1;
-                        q.count_owner(&job.owner, true);
-                        s.solving.fetch_add(1, Ordering::Relaxed);
-                        break job;
-                    }
-                    continue;
-                }
-                // Queue empty right after a job: poll (yielding the core to anything runnable)
-                // for `idle_spin` before sleeping. When the next job follows closely, as in a
-                // closed loop with as many clients as workers, this saves the wake-up of a
-                // sleeping thread, which in a VM means waking a halted vCPU.
-                if !spun && spin > Duration::ZERO {
-                    spun = true;
-                    let t0 = Instant::now();
-                    while q.deque.is_empty() && !q.stopped && t0.elapsed() < spin {
-                        drop(q);
-                        std::thread::yield_now();
-                        q = lock(&s.queue);
-                    }
-                    continue;
-                }
-                q = s.queue_cv.wait(q).unwrap_or_else(|e| e.into_inner());
-            }
+        let Some(job) = next_job(&s, index, &mut spun) else {
+            return;
         };
         spun = false;
         let span = crate::http::trace::job_span(&job.origin, &job.id, index);

@@ -149,7 +149,7 @@ async fn follow(s: Arc<RedisStore>, job: Arc<Job>) {
                 s.index.remove(&job);
                 break;
             }
-            _ => {}
+            Some(Caught::Applied(false) | Caught::Nothing) | None => {}
         }
     }
     let mut f = s.followers.lock().unwrap_or_else(|e| e.into_inner());

@@ -773,7 +773,13 @@ async fn finish_run(s: &RedisStore, run: &Arc<Running>, o: Outcome) {
     match job.cancel_cause() {
         Some(CancelCause::HandOver) => return hand_back(s, job).await,
         Some(CancelCause::LeaseLost) => return forget(s, run),
-        _ => {}
+        Some(
+            CancelCause::Client
+            | CancelCause::ClientGone
+            | CancelCause::Timeout
+            | CancelCause::Shutdown,
+        )
+        | None => {}
     }
     let give_up = tokio::time::Instant::now() + s.settings.lease;
     let mut backoff = Duration::from_millis(50);
