@@ -98,22 +98,46 @@ pub const HOOK_CLAIM: &str = include_str!("lua/hook_claim.lua");
 /// record JSON, ended (1/0), lease end ms (when not ended). Returns `ok`, `lost` or `gone`.
 pub const HOOK_SAVE: &str = include_str!("lua/hook_save.lua");
 
-/// Every script by name (its round trips' spans are `store.NAME`): a new script goes here too.
-const NAMED: [(&str, &str); 13] = [
-    ("submit", SUBMIT),
-    ("claim", CLAIM),
-    ("release", RELEASE),
-    ("append", APPEND),
-    ("finish", FINISH),
-    ("cancel", CANCEL),
-    ("renew", RENEW),
-    ("hand_back", HAND_BACK),
-    ("hook_claim", HOOK_CLAIM),
-    ("hook_save", HOOK_SAVE),
-    ("heartbeat", HEARTBEAT),
-    ("depth", DEPTH),
-    ("retain", RETAIN),
-];
+/// The one list of the scripts: each field of [`Scripts`] with its code; `NAMED` gives every
+/// script's name (its round trips' spans are `store.NAME`). A new script is one line here.
+macro_rules! scripts {
+    ($($field:ident: $code:ident),* $(,)?) => {
+        /// The scripts, loaded once.
+        pub struct Scripts {
+            $(
+                #[doc = concat!("[`", stringify!($code), "`].")]
+                pub $field: Script,
+            )*
+        }
+
+        impl Default for Scripts {
+            fn default() -> Self {
+                Self {
+                    $($field: Script::new($code),)*
+                }
+            }
+        }
+
+        /// Every script by name.
+        const NAMED: &[(&str, &str)] = &[$((stringify!($field), $code),)*];
+    };
+}
+
+scripts! {
+    submit: SUBMIT,
+    claim: CLAIM,
+    release: RELEASE,
+    append: APPEND,
+    finish: FINISH,
+    cancel: CANCEL,
+    renew: RENEW,
+    hand_back: HAND_BACK,
+    hook_claim: HOOK_CLAIM,
+    hook_save: HOOK_SAVE,
+    heartbeat: HEARTBEAT,
+    depth: DEPTH,
+    retain: RETAIN,
+}
 
 /// The name of the script whose SHA1 (hex) is `sha`, the first argument of its `EVALSHA`.
 pub fn name_of(sha: &[u8]) -> Option<&'static str> {
@@ -125,56 +149,6 @@ pub fn name_of(sha: &[u8]) -> Option<&'static str> {
     all.iter()
         .find(|(h, _)| h.as_bytes() == sha)
         .map(|&(_, n)| n)
-}
-
-/// The scripts, loaded once.
-pub struct Scripts {
-    /// [`SUBMIT`].
-    pub submit: Script,
-    /// [`CLAIM`].
-    pub claim: Script,
-    /// [`RELEASE`].
-    pub release: Script,
-    /// [`APPEND`].
-    pub append: Script,
-    /// [`FINISH`].
-    pub finish: Script,
-    /// [`CANCEL`].
-    pub cancel: Script,
-    /// [`RENEW`].
-    pub renew: Script,
-    /// [`HAND_BACK`].
-    pub hand_back: Script,
-    /// [`HOOK_CLAIM`].
-    pub hook_claim: Script,
-    /// [`HOOK_SAVE`].
-    pub hook_save: Script,
-    /// [`HEARTBEAT`].
-    pub heartbeat: Script,
-    /// [`DEPTH`].
-    pub depth: Script,
-    /// [`RETAIN`].
-    pub retain: Script,
-}
-
-impl Default for Scripts {
-    fn default() -> Self {
-        Self {
-            submit: Script::new(SUBMIT),
-            claim: Script::new(CLAIM),
-            release: Script::new(RELEASE),
-            append: Script::new(APPEND),
-            finish: Script::new(FINISH),
-            cancel: Script::new(CANCEL),
-            renew: Script::new(RENEW),
-            hand_back: Script::new(HAND_BACK),
-            hook_claim: Script::new(HOOK_CLAIM),
-            hook_save: Script::new(HOOK_SAVE),
-            heartbeat: Script::new(HEARTBEAT),
-            depth: Script::new(DEPTH),
-            retain: Script::new(RETAIN),
-        }
-    }
 }
 
 #[cfg(test)]
