@@ -1,5 +1,6 @@
-//! Access control: API keys (sent as `Authorization: Bearer TOKEN`, [`super::keys`]), and
-//! protected mode (no keys configured: only loopback peers are served, as Redis does it).
+//! Access control: API keys (sent as `Authorization: Bearer TOKEN`,
+//! [`crate::http::config::keys`]), and protected mode (no keys configured: only loopback peers
+//! are served, as Redis does it).
 //! `/healthz` and `/readyz` are open to everyone (probes); everything else needs a key when
 //! keys are configured (401 with `WWW-Authenticate: Bearer`).
 use std::net::SocketAddr;

@@ -1,5 +1,5 @@
-//! The RateLimit fields of a key's share ([`super::quota`]) on every answer of the job routes,
-//! and the wait they announce.
+//! The RateLimit fields of a key's share ([`crate::http::workers::quota`]) on every answer of
+//! the job routes, and the wait they announce.
 use std::time::Duration;
 
 use axum::extract::{Request, State};
