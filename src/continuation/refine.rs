@@ -10,13 +10,27 @@ use super::runner::Runner;
 
 /// Certified lower bound of `min_i min g_i` of the obstacles as given over the continuous
 /// dense output of `sol` (see [`crate::model::clearance`]).
+///
+/// The obstacles go in order of their [`Quadric::clearance_floor`](crate::model::obstacle::Quadric),
+/// and one whose floor is above the least value found so far is skipped: its own value is
+/// at least its floor, so it cannot lower the minimum (the same minimum, found sooner).
 pub fn certified_clearance(model: &Model, sol: &Solution) -> f64 {
     let path = PathPolynomials::new(sol, model.d);
-    model
+    let mut order: Vec<(f64, usize)> = model
         .original
         .iter()
-        .map(|q| q.certified_clearance(&path).lower)
-        .fold(f64::INFINITY, f64::min)
+        .enumerate()
+        .map(|(i, q)| (q.clearance_floor(&path), i))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut least = f64::INFINITY;
+    for (floor, i) in order {
+        if floor > least {
+            continue;
+        }
+        least = least.min(model.original[i].certified_clearance(&path).lower);
+    }
+    least
 }
 
 /// k-refinement (beyond the paper): from a converged solution of the full-size problem, lower

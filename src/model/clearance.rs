@@ -20,6 +20,8 @@ use std::collections::BinaryHeap;
 use super::obstacle::Quadric;
 use crate::bvp::Solution;
 
+mod floor;
+
 /// Relative gap `(upper − lower) / max(1, |upper|)` at which the bound counts as tight.
 pub const TOLERANCE: f64 = 1e-6;
 /// Bisections per obstacle before giving up on tightness (the bound stays rigorous).
@@ -48,6 +50,9 @@ pub struct PathPolynomials {
     magnitude: Vec<f64>,
     /// Whether every coefficient is finite.
     finite: bool,
+    /// Per interval, per component: the box round the path and the bound of any piece's
+    /// chord deviation (see `floor.rs`).
+    hulls: Vec<[(f64, f64, f64); 3]>,
 }
 
 impl PathPolynomials {
@@ -65,13 +70,26 @@ impl PathPolynomials {
                     .fold(0.0, f64::max);
         }
         let finite = magnitude.iter().all(|m| m.is_finite());
-        Self {
+        let mut path = Self {
             d,
             mesh: sol.mesh.clone(),
             coefficients,
             magnitude,
             finite,
-        }
+            hulls: Vec::new(),
+        };
+        path.hulls = (0..intervals)
+            .map(|j| {
+                std::array::from_fn(|k| {
+                    if k < d {
+                        path.hull(j, k)
+                    } else {
+                        (0.0, 0.0, 0.0)
+                    }
+                })
+            })
+            .collect();
+        path
     }
 
     /// Number of mesh intervals.
@@ -366,5 +384,37 @@ mod tests {
         let q = Quadric::new(2, [0.5, 0.0, 0.0], [1e-4, 1e-4, 1.0], 0.0, false);
         let c = q.certified_clearance(&PathPolynomials::new(&parabola(0.0, 0.0, 2), 2));
         assert!(c.lower <= -1.0 + 1e-6 && c.upper < 0.0, "{c:?}");
+    }
+
+    #[test]
+    fn the_floor_is_below_the_certified_bound_and_rises_with_distance() {
+        // Obstacles at every distance from bent paths (rotated ellipses, near and far),
+        // meshes of 2 to 40 points.
+        let mut far_floors = 0;
+        for (curve, points) in [(0.0, 2), (0.2, 3), (-1.5, 7), (3.0, 40)] {
+            let sol = parabola(curve, 0.1, points);
+            let path = PathPolynomials::new(&sol, 2);
+            for k in 0..60 {
+                let (x, y) = (
+                    -1.0 + 0.05 * k as f64,
+                    0.3 * (k as f64 * 0.7).sin() * k as f64,
+                );
+                let (a, b) = (0.05 + 0.01 * (k % 7) as f64, 0.02 + 0.03 * (k % 5) as f64);
+                let q = Quadric::new(2, [x, y, 0.0], [a, b, 1.0], 0.3 * k as f64, false);
+                let floor = q.clearance_floor(&path);
+                let lower = q.certified_clearance(&path).lower;
+                assert!(
+                    floor <= lower,
+                    "floor {floor} > lower {lower} ({curve}, {k})"
+                );
+                if floor > 1.0 {
+                    far_floors += 1;
+                }
+            }
+        }
+        assert!(
+            far_floors > 40,
+            "the floor skips far obstacles: {far_floors}"
+        );
     }
 }

@@ -36,9 +36,14 @@ pub(super) fn approached(model: &Model, sol: &Solution, params: &Parameters) -> 
     (0..model.obstacles.len())
         .filter(|&i| {
             params.sigma[i].is_none() && {
-                // NaN (a non-finite path) counts as near.
-                let g = model.obstacles[i].certified_clearance(&path).lower;
-                g.is_nan() || g < G_READD
+                // A floor at or above G_READD puts the certified bound there too (skipped).
+                let q = &model.obstacles[i];
+                let far = q.clearance_floor(&path) >= G_READD;
+                !far && {
+                    // NaN (a non-finite path) counts as near.
+                    let g = q.certified_clearance(&path).lower;
+                    g.is_nan() || g < G_READD
+                }
             }
         })
         .collect()
