@@ -285,13 +285,12 @@ fn eliminate(
         }
         let inv = 1.0 / a[k * cols + k];
         let (top, bottom) = a.split_at_mut((k + 1) * cols);
-        let prow = &top[k * cols..];
-        for r in 0..rows - k - 1 {
-            let row = &mut bottom[r * cols..(r + 1) * cols];
+        let prow = &top[k * cols + k + 1..(k + 1) * cols];
+        for row in bottom[..(rows - k - 1) * cols].chunks_exact_mut(cols) {
             let l = row[k] * inv;
             row[k] = l;
             if l != 0.0 {
-                for (x, p) in row[k + 1..].iter_mut().zip(&prow[k + 1..cols]) {
+                for (x, p) in row[k + 1..].iter_mut().zip(prow) {
                     *x -= l * p;
                 }
             }
