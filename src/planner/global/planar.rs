@@ -297,8 +297,24 @@ pub(super) fn solve_class(
 
 /// Per obstacle: whether some seed path comes within `g < G_PRUNE` of it (exact minimum of
 /// `q` over each segment of the polylines).
+///
+/// The segments go in runs of [`RUN`], each with its bounding box; a run whose box is farther
+/// than `r + 1e-9 · (r + |c| + |box|)` from the obstacle's centre `c` is skipped: each of its
+/// segments is at least that far (it lies in the box), so its computed distance exceeds `r`
+/// (the rounding of either distance is a few ulps of those magnitudes) and the segment would
+/// be skipped one by one. The same answer.
 pub(super) fn near_seeds(model: &Model, seeds: &[GeoPath]) -> Vec<bool> {
     let q_max = 1.0 + G_PRUNE;
+    let runs: Vec<(&[[f64; 2]], [f64; 4])> = seeds
+        .iter()
+        .flat_map(|seed| {
+            let last = seed.points.len().saturating_sub(1);
+            (0..last).step_by(RUN).map(move |k| {
+                let pts = &seed.points[k..(k + RUN + 1).min(last + 1)];
+                (pts, bounding_box(pts))
+            })
+        })
+        .collect();
     model
         .obstacles
         .iter()
@@ -306,8 +322,13 @@ pub(super) fn near_seeds(model: &Model, seeds: &[GeoPath]) -> Vec<bool> {
             // Bounding circle of the region q < q_max (radius largest axis · sqrt(q_max)).
             let r = q.semi_axes[0].max(q.semi_axes[1]) * q_max.sqrt();
             let c = [q.center[0], q.center[1]];
-            seeds.iter().any(|seed| {
-                seed.points.windows(2).any(|w| {
+            runs.iter().any(|(pts, bx)| {
+                let scale =
+                    r + c[0].abs().max(c[1].abs()) + bx.iter().fold(0.0, |m, v| v.abs().max(m));
+                if box_distance(c, bx) > r + 1e-9 * scale {
+                    return false;
+                }
+                pts.windows(2).any(|w| {
                     if segment_distance(c, w[0], w[1]) > r {
                         return false;
                     }
@@ -317,6 +338,36 @@ pub(super) fn near_seeds(model: &Model, seeds: &[GeoPath]) -> Vec<bool> {
             })
         })
         .collect()
+}
+
+/// Segments per run of [`near_seeds`].
+const RUN: usize = 32;
+
+/// `[x_min, y_min, x_max, y_max]` of some points.
+fn bounding_box(pts: &[[f64; 2]]) -> [f64; 4] {
+    pts.iter().fold(
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        },
+    )
+}
+
+/// Euclidean distance from `c` to the box `b` (0 inside).
+fn box_distance(c: [f64; 2], b: &[f64; 4]) -> f64 {
+    let dx = (b[0] - c[0]).max(c[0] - b[2]).max(0.0);
+    let dy = (b[1] - c[1]).max(c[1] - b[3]).max(0.0);
+    dx.hypot(dy)
 }
 
 /// Euclidean distance from `c` to the segment `a → b`.
