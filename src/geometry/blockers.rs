@@ -2,8 +2,10 @@
 //! that the segment test of the tangent graph looks at the obstacles along the segment only,
 //! not at every obstacle (the graph's `O(n²)` segments against `n` obstacles each).
 use super::ellipse::Prepared;
-use super::graph::SEG_TOL;
 use super::vector::V2;
+
+/// Tolerance on `g` for "a segment enters the open interior": rejected iff `min g < −SEG_TOL`.
+pub(crate) const SEG_TOL: f64 = 1e-10;
 
 /// Most cells per side of the grid.
 const MAX_CELLS_PER_SIDE: usize = 1024;

@@ -16,8 +16,6 @@ use std::f64::consts::TAU;
 /// Most polygon pieces per full revolution of an ellipse in [`GeoPath::points`].
 pub const ARC_PIECES_PER_TURN: f64 = 100_000.0;
 
-/// Tolerance on `g` for "a segment enters the open interior": rejected iff `min g < −SEG_TOL`.
-pub(crate) const SEG_TOL: f64 = 1e-10;
 /// Parameters closer than this (rad) on the same ellipse and orientation are one node.
 const MERGE_TOL: f64 = 1e-11;
 
