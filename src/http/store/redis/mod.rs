@@ -34,7 +34,11 @@ use std::time::Duration;
 use futures_util::future::{BoxFuture, FutureExt};
 use target::{Conn, Purpose, Target};
 
-use self::core::*;
+use self::core::{
+    ambiguous, capacity_arg, events_key, hooks_key, idem_key, job_key, now_ms, open_target,
+    owner_key, refused_credentials, status_of, Running, Submission, Taker, CLOCK_MARGIN,
+    WAIT_TIMEOUT,
+};
 pub use self::core::{
     submit_window, RedisSettings, RedisStore, CAPACITIES, GROUP, PREFIX, QUEUE, REPLICAS,
 };
